@@ -1,0 +1,45 @@
+# slip_monitor parameters: the thesis's set-up (ABB IRB 140, Schunk PG 70
+# gripper, soft ball). Equation and table numbers are the thesis's.
+# Loaded by the nodes with `--ros-args --params-file THIS_FILE` and by the
+# model with slip_monitor.model.load_params(THIS_FILE).
+# Units are SI unless a key says otherwise (_deg).
+/**:
+  ros__parameters:
+    robot:
+      # Standard DH table, Table 3.2 with the gripper's finger joint as link 7.
+      # theta_i = joint_scale_i * q_i + theta_offset_i (revolute),
+      # d_i     = joint_scale_i * q_i + d_i            (prismatic).
+      # Joint 6 reads -26 deg at its true zero, hence the +26 deg offset;
+      # d6 = 65 mm flange + 169.9 mm sensor and gripper = 234.9 mm (3.8.2).
+      # Link 7 is the finger gap q7 [m]; each finger sits at d7 = q7 / 2.
+      joint_type: [revolute, revolute, revolute, revolute, revolute, revolute, prismatic]
+      a: [0.070, 0.360, 0.0, 0.0, 0.0, 0.0, 0.0]
+      alpha_deg: [-90.0, 0.0, -90.0, 90.0, -90.0, -90.0, 0.0]
+      d: [0.352, 0.0, 0.0, 0.380, 0.0, 0.2349, 0.0]
+      theta_offset_deg: [0.0, -90.0, 0.0, 0.0, 0.0, 26.0, 0.0]
+      joint_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.5]
+      gravity: [0.0, 0.0, -9.81]        # world (base) frame, z up [m/s^2]
+    gripper:
+      # d_c: contact point offset from O_7 along -y_7 (the approach
+      # direction), H_c1 and H_c2 of 3.8.2. The thesis gives no value; 0 puts
+      # the contacts on the finger axis.
+      contact_offset: 0.0
+    object:
+      diameter: 0.0527                  # d_e, equilibrium diameter (4.4)
+      mass: 0.0802                      # m_b (4.5)
+      # p_ob of F_ob(dd) = p4 dd^4 + p3 dd^3 + p2 dd^2 + p1 dd, dd = d_e - q7
+      # (4.3, 4.6): highest power first, units N/m^4 ... N/m, no constant term.
+      force_poly: [8.8273544e7, -2.8474703e6, 6.6616791e4, 1.5130557e2]
+    friction:
+      mu: 0.373                         # static coefficient (4.7), from the load cell
+      contact_radius_c: 8.8458815e-3    # c of a = c N^gamma (3.18, 4.8) [m/N^gamma]
+      contact_radius_gamma: 0.3013398   # gamma (4.9)
+      pressure_exponent: 4.0            # k of the pressure profile (3.19); 4 gives 0.635 mu a N
+    simulation:
+      mode: direct                      # direct | reference (3.8.3)
+      wrench_solver: exact              # exact | osqp (QP 3.15)
+      # Baumgarte alpha = 1 / T_stab (3.8.3). The thesis gives no value;
+      # T_stab = 10 ms keeps the twist constraint error small without making
+      # the ODE stiff at h = 1 ms (alpha * h = 0.1).
+      baumgarte_alpha: 100.0
+      step: 0.001                       # RK4 step h [s], reference mode

@@ -1,0 +1,28 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'slip_monitor'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(include=['slip_monitor', 'slip_monitor.*', 'msg_bridge', 'msg_bridge.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='slip_monitor developers',
+    maintainer_email='slip-monitor@example.com',
+    description='Slip prediction for two-finger grasps from manipulator joint motion.',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'slip-monitor = slip_monitor.cli:main',
+        ],
+    },
+)

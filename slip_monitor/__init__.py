@@ -1,0 +1,1 @@
+"""slip_monitor: slip prediction for two-finger grasps from joint motion."""

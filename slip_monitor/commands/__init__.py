@@ -1,0 +1,5 @@
+"""Subcommands of the ``slip-monitor`` command line, one module each.
+
+Each module has ``register(subparsers)`` that adds its parser and sets
+``func`` to a callable taking the parsed arguments and returning an exit code.
+"""

@@ -1,0 +1,251 @@
+"""Model parameters: frozen dataclasses, validated once on creation.
+
+The parameter file is a ROS 2 parameter file (``/**: ros__parameters: ...``)
+so that the nodes can load it with ``--params-file``; :func:`load_params`
+reads the same file for offline use. Every bad value raises ``ValueError``
+naming the dotted key, the value and the allowed range.
+"""
+
+from dataclasses import MISSING, dataclass, field, fields
+import math
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+JOINT_TYPES = ('revolute', 'prismatic')
+
+
+def _check_range(key, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
+    """Raise ValueError unless lo (<|<=) value (<|<=) hi; return value as float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f'{key}={value!r}; expected a number')
+    value = float(value)
+    low_ok = value > lo if lo_open else value >= lo
+    high_ok = value < hi if hi_open else value <= hi
+    if not (math.isfinite(value) and low_ok and high_ok):
+        left = f'{lo:g} {"<" if lo_open else "<="} ' if lo > -math.inf else ''
+        right = f' {"<" if hi_open else "<="} {hi:g}' if hi < math.inf else ''
+        raise ValueError(f'{key}={value!r}; expected {left}{key.rsplit(".", 1)[-1]}{right}')
+    return value
+
+
+def _check_vector(key, value, length=None):
+    """Raise ValueError unless value is a list of finite numbers (of length)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
+        raise ValueError(f'{key}={value!r}; expected a list of numbers')
+    items = tuple(_check_range(f'{key}[{i}]', v) for i, v in enumerate(value))
+    if length is not None and len(items) != length:
+        raise ValueError(f'{key} has {len(items)} entries; expected {length}')
+    return items
+
+
+def _check_choice(key, value, choices):
+    if value not in choices:
+        raise ValueError(f'{key}={value!r}; expected one of {", ".join(choices)}')
+    return value
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Standard DH chain (2.20, Table 3.2), one entry per joint.
+
+    theta_i = joint_scale_i q_i + theta_offset_i for a revolute joint,
+    d_i = joint_scale_i q_i + d_i for a prismatic one. Lengths in m, angles
+    in rad (the file holds degrees in ``*_deg`` keys).
+    """
+
+    joint_type: tuple
+    a: tuple
+    alpha: tuple
+    d: tuple
+    theta_offset: tuple
+    joint_scale: tuple
+    gravity: tuple = (0.0, 0.0, -9.81)
+
+    def __post_init__(self):
+        n = len(self.joint_type)
+        if n < 1:
+            raise ValueError('robot.joint_type is empty; expected one entry per joint')
+        for i, kind in enumerate(self.joint_type):
+            _check_choice(f'robot.joint_type[{i}]', kind, JOINT_TYPES)
+        for name in ('a', 'alpha', 'd', 'theta_offset', 'joint_scale'):
+            object.__setattr__(self, name, _check_vector(f'robot.{name}', getattr(self, name), n))
+        object.__setattr__(self, 'gravity', _check_vector('robot.gravity', self.gravity, 3))
+
+    @property
+    def n_joints(self):
+        return len(self.joint_type)
+
+    @property
+    def prismatic(self):
+        """(n,) bool mask of prismatic joints."""
+        return np.array([kind == 'prismatic' for kind in self.joint_type])
+
+
+@dataclass(frozen=True)
+class GripperParams:
+    """Contact frames H_c1, H_c2 on the fingers (3.8.2)."""
+
+    contact_offset: float = 0.0  # d_c [m], along the approach direction
+
+    def __post_init__(self):
+        object.__setattr__(self, 'contact_offset',
+                           _check_range('gripper.contact_offset', self.contact_offset, -0.5, 0.5))
+
+
+@dataclass(frozen=True)
+class ObjectParams:
+    """Soft object (4.4-4.6): equilibrium diameter, mass, force polynomial."""
+
+    diameter: float           # d_e [m]
+    mass: float               # m_b [kg]
+    force_poly: tuple         # p_ob, highest power first [N/m^n ... N/m]
+
+    def __post_init__(self):
+        object.__setattr__(self, 'diameter',
+                           _check_range('object.diameter', self.diameter, 0.0, 2.0, lo_open=True))
+        object.__setattr__(self, 'mass', _check_range('object.mass', self.mass, 0.0, 100.0, lo_open=True))
+        poly = _check_vector('object.force_poly', self.force_poly)
+        if not poly:
+            raise ValueError('object.force_poly is empty; expected at least the linear coefficient')
+        object.__setattr__(self, 'force_poly', poly)
+
+
+@dataclass(frozen=True)
+class FrictionParams:
+    """Friction ellipsoid (3.16-3.21) and contact-radius power law (3.18)."""
+
+    mu: float                      # static friction coefficient
+    contact_radius_c: float        # c [m/N^gamma]
+    contact_radius_gamma: float    # gamma
+    pressure_exponent: float = 4.0  # k of (3.19)
+
+    def __post_init__(self):
+        object.__setattr__(self, 'mu', _check_range('friction.mu', self.mu, 0.0, 2.0, lo_open=True))
+        object.__setattr__(self, 'contact_radius_c',
+                           _check_range('friction.contact_radius_c', self.contact_radius_c, 0.0, 1.0,
+                                        lo_open=True))
+        object.__setattr__(self, 'contact_radius_gamma',
+                           _check_range('friction.contact_radius_gamma', self.contact_radius_gamma, 0.0, 1.0))
+        object.__setattr__(self, 'pressure_exponent',
+                           _check_range('friction.pressure_exponent', self.pressure_exponent, 0.0, 100.0,
+                                        lo_open=True))
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    """Object motion and wrench solver settings (3.8.3, 3.8.4)."""
+
+    mode: str = 'direct'            # direct | reference
+    wrench_solver: str = 'exact'    # exact | osqp
+    baumgarte_alpha: float = 100.0  # alpha = 1 / T_stab [1/s]
+    step: float = 1e-3              # RK4 step h [s]
+
+    def __post_init__(self):
+        _check_choice('simulation.mode', self.mode, ('direct', 'reference'))
+        _check_choice('simulation.wrench_solver', self.wrench_solver, ('exact', 'osqp'))
+        object.__setattr__(self, 'baumgarte_alpha',
+                           _check_range('simulation.baumgarte_alpha', self.baumgarte_alpha, 0.0, 1e6))
+        object.__setattr__(self, 'step', _check_range('simulation.step', self.step, 0.0, 1.0, lo_open=True))
+
+
+@dataclass(frozen=True)
+class Params:
+    """Everything the model needs; built by :func:`load_params` or :func:`params_from_dict`."""
+
+    robot: RobotParams
+    gripper: GripperParams
+    object: ObjectParams
+    friction: FrictionParams
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+
+
+_SECTIONS = {
+    'robot': RobotParams,
+    'gripper': GripperParams,
+    'object': ObjectParams,
+    'friction': FrictionParams,
+    'simulation': SimulationParams,
+}
+
+# Keys the file holds in degrees, converted at this edge.
+_DEGREE_KEYS = {('robot', 'alpha_deg'): 'alpha', ('robot', 'theta_offset_deg'): 'theta_offset'}
+
+
+def _section_kwargs(name, raw):
+    if not isinstance(raw, dict):
+        raise ValueError(f'{name}={raw!r}; expected a mapping of keys')
+    kwargs = {}
+    for key, value in raw.items():
+        target = _DEGREE_KEYS.get((name, key))
+        if target is not None:
+            value = np.deg2rad(_check_vector(f'{name}.{key}', value)).tolist()
+            key = target
+        kwargs[key] = value
+    allowed = {f.name for f in fields(_SECTIONS[name])}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise ValueError(f'{name}.{unknown[0]} is not a known key; expected one of {", ".join(sorted(allowed))}')
+    required = [f.name for f in fields(_SECTIONS[name])
+                if f.default is MISSING and f.default_factory is MISSING]
+    missing = [key for key in required if key not in kwargs]
+    if missing:
+        raise ValueError(f'{name}.{missing[0]} is missing; it has no default')
+    return kwargs
+
+
+def params_from_dict(raw):
+    """Build :class:`Params` from nested dicts shaped like the parameter file.
+
+    Sections other than the model's (node settings) are ignored, so one file
+    serves the model and every node.
+    """
+    if not isinstance(raw, dict):
+        raise ValueError(f'parameters={raw!r}; expected a mapping of sections')
+    built = {}
+    for name, cls in _SECTIONS.items():
+        if name not in raw:
+            if name == 'simulation':
+                continue
+            raise ValueError(f'{name} section is missing; expected keys {", ".join(f.name for f in fields(cls))}')
+        built[name] = cls(**_section_kwargs(name, raw[name]))
+    return Params(**built)
+
+
+def ros_parameters(document, path='<parameters>'):
+    """Return the ``ros__parameters`` mapping of a parameter-file document.
+
+    Takes the ``/**`` block when present, else the only node block.
+    """
+    if not isinstance(document, dict) or not document:
+        raise ValueError(f'{path}: expected a ROS parameter file (node: ros__parameters: ...)')
+    blocks = {node: body['ros__parameters'] for node, body in document.items()
+              if isinstance(body, dict) and isinstance(body.get('ros__parameters'), dict)}
+    if '/**' in blocks:
+        return blocks['/**']
+    if len(blocks) == 1:
+        return next(iter(blocks.values()))
+    raise ValueError(f'{path}: expected one ros__parameters block (or /**), found {len(blocks)}')
+
+
+def load_params(path):
+    """Read a parameter file (config/*.yaml) into validated :class:`Params`."""
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ValueError(f'{path}: not valid YAML ({err})') from None
+    try:
+        return params_from_dict(ros_parameters(document, path))
+    except ValueError as err:
+        raise ValueError(f'{path}: {err}') from None
+
+
+def default_params_path():
+    """The thesis's set-up, config/irb140_pg70_ball.yaml, as installed or in the source tree."""
+    here = Path(__file__).resolve().parents[2] / 'config' / 'irb140_pg70_ball.yaml'
+    if here.exists():
+        return here
+    from importlib.resources import files  # installed layout: share/slip_monitor/config
+    return Path(str(files('slip_monitor'))).parents[3] / 'share' / 'slip_monitor' / 'config' / here.name
