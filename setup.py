@@ -19,7 +19,6 @@ setup(
     maintainer_email='slip-monitor@example.com',
     description='Slip prediction for two-finger grasps from manipulator joint motion.',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'slip-monitor = slip_monitor.cli:main',

@@ -43,3 +43,11 @@
       # the ODE stiff at h = 1 ms (alpha * h = 0.1).
       baumgarte_alpha: 100.0
       step: 0.001                       # RK4 step h [s], reference mode
+    estimation:
+      # Offline: cubic smoothing spline (MATLAB spaps semantics) with this
+      # tolerance in % of each joint's range (3.8.1): 0.002 for the linear
+      # motions, 5e-4 for the throws (Ch. 6).
+      tolerance_pct: 0.002
+      window: 32                        # online sliding window [samples]
+      delay: 0.02                       # online estimate this far behind the newest sample [s]
+      max_gap: 0.25                     # a longer gap resets the online estimator [s]

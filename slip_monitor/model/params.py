@@ -151,6 +151,25 @@ class SimulationParams:
 
 
 @dataclass(frozen=True)
+class EstimationParams:
+    """Joint velocity and acceleration estimation (3.8.1, Ch. 6)."""
+
+    tolerance_pct: float = 0.002   # offline spaps tolerance, % of each joint's range
+    window: int = 32               # online sliding window [samples]
+    delay: float = 0.02            # online evaluation time behind the newest sample [s]
+    max_gap: float = 0.25          # a longer gap between samples resets the online estimator [s]
+
+    def __post_init__(self):
+        object.__setattr__(self, 'tolerance_pct',
+                           _check_range('estimation.tolerance_pct', self.tolerance_pct, 0.0, 100.0))
+        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 5:
+            raise ValueError(f'estimation.window={self.window!r}; expected an integer >= 5')
+        object.__setattr__(self, 'delay', _check_range('estimation.delay', self.delay, 0.0, 10.0))
+        object.__setattr__(self, 'max_gap',
+                           _check_range('estimation.max_gap', self.max_gap, 0.0, 60.0, lo_open=True))
+
+
+@dataclass(frozen=True)
 class Params:
     """Everything the model needs; built by :func:`load_params` or :func:`params_from_dict`."""
 
@@ -159,6 +178,7 @@ class Params:
     object: ObjectParams
     friction: FrictionParams
     simulation: SimulationParams = field(default_factory=SimulationParams)
+    estimation: EstimationParams = field(default_factory=EstimationParams)
 
 
 _SECTIONS = {
@@ -167,6 +187,7 @@ _SECTIONS = {
     'object': ObjectParams,
     'friction': FrictionParams,
     'simulation': SimulationParams,
+    'estimation': EstimationParams,
 }
 
 # Keys the file holds in degrees, converted at this edge.
@@ -206,7 +227,7 @@ def params_from_dict(raw):
     built = {}
     for name, cls in _SECTIONS.items():
         if name not in raw:
-            if name == 'simulation':
+            if name in ('simulation', 'estimation'):
                 continue
             raise ValueError(f'{name} section is missing; expected keys {", ".join(f.name for f in fields(cls))}')
         built[name] = cls(**_section_kwargs(name, raw[name]))
