@@ -29,7 +29,7 @@
       mass: 0.0802                      # m_b (4.5)
       # p_ob of F_ob(dd) = p4 dd^4 + p3 dd^3 + p2 dd^2 + p1 dd, dd = d_e - q7
       # (4.3, 4.6): highest power first, units N/m^4 ... N/m, no constant term.
-      force_poly: [8.8273544e7, -2.8474703e6, 6.6616791e4, 1.5130557e2]
+      force_poly: [8.8273544e+7, -2.8474703e+6, 6.6616791e+4, 1.5130557e+2]
     friction:
       mu: 0.373                         # static coefficient (4.7), from the load cell
       contact_radius_c: 8.8458815e-3    # c of a = c N^gamma (3.18, 4.8) [m/N^gamma]
