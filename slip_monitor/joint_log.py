@@ -1,5 +1,6 @@
-"""Joint logs as CSV: the format the replay node, the offline analysis and
-the data generators share (documented in data/README.md).
+"""Joint logs as CSV, the format shared by replay, offline analysis and data generators.
+
+Documented in data/README.md.
 
 This is an edge of the package: the IRC5 logs degrees and millimetres, the
 model takes radians and metres, and the conversion happens here.
@@ -69,7 +70,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
         raise LogFormatError(f'{path}:0: cannot read ({err})') from None
     meta = {}
     lineno = 0
-    for lineno, line in enumerate(lines, start=1):
+    for lineno, line in enumerate(lines, start=1):  # noqa: B007 (lineno is the header's line after the loop)
         if line.startswith('#'):
             key, sep, value = line[1:].partition(':')
             if sep:

@@ -1,0 +1,128 @@
+"""The whole model over a motion: arm -> object -> wrenches -> friction -> slip."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_monitor.model.dynamics import body_inertia, object_wrench, world_inertia
+from slip_monitor.model.friction import (friction_limits, friction_quality, grasp_quality,
+                                         object_force)
+from slip_monitor.model.grasp import grasp_matrix_transpose
+from slip_monitor.model.motion import arm_motion, direct_motion, ReferenceMotion
+from slip_monitor.model.slip import slip_regions
+from slip_monitor.model.wrench import exact_contact_wrenches, OsqpContactWrenches
+
+MODES = ('direct', 'reference')
+
+
+@dataclass(frozen=True)
+class GraspResult:
+    """Per sample t (T,) and contact i = 1, 2 (axis 1 of the (T, 2) arrays).
+
+    lam (T, 2, 4): local contact wrench lambda_i = (f_x, f_y, f_z, tau_x) in
+        contact frame i [N, N m], the QP (3.15) answer before the grip force.
+    grip_force (T,): F_ob (4.3) [N], added to both normals.
+    normal_force (T, 2): N_i = lambda_i,fx + F_ob [N].
+    tangential_force (T, 2): f_t = |(f_y, f_z)| [N]; torsion (T, 2): m_n = tau_x [N m].
+    f_t_max, m_n_max (T, 2): friction limits (3.16, 3.20) [N, N m].
+    quality_contacts (T, 2): Q_i (3.22); quality (T,): Q (7.1) with f = F_ob.
+    slip (T, 2): Q_i >= 1 (or the grasp lost); grasp_lost (T,): gap >= d_e, no squeeze.
+    regions: SlipRegion tuple. wrench (T, 6): total contact wrench w (3.11)
+    at the CoM, world-aligned. motion: ObjectMotion; T_wc (T, 2, 4, 4)
+    contact frames; mode: 'direct' or 'reference'.
+    """
+
+    t: np.ndarray
+    lam: np.ndarray
+    grip_force: np.ndarray
+    normal_force: np.ndarray
+    tangential_force: np.ndarray
+    torsion: np.ndarray
+    f_t_max: np.ndarray
+    m_n_max: np.ndarray
+    quality_contacts: np.ndarray
+    quality: np.ndarray
+    slip: np.ndarray
+    grasp_lost: np.ndarray
+    regions: tuple
+    wrench: np.ndarray
+    motion: object
+    T_wc: np.ndarray
+    mode: str
+
+
+def _check_motion(t, q, qd, qdd, n_joints):
+    t = np.asarray(t, dtype=float)
+    arrays = [np.asarray(x, dtype=float) for x in (q, qd, qdd)]
+    if t.ndim != 1 or t.size < 1:
+        raise ValueError(f't.shape={t.shape}; expected (T,) with T >= 1')
+    for name, x in zip(('q', 'qd', 'qdd'), arrays):
+        if x.shape != (t.size, n_joints):
+            raise ValueError(f'{name}.shape={x.shape}; expected (T, {n_joints}) = ({t.size}, {n_joints})')
+        if not np.all(np.isfinite(x)):
+            raise ValueError(f'{name} has non-finite values at sample {int(np.argmin(np.isfinite(x).all(1)))}')
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError('t must be finite and strictly increasing')
+    return (t, *arrays)
+
+
+def contact_wrenches(G_T, w, solver='exact'):
+    """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP."""
+    G = np.swapaxes(G_T, -1, -2)
+    if solver == 'exact':
+        return exact_contact_wrenches(G, w)
+    if solver == 'osqp':
+        return OsqpContactWrenches(G.shape[-1]).solve_all(G, w)
+    raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
+
+
+def friction_state(t, lam, gap, params):
+    """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4)."""
+    grip = object_force(gap, params.object.diameter, params.object.force_poly)
+    grasp_lost = grip <= 0.0
+    normal = lam[:, :, 0] + grip[:, None]
+    tangential = np.hypot(lam[:, :, 1], lam[:, :, 2])
+    torsion = lam[:, :, 3]
+    f_t_max, m_n_max = friction_limits(normal, params.friction)
+    quality_contacts = np.where(grasp_lost[:, None], np.inf,
+                                friction_quality(tangential, torsion, f_t_max, m_n_max))
+    slip = quality_contacts >= 1.0
+    return dict(grip_force=grip, normal_force=normal, tangential_force=tangential, torsion=torsion,
+                f_t_max=f_t_max, m_n_max=m_n_max, quality_contacts=quality_contacts,
+                quality=grasp_quality(quality_contacts, grip), slip=slip, grasp_lost=grasp_lost,
+                regions=slip_regions(t, slip, quality_contacts))
+
+
+def analyze(t, q, qd, qdd, params, mode=None, solver=None):
+    """Run the grasp model over a motion.
+
+    t (T,) [s] strictly increasing; q, qd, qdd (T, n): six arm joints [rad,
+    rad/s, rad/s^2] and the finger gap q_7 [m, m/s, m/s^2]; params: Params.
+    mode: 'direct' or 'reference' (default params.simulation.mode);
+    solver: 'exact' or 'osqp' (default params.simulation.wrench_solver).
+    Returns GraspResult.
+    """
+    mode = params.simulation.mode if mode is None else mode
+    solver = params.simulation.wrench_solver if solver is None else solver
+    if mode not in MODES:
+        raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
+    t, q, qd, qdd = _check_motion(t, q, qd, qdd, params.robot.n_joints)
+    arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
+    if mode == 'direct':
+        motion = direct_motion(arm)
+    else:
+        motion = ReferenceMotion(params).run(t, q, qd, qdd, arm=arm)
+    return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver)
+
+
+def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
+    """Wrenches (3.11, 3.15), friction and slip for an arm and object motion already computed.
+
+    gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion.
+    """
+    inertia = world_inertia(motion.R_wo, body_inertia(gap, params.object.diameter, params.object.mass))
+    w = object_wrench(motion.nu, motion.nu_dot, params.object.mass, inertia, params.robot.gravity)
+    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, motion.p_wo)
+    lam = contact_wrenches(G_T, w, solver).reshape(len(t), 2, 4)
+    return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
+                       **friction_state(t, lam, gap, params))

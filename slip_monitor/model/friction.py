@@ -1,0 +1,67 @@
+"""Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1)."""
+
+import numpy as np
+from scipy.special import beta
+
+
+def object_force(gap, diameter, force_poly):
+    """Grip force from squeezing the object, F_ob(dd) with dd = d_e - q_7, eq. (4.3).
+
+    gap (T,) [m]; diameter d_e [m]; force_poly p_ob highest power first,
+    no constant term [N/m^n ... N/m]. A gap at or above d_e squeezes
+    nothing: 0 N. Returns (T,) [N].
+    """
+    squeeze = diameter - np.asarray(gap, dtype=float)
+    force = np.polyval(np.append(np.asarray(force_poly, dtype=float), 0.0), squeeze)
+    return np.where(squeeze > 0.0, force, 0.0)
+
+
+def contact_radius(normal_force, c, gamma):
+    """Power-law contact radius a = c N^gamma, eq. (3.18); N (T, 2) [N] -> a [m]."""
+    return c * np.power(np.maximum(normal_force, 0.0), gamma)
+
+
+def _radial_moment(m, k):
+    """Integral over 0..1 of rho^m (1 - rho^k)^(1/k), a Beta function."""
+    return beta((m + 1.0) / k, 1.0 + 1.0 / k) / k
+
+
+def pressure_coefficient(k):
+    """C_k of (3.19), from the equilibrium condition: the integral of p(r) over the patch is N."""
+    return 1.0 / (2.0 * _radial_moment(1, k))
+
+
+def torsion_coefficient(k):
+    """m_n,max / (mu a N) for pressure exponent k, eq. (3.20); k = 4 gives 0.635 (3.21)."""
+    return 2.0 * pressure_coefficient(k) * _radial_moment(2, k)
+
+
+def friction_limits(normal_force, friction):
+    """f_t,max = mu N (3.16) and m_n,max = kappa_k mu a N (3.20); N (T, 2) [N].
+
+    Returns (f_t_max [N], m_n_max [N m]), each (T, 2).
+    """
+    normal = np.maximum(normal_force, 0.0)
+    f_t_max = friction.mu * normal
+    radius = contact_radius(normal, friction.contact_radius_c, friction.contact_radius_gamma)
+    m_n_max = torsion_coefficient(friction.pressure_exponent) * friction.mu * radius * normal
+    return f_t_max, m_n_max
+
+
+def friction_quality(f_t, m_n, f_t_max, m_n_max):
+    """Q_i = (f_t / f_t,max)^2 + (m_n / m_n,max)^2, eq. (3.22); Q_i >= 1 is slip (3.7).
+
+    All (T, 2). A contact with no normal force can hold nothing: Q_i = inf.
+    """
+    with np.errstate(divide='ignore', invalid='ignore'):
+        quality = (f_t / f_t_max) ** 2 + (m_n / m_n_max) ** 2
+    return np.where(f_t_max > 0.0, quality, np.inf)
+
+
+def grasp_quality(quality_contacts, tightness):
+    """Q = (1 - Q_1)(1 - Q_2) f, eq. (7.1), for 0 <= Q_i < 1, else 0 (a slipping grasp).
+
+    quality_contacts (T, 2); tightness f (T,), by default F_ob [N].
+    """
+    margin = np.clip(1.0 - quality_contacts, 0.0, None)
+    return np.prod(margin, axis=-1) * tightness

@@ -1,0 +1,285 @@
+"""Object motion from the arm's motion (thesis 3.5, 3.8.3), two modes that must agree.
+
+- direct: the object rigidly follows the fingers. Its pose is the grasp
+  pose (CoM at the midpoint of the contacts, body y along the closing axis),
+  nu = G^{+L} J qd and nu_dot from (3.12), all samples at once.
+- reference: the thesis's simulation. RK4 (Table 3.3) of
+  y = (p, eps, nu) with y_dot = (v, 1/2 [0; omega] (x) eps,
+  G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu))),
+  Baumgarte-stabilised, from the grasp pose with zero twist.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.interpolate import BPoly
+
+from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot,
+                                      grasp_matrix_transpose, grasp_matrix_transpose_dot,
+                                      left_pseudo_inverse)
+from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
+from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
+
+# Body axes of the object in the finger frame 7: x_o = x_7, y_o = z_7 (the
+# closing axis, along which (3.25) squeezes the ball), z_o = -y_7.
+R_FINGER_OBJECT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+
+
+@dataclass(frozen=True)
+class ArmMotion:
+    """Arm-side quantities at T sample times, world frame unless named.
+
+    T_wc (T, 2, 4, 4) contact frames; v_wc (T, 2, 3) contact point
+    velocities; omega_f (T, 3) finger angular velocity; R_wf (T, 3, 3) finger
+    (frame n) orientation; J, J_dot (T, 8, n); arm_twist = J qd and
+    arm_accel = J qdd + J_dot qd, (T, 8), per contact (v, omega_x) in c_i.
+    """
+
+    T_wc: np.ndarray
+    v_wc: np.ndarray
+    omega_f: np.ndarray
+    R_wf: np.ndarray
+    J: np.ndarray
+    J_dot: np.ndarray
+    arm_twist: np.ndarray
+    arm_accel: np.ndarray
+
+    @property
+    def p_wc(self):
+        return self.T_wc[:, :, :3, 3]
+
+    @property
+    def R_wc(self):
+        return self.T_wc[:, :, :3, :3]
+
+
+@dataclass(frozen=True)
+class ObjectMotion:
+    """Object pose and twist in B_N: p_wo (T, 3), R_wo (T, 3, 3), nu, nu_dot (T, 6) as (v, omega).
+
+    pose_drift (T,) [m]: how far the object has left the grasp pose,
+    |p - p_grasp| + x_e * angle(R_grasp^T R); zero in direct mode by
+    construction, a measure of constraint drift in reference mode.
+    """
+
+    p_wo: np.ndarray
+    R_wo: np.ndarray
+    nu: np.ndarray
+    nu_dot: np.ndarray
+    pose_drift: np.ndarray
+
+
+def arm_motion(q, qd, qdd, robot, gripper):
+    """Contact frames, J (3.9), J_dot and the arm's contact twists for (T, n) joint samples."""
+    frames = forward_kinematics(q, robot)
+    omega, v = frame_velocities(frames, qd, robot)
+    T_wc = contact_frames(frames, q[:, -1], gripper.contact_offset)
+    J, jacobians = contact_jacobian(frames, T_wc, robot)
+    J_dot, v_wc = contact_jacobian_dot(frames, omega, v, T_wc, jacobians, qd, robot)
+    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[:, -1], R_wf=frames[:, -1, :3, :3], J=J, J_dot=J_dot,
+                     arm_twist=np.einsum('tij,tj->ti', J, qd),
+                     arm_accel=np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd))
+
+
+def grasp_pose(arm):
+    """Where the fingers hold the object: midpoint of the contacts and body y along the closing axis."""
+    return arm.p_wc.mean(axis=1), arm.R_wf @ R_FINGER_OBJECT
+
+
+def _pose_drift(p_wo, R_wo, arm, radius):
+    p_grasp, R_grasp = grasp_pose(arm)
+    angle = rotation_angle(np.swapaxes(R_grasp, -1, -2) @ R_wo)
+    return np.linalg.norm(p_wo - p_grasp, axis=-1) + radius * angle
+
+
+def object_acceleration(arm, p_wo, nu, alpha=0.0):
+    """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)), (3.12) and 3.8.3.
+
+    arm: ArmMotion (T samples); p_wo (T, 3); nu (T, 6). Returns (T, 6).
+    """
+    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
+    G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, arm.omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
+    rhs = arm.arm_accel - np.einsum('tij,tj->ti', G_T_dot, nu) + alpha * (
+        arm.arm_twist - np.einsum('tij,tj->ti', G_T, nu))
+    return np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), rhs)
+
+
+def direct_motion(arm):
+    """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
+    p_wo, R_wo = grasp_pose(arm)
+    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
+    nu = np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), arm.arm_twist)
+    nu_dot = object_acceleration(arm, p_wo, nu)
+    return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(p_wo)))
+
+
+# --- reference mode -------------------------------------------------------
+# RK4 evaluates the rates at four stages a step, 80,000 times for 20 s at
+# h = 1 ms, so the rates of one stage are written for plain floats below.
+# They are the same equations as object_acceleration (which the tests check
+# them against), with G G^T solved by its 3 x 3 Schur complement. The
+# closed forms assume the two soft contacts of this gripper.
+
+def _stage_rates(y, stage, alpha):
+    """y_dot of 3.8.3 for one state y (13 floats: p, eps, nu) and one arm stage.
+
+    stage: (contacts, omega_f, arm_twist, arm_accel), contacts a pair of
+    (c_i, (x_i, y_i, z_i), c_dot_i): position, frame axes and velocity of
+    contact i, all float tuples in the world frame. Written out in scalars:
+    it runs four times per RK4 step.
+    """
+    px, py, pz, e0, e1, e2, e3, vx, vy, vz, wx, wy, wz = y
+    contacts, (ox, oy, oz), twist, accel = stage
+    fx = fy = fz = tx = ty = tz = sx = sy = sz = 0.0
+    d00 = d01 = d02 = d11 = d12 = d22 = 0.0
+    for i, ((cx, cy, cz), axes, (cdx, cdy, cdz)) in enumerate(contacts):
+        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = axes
+        rx, ry, rz = cx - px, cy - py, cz - pz
+        # u = v + omega x r: the object's velocity at c_i, so G^T nu = (R_c^T u, x_c . omega).
+        ux, uy, uz = vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
+        # G_dot^T nu = (R_c^T h, (omega_f x x_c) . omega) with h = omega x (c_dot - v) - omega_f x u.
+        dx, dy, dz = cdx - vx, cdy - vy, cdz - vz
+        hx = wy * dz - wz * dy - (oy * uz - oz * uy)
+        hy = wz * dx - wx * dz - (oz * ux - ox * uz)
+        hz = wx * dy - wy * dx - (ox * uy - oy * ux)
+        j = 4 * i
+        b0 = accel[j] - (x0 * hx + x1 * hy + x2 * hz) + alpha * (twist[j] - (x0 * ux + x1 * uy + x2 * uz))
+        b1 = accel[j + 1] - (y0 * hx + y1 * hy + y2 * hz) + alpha * (twist[j + 1] - (y0 * ux + y1 * uy + y2 * uz))
+        b2 = accel[j + 2] - (z0 * hx + z1 * hy + z2 * hz) + alpha * (twist[j + 2] - (z0 * ux + z1 * uy + z2 * uz))
+        b3 = (accel[j + 3] - ((oy * x2 - oz * x1) * wx + (oz * x0 - ox * x2) * wy + (ox * x1 - oy * x0) * wz)
+              + alpha * (twist[j + 3] - (x0 * wx + x1 * wy + x2 * wz)))
+        # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
+        gx, gy, gz = b0 * x0 + b1 * y0 + b2 * z0, b0 * x1 + b1 * y1 + b2 * z1, b0 * x2 + b1 * y2 + b2 * z2
+        fx, fy, fz = fx + gx, fy + gy, fz + gz
+        tx, ty, tz = (tx + ry * gz - rz * gy + x0 * b3, ty + rz * gx - rx * gz + x1 * b3,
+                      tz + rx * gy - ry * gx + x2 * b3)
+        sx, sy, sz = sx + rx, sy + ry, sz + rz
+        # D = sum (|r|^2 I - r r^T + x_c x_c^T), the torque block of G G^T.
+        d00 += ry * ry + rz * rz + x0 * x0
+        d11 += rx * rx + rz * rz + x1 * x1
+        d22 += rx * rx + ry * ry + x2 * x2
+        d01 += x0 * x1 - rx * ry
+        d02 += x0 * x2 - rx * rz
+        d12 += x1 * x2 - ry * rz
+    # G G^T = [[2 I, -[s]], [[s], D]] with s = sum r_i: solve by the Schur complement
+    # M = D + [s]^2 / 2 of the force block, M omega_dot = tau - s x f / 2.
+    a, b, c = d00 - 0.5 * (sy * sy + sz * sz), d01 + 0.5 * sx * sy, d02 + 0.5 * sx * sz
+    d, e, f = d11 - 0.5 * (sx * sx + sz * sz), d12 + 0.5 * sy * sz, d22 - 0.5 * (sx * sx + sy * sy)
+    r0, r1, r2 = tx - 0.5 * (sy * fz - sz * fy), ty - 0.5 * (sz * fx - sx * fz), tz - 0.5 * (sx * fy - sy * fx)
+    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+    inv_det = 1.0 / (a * A + b * B + c * C)
+    ax, ay, az = (A * r0 + B * r1 + C * r2) * inv_det, (B * r0 + D * r1 + E * r2) * inv_det, \
+        (C * r0 + E * r1 + F * r2) * inv_det
+    # v_dot = (f + s x omega_dot) / 2.
+    lx, ly, lz = 0.5 * (fx + sy * az - sz * ay), 0.5 * (fy + sz * ax - sx * az), 0.5 * (fz + sx * ay - sy * ax)
+    # eps_dot = 1/2 [0; omega] (x) eps, eq. (2.4).
+    return (vx, vy, vz,
+            -0.5 * (wx * e1 + wy * e2 + wz * e3),
+            0.5 * (e0 * wx + wy * e3 - wz * e2), 0.5 * (e0 * wy + wz * e1 - wx * e3),
+            0.5 * (e0 * wz + wx * e2 - wy * e1),
+            lx, ly, lz, ax, ay, az)
+
+
+def _stages(arm):
+    """Per-time stage tuples for _stage_rates from an ArmMotion."""
+    p_wc, R_wc, v_wc = arm.p_wc.tolist(), arm.R_wc.transpose(0, 1, 3, 2).tolist(), arm.v_wc.tolist()
+    return [(tuple((p_wc[t][i], R_wc[t][i], v_wc[t][i]) for i in range(len(p_wc[t]))),
+             omega, twist, accel)
+            for t, (omega, twist, accel) in enumerate(zip(arm.omega_f.tolist(), arm.arm_twist.tolist(),
+                                                          arm.arm_accel.tolist()))]
+
+
+def _rk4_step(y, h, stage_start, stage_mid, stage_end, alpha):
+    """One step of the classical RK4 of Table 3.3 from state y (13 floats)."""
+    k1 = _stage_rates(y, stage_start, alpha)
+    k2 = _stage_rates([a + 0.5 * h * b for a, b in zip(y, k1)], stage_mid, alpha)
+    k3 = _stage_rates([a + 0.5 * h * b for a, b in zip(y, k2)], stage_mid, alpha)
+    k4 = _stage_rates([a + h * b for a, b in zip(y, k3)], stage_end, alpha)
+    y_next = [a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+    norm = math.sqrt(sum(e * e for e in y_next[3:7]))
+    y_next[3:7] = [e / norm for e in y_next[3:7]]  # keep eps a unit quaternion (2.1.2)
+    return y_next
+
+
+def joint_trajectory(t, q, qd, qdd):
+    """Quintic Hermite interpolant through samples of q, qd, qdd; t (T,), others (T, n).
+
+    Gives the RK4 stages between samples joint values whose derivatives agree
+    with the samples, exact for motions that are polynomial of degree <= 5
+    between samples. The Bernstein coefficients of each interval follow from
+    the end values and derivatives (as BPoly.from_derivatives builds them,
+    without its per-interval Python loop).
+    """
+    h = np.diff(t)[:, None]
+    q0, q1, qd0, qd1, qdd0, qdd1 = q[:-1], q[1:], qd[:-1], qd[1:], qdd[:-1], qdd[1:]
+    coefficients = np.stack([q0, q0 + h * qd0 / 5.0, q0 + 2.0 * h * qd0 / 5.0 + h**2 * qdd0 / 20.0,
+                             q1 - 2.0 * h * qd1 / 5.0 + h**2 * qdd1 / 20.0, q1 - h * qd1 / 5.0, q1])
+    return BPoly(coefficients, t)
+
+
+class ReferenceMotion:
+    """The thesis's simulation of the object (3.8.3), stepped sample by sample.
+
+    :meth:`run` integrates from the previous sample to each new one with
+    ceil(dt / h) equal RK4 steps, the joints between samples taken from
+    :func:`joint_trajectory`. The first sample sets the initial state: grasp
+    pose, zero twist.
+    """
+
+    def __init__(self, params):
+        self._robot, self._gripper = params.robot, params.gripper
+        self._alpha, self._h = params.simulation.baumgarte_alpha, params.simulation.step
+        self._radius = 0.5 * params.object.diameter
+        self._last = None        # (t, q, qd, qdd) of the previous sample
+        self._last_stage = None  # its stage tuple for _stage_rates
+        self._y = None           # state (p, eps, nu) at the previous sample
+
+    def _arm(self, q, qd, qdd):
+        return arm_motion(q, qd, qdd, self._robot, self._gripper)
+
+    def run(self, t, q, qd, qdd, arm=None):
+        """Advance over samples t (T,) with q, qd, qdd (T, n); returns ObjectMotion at those samples.
+
+        arm: their ArmMotion, when the caller has it already.
+        """
+        arm = self._arm(q, qd, qdd) if arm is None else arm
+        stages = _stages(arm)
+        states = []
+        if self._y is None:
+            p0, R0 = grasp_pose(arm)
+            self._y = list(p0[0]) + list(rot_to_quat(R0[0])) + [0.0] * 6
+            states.append(list(self._y))
+            knot_t, knots, node_stages = t, (q, qd, qdd), stages
+        else:
+            knot_t = np.r_[self._last[0], t]
+            knots = tuple(np.vstack([last, now]) for last, now in zip(self._last[1:], (q, qd, qdd)))
+            node_stages = [self._last_stage] + stages
+        dt = np.diff(knot_t)
+        n_steps = np.maximum(1, np.ceil(dt / self._h - 1e-9).astype(int))
+        h = dt / n_steps
+        # Per interval h/2, h, 3h/2, ...: RK4 midpoints at even offsets, inner step nodes at odd ones.
+        times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)]
+                               or [np.empty(0)])
+        trajectory = joint_trajectory(knot_t, *knots) if len(knot_t) > 1 else None
+        inner = _stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2))) if len(times) else []
+        offset = 0
+        for k, (hk, n) in enumerate(zip(h, n_steps)):
+            segment = inner[offset:offset + 2 * n - 1]
+            offset += 2 * n - 1
+            nodes = [node_stages[k]] + segment[1::2] + [node_stages[k + 1]]
+            for step in range(n):
+                self._y = _rk4_step(self._y, hk, nodes[step], segment[2 * step], nodes[step + 1], self._alpha)
+            states.append(list(self._y))
+        self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), stages[-1]
+        y = np.array(states)
+        p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
+        nu_dot = np.array([_stage_rates(state, stage, self._alpha)[7:] for state, stage in zip(states, stages)])
+        return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
+                            pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))
+
+
+def reference_motion(t, q, qd, qdd, params):
+    """Whole-log reference simulation: :class:`ReferenceMotion` run once over all samples."""
+    return ReferenceMotion(params).run(t, q, qd, qdd)
