@@ -22,6 +22,8 @@ setup(
     entry_points={
         'console_scripts': [
             'slip-monitor = slip_monitor.cli:main',
+            'irc5_egm_bridge = msg_bridge.egm_bridge_node:main',
+            'irc5_egm_simulator = msg_bridge.egm_simulator:main',
         ],
     },
 )
