@@ -17,6 +17,8 @@ import warnings
 import numpy as np
 from scipy import optimize, stats
 
+from slip_monitor.model.friction import object_force
+
 STANDARD_GRAVITY = 9.81  # [m/s^2], the value 4.1.2 and 4.2.2 divide and multiply by
 CONFIDENCE = 0.95
 IC_CRITERIA = ('aic', 'bic')
@@ -268,7 +270,8 @@ def normal_from_gap(coefficients, diameter, gap):
     if wide.size:
         raise ValueError(f'gap[{wide[0]}]={gap[wide[0]]:g} m; expected gap < d_e={diameter:g} m '
                          '(a wider gap does not squeeze the object)')
-    return polynomial_force(coefficients, diameter - gap)
+    # The grip force the monitor itself uses, so mu_d is judged with the model's F_ob.
+    return object_force(gap, diameter, coefficients)
 
 
 def friction_coefficient(normal, slip_load, confidence=CONFIDENCE):
