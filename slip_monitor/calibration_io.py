@@ -1,0 +1,355 @@
+"""Calibration files: measurement CSVs in, parameter file and figures out (thesis Ch. 4).
+
+This is the edge around ``slip_monitor.model.calibration``: units are
+converted to SI here, and the parameter file is changed here and nowhere else.
+
+A measurement file (documented in data/README.md)::
+
+    # slip_monitor calibration measurements
+    # experiment: force-displacement (4.1.3)
+    displacement_mm,force_N
+    1.000,0.2141
+
+Each column is ``quantity_unit``; forces in ``N``, lengths in ``mm`` or ``m``.
+A parameter file is updated by a ruamel.yaml round trip, so comments, order
+and every other key survive, and written atomically after validation.
+"""
+
+from dataclasses import dataclass, field
+import io
+import os
+from pathlib import Path
+import tempfile
+
+from matplotlib.figure import Figure
+import numpy as np
+from ruamel.yaml import YAML
+from ruamel.yaml.error import YAMLError as RuamelYAMLError
+from ruamel.yaml.representer import RoundTripRepresenter
+import yaml
+
+from slip_monitor.joint_log import LENGTH_UNITS
+from slip_monitor.model.calibration import polynomial_force
+from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
+
+FORCE_UNITS = {'N': 1.0}
+# quantity -> (units, lowest allowed value, whether the bound itself is allowed)
+QUANTITIES = {
+    'load': (FORCE_UNITS, 0.0, True),
+    'force': (FORCE_UNITS, 0.0, True),
+    'slip_load': (FORCE_UNITS, 0.0, True),
+    'normal': (FORCE_UNITS, 0.0, False),
+    'displacement': (LENGTH_UNITS, 0.0, True),
+    'gap': (LENGTH_UNITS, 0.0, False),
+    'radius': (LENGTH_UNITS, 0.0, False),
+}
+OUR_SECTIONS = ('robot', 'gripper', 'object', 'friction')
+PROVENANCE = 'calibrated from '
+SIGNIFICANT_DIGITS = 8
+
+
+class MeasurementFormatError(ValueError):
+    """A malformed measurement file; the message starts with ``file:line:``."""
+
+
+@dataclass(frozen=True)
+class Measurements:
+    """One measurement file in SI: values[quantity] (n,) [N or m], with the file line of each row."""
+
+    values: dict
+    lines: tuple
+    meta: dict = field(default_factory=dict)
+    path: str = ''
+
+
+def _unit_names(quantity):
+    return '/'.join(f'{quantity}_{unit}' for unit in QUANTITIES[quantity][0])
+
+
+def _parse_header(path, lineno, header, wanted):
+    """Column index -> (quantity, SI factor) for a header row such as ``gap_mm,slip_load_N``."""
+    columns = {}
+    for index, column in enumerate(c.strip() for c in header.split(',')):
+        quantity, _, unit = column.rpartition('_')
+        if quantity not in wanted:
+            if column in wanted:
+                raise MeasurementFormatError(f'{path}:{lineno}: column {column!r} has no unit; '
+                                             f'expected {_unit_names(column)}')
+            raise MeasurementFormatError(f'{path}:{lineno}: unknown column {column!r}; expected '
+                                         f'{", ".join(_unit_names(q) for q in wanted)}')
+        units = QUANTITIES[quantity][0]
+        if unit not in units:
+            raise MeasurementFormatError(f'{path}:{lineno}: column {column!r} has unknown unit {unit!r}; '
+                                         f'expected {_unit_names(quantity)}')
+        if quantity in (q for q, _ in columns.values()):
+            raise MeasurementFormatError(f'{path}:{lineno}: quantity {quantity!r} appears twice')
+        columns[index] = (quantity, units[unit])
+    return columns
+
+
+def _parse_row(path, lineno, line, columns):
+    cells = line.split(',')
+    if len(cells) != len(columns):
+        raise MeasurementFormatError(f'{path}:{lineno}: {len(cells)} cells; expected {len(columns)}')
+    row = {}
+    for index, cell in enumerate(cells):
+        quantity, factor = columns[index]
+        try:
+            value = float(cell)
+        except ValueError:
+            raise MeasurementFormatError(f'{path}:{lineno}: {cell.strip()!r} is not a number') from None
+        _, lo, inclusive = QUANTITIES[quantity]
+        if not np.isfinite(value) or value < lo or (value == lo and not inclusive):
+            raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={cell.strip()}; expected a finite '
+                                         f'{quantity} {">=" if inclusive else ">"} {lo:g}')
+        row[quantity] = value * factor
+    return row
+
+
+def read_measurements(path, required, optional=(), increasing=()):
+    """Read a calibration CSV into SI units.
+
+    :param required: quantities that must have a column, e.g. ('displacement', 'force')
+    :param optional: quantities that may have one
+    :param increasing: quantities whose values must strictly increase down the file
+    :return: Measurements; MeasurementFormatError naming file and line on anything malformed
+    """
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except (OSError, UnicodeDecodeError) as err:
+        raise MeasurementFormatError(f'{path}:0: cannot read ({err})') from None
+    wanted = tuple(required) + tuple(optional)
+    meta, columns, rows, numbers = {}, None, [], []
+    for lineno, line in enumerate(lines, start=1):
+        if line.startswith('#'):
+            key, sep, value = line[1:].partition(':')
+            if sep and columns is None:
+                meta[key.strip()] = value.strip()
+            continue
+        if not line.strip():
+            continue
+        if columns is None:
+            columns = _parse_header(path, lineno, line, wanted)
+            present = {quantity for quantity, _ in columns.values()}
+            missing = [q for q in required if q not in present]
+            if missing:
+                raise MeasurementFormatError(f'{path}:{lineno}: missing column {_unit_names(missing[0])}')
+            continue
+        row = _parse_row(path, lineno, line, columns)
+        for quantity in increasing:
+            if rows and row[quantity] <= rows[-1][quantity]:
+                raise MeasurementFormatError(
+                    f'{path}:{lineno}: {quantity} does not increase ({row[quantity]:g} after '
+                    f'{rows[-1][quantity]:g}, SI units); expected sorted, distinct values')
+        rows.append(row)
+        numbers.append(lineno)
+    if columns is None:
+        raise MeasurementFormatError(f'{path}:{len(lines)}: no header row ({", ".join(map(_unit_names, required))})')
+    if not rows:
+        raise MeasurementFormatError(f'{path}:{len(lines)}: no measurements after the header')
+    values = {quantity: np.array([row[quantity] for row in rows]) for quantity, _ in columns.values()}
+    return Measurements(values=values, lines=tuple(numbers), meta=meta, path=str(path))
+
+
+def write_measurements(path, columns, comments=(), decimals=4):
+    """Write a calibration CSV: columns maps a header such as 'gap_mm' to (n,) values already in that unit.
+
+    comments: header lines written after ``# `` (e.g. ``SYNTHETIC: ...``); fixed decimals make the file
+    byte-for-byte reproducible.
+    """
+    names = list(columns)
+    for name in names:
+        quantity, _, unit = name.rpartition('_')
+        if quantity not in QUANTITIES or unit not in QUANTITIES[quantity][0]:
+            raise ValueError(f'write_measurements: column {name!r}; expected one of '
+                             f'{", ".join(_unit_names(q) for q in QUANTITIES)}')
+    table = np.column_stack([np.asarray(columns[name], dtype=float) for name in names])
+    text = ['# slip_monitor calibration measurements', *(f'# {line}' for line in comments), ','.join(names)]
+    text += [','.join(f'{v:.{decimals}f}' for v in row) for row in table]
+    Path(path).write_text('\n'.join(text) + '\n')
+
+
+# --- Parameter file ---------------------------------------------------------
+
+def format_float(value):
+    """A YAML float both YAML 1.2 (ruamel) and YAML 1.1 (PyYAML, load_params) read as a float.
+
+    YAML 1.1 needs a dot in the mantissa and a sign on the exponent: 1e-05 would load as a string.
+    """
+    text = f'{value:.{SIGNIFICANT_DIGITS}g}'
+    mantissa, e, exponent = text.partition('e')
+    if '.' not in mantissa:
+        mantissa += '.0'
+    return mantissa + (f'e{exponent[0]}{int(exponent[1:])}' if e else '')
+
+
+class _Representer(RoundTripRepresenter):
+    """Round-trip representer that writes new floats with format_float (loaded ones keep their text)."""
+
+
+_Representer.add_representer(
+    float, lambda self, value: self.represent_scalar('tag:yaml.org,2002:float', format_float(value)))
+
+
+def _round_trip_yaml():
+    handler = YAML()
+    handler.Representer = _Representer
+    handler.width = 4096  # never re-wrap the file's long flow sequences
+    return handler
+
+
+def _annotate(section, key, note):
+    """Put note on key's end-of-line comment, after the existing text, replacing an earlier note."""
+    token = section.ca.items.get(key, [None, None, None, None])[2]
+    if token is None:
+        columns = [t[2].column for t in section.ca.items.values() if len(t) > 2 and t[2] is not None]
+        section.yaml_add_eol_comment(f'# {note}', key, column=columns[0] if columns else None)
+        return
+    # The token also carries the full-line comments that follow the key; only its first line is ours.
+    first, newline, rest = token.value.partition('\n')
+    kept = first.split(PROVENANCE)[0].rstrip().rstrip(';').rstrip()
+    token.value = (f'# {note}' if kept in ('', '#') else f'{kept}; {note}') + newline + rest
+
+
+def _set(section, key, value):
+    current = section.get(key)
+    if isinstance(value, (list, tuple)) and isinstance(current, list):
+        # The comment lines after a block sequence belong to its last item; they move to the new last item.
+        trailing = current.ca.items.pop(len(current) - 1, None)
+        current[:] = [float(v) for v in value]   # in place, so the sequence keeps its flow style
+        current.ca.items.clear()
+        if trailing is not None:
+            current.ca.items[len(current) - 1] = trailing
+    elif isinstance(value, (list, tuple)):
+        section[key] = [float(v) for v in value]
+    else:
+        section[key] = float(value)
+
+
+def _atomic_write(path, text):
+    """Replace path by text so a reader sees the old file or the new one, never half of one."""
+    mode = path.stat().st_mode & 0o7777
+    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
+    try:
+        with os.fdopen(handle, 'w') as stream:
+            stream.write(text)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.chmod(temp, mode)
+        os.replace(temp, path)
+    except BaseException:
+        os.unlink(temp)
+        raise
+
+
+def _load_ours(path, handler):
+    """(document, ros__parameters block) of a slip_monitor parameter file; one-line ValueError otherwise."""
+    try:
+        document = handler.load(path.read_text())
+    except RuamelYAMLError as err:
+        raise ValueError(f'{path}: not valid YAML ({" ".join(str(err).split())})') from None
+    try:
+        block = ros_parameters(document, path)
+    except ValueError:
+        block = None
+    if block is None or not all(isinstance(block.get(s), dict) for s in OUR_SECTIONS):
+        raise ValueError(f'{path}: not a slip_monitor parameter file (expected a ros__parameters block '
+                         f'with sections {", ".join(OUR_SECTIONS)})')
+    return document, block
+
+
+def read_parameter_file(path):
+    """The validated Params of a slip_monitor parameter file, refusing any other YAML in one line."""
+    path = Path(path)
+    _load_ours(path, _round_trip_yaml())
+    try:
+        return load_params(path)
+    except ValueError as err:
+        raise ValueError(' '.join(str(err).split())) from None
+
+
+def update_parameters(path, updates, note):
+    """Set dotted keys (e.g. {'object.mass': 0.0802}) in a slip_monitor parameter file, in place.
+
+    Comments and all other keys are kept; note (e.g. 'calibrated from FILE on DATE') goes on each
+    updated key's comment. The result must pass params_from_dict as load_params reads it, or the
+    file is left untouched; it is replaced atomically.
+    :return: the validated Params
+    """
+    path = Path(path)
+    handler = _round_trip_yaml()
+    document, block = _load_ours(path, handler)
+    for dotted, value in updates.items():
+        section_name, _, key = dotted.partition('.')
+        section = block[section_name]
+        _set(section, key, value)
+        _annotate(section, key, note)
+    stream = io.StringIO()  # nothing reaches the file before validation
+    handler.dump(document, stream)
+    text = stream.getvalue()
+    try:
+        params = params_from_dict(ros_parameters(yaml.safe_load(text), path))
+    except ValueError as err:
+        raise ValueError(f'{path}: not written, the result would be invalid: {err}') from None
+    _atomic_write(path, text)
+    return params
+
+
+# --- Figures like the thesis's 4.2, 4.5 and 4.8 -----------------------------
+
+def plot_force_poly(path, displacement, force, fit):
+    """Figure 4.2: measured force, the polynomial of (4.1) over dd [mm], and its residuals, to a PNG."""
+    figure = Figure(figsize=(7.0, 6.0), layout='constrained')
+    top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 1))
+    dd_mm = np.asarray(displacement) * 1e3
+    dense = np.linspace(fit.displacement_range[0], fit.displacement_range[1], 400)
+    top.plot(dd_mm, force, 'o', ms=3, color='tab:red', label='measured')
+    top.plot(dense * 1e3, polynomial_force(fit.coefficients, dense), color='k',
+             label=f'degree {fit.degree} fit, RMS {fit.residual_rms:.3g} N')
+    for start, end in fit.decreasing:
+        for axis in (top, bottom):
+            axis.axvspan(start * 1e3, end * 1e3, color='tab:orange', alpha=0.3)
+    top.set_ylabel('F_ob [N]')
+    top.set_title('Force and displacement (4.1)')
+    top.legend()
+    bottom.axhline(0.0, color='k', lw=0.8)
+    bottom.plot(dd_mm, force - polynomial_force(fit.coefficients, displacement), 'o', ms=3, color='tab:red')
+    bottom.set_xlabel('displacement dd = d_e - d [mm]')
+    bottom.set_ylabel('residual [N]')
+    figure.savefig(path, dpi=120)
+
+
+def _finish(figure, axis, path, xlabel, ylabel, title):
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel(ylabel)
+    axis.set_title(title)
+    axis.legend()
+    figure.savefig(path, dpi=120)
+
+
+def plot_friction(path, slip_load, fits):
+    """Figure 4.5: load at slip against normal force, one data set and line per route to N, to a PNG.
+
+    fits: {label: (normal (n,) [N], FrictionFit)}.
+    """
+    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
+    axis = figure.subplots()
+    for (label, (normal, fit)), color in zip(fits.items(), ('tab:red', 'tab:green', 'tab:blue'), strict=False):
+        axis.plot(normal, slip_load, 'o', color=color)
+        line = np.array([0.0, np.max(normal) * 1.05])
+        axis.plot(line, 2.0 * fit.mu * line - fit.weight, color=color,
+                  label=f'{label}: mu = {fit.mu:.3f} [{fit.mu_interval[0]:.3f}, {fit.mu_interval[1]:.3f}]')
+    _finish(figure, axis, path, 'normal force N [N]', 'load at slip F_s [N]', 'Static friction, F_s = 2 mu N - G_ob')
+
+
+def plot_power_law(path, normal, radius, fit):
+    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG."""
+    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
+    axis = figure.subplots()
+    dense = np.linspace(np.min(normal), np.max(normal), 200)
+    axis.plot(normal, np.asarray(radius) * 1e3, 'o', color='tab:red', label='measured')
+    axis.plot(dense, fit.c * dense ** fit.gamma * 1e3, '--', color='k',
+              label=f'a = {fit.c * 1e3:.4g} mm x (N / 1 N)^{fit.gamma:.4g}')
+    _finish(figure, axis, path, 'normal force N = m_b g + F_s [N]', 'contact radius a [mm]',
+            'Contact radius power law (3.18)')
