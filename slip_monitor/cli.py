@@ -3,9 +3,9 @@
 import argparse
 import sys
 
-from slip_monitor.commands import demo
+from slip_monitor.commands import calibrate, demo
 
-COMMANDS = (demo,)
+COMMANDS = (demo, calibrate)
 
 
 def build_parser():
