@@ -46,8 +46,16 @@
     estimation:
       # Offline: cubic smoothing spline (MATLAB spaps semantics) with this
       # tolerance in % of each joint's range (3.8.1): 0.002 for the linear
-      # motions, 5e-4 for the throws (Ch. 6).
+      # motions, 5e-4 for the throws (Ch. 6). Read as an RMS deviation of
+      # tolerance_pct / 100 * range, i.e. spaps's error bound
+      # E <= (tolerance_pct / 100 * range)^2 * duration (README "Joint derivatives").
       tolerance_pct: 0.002
+      # Online: the same spline over a sliding window, with a fixed smoothing
+      # that halves a sinusoid at online_cutoff. The spline's zero-curvature ends bias
+      # q_dd over about 0.7 / online_cutoff s (14 ms at 50 Hz; q_dd is 0 at
+      # delay 0), hence the delay. At 250 Hz, 1e-5 rad noise, a 0.5-3 Hz chirp
+      # the q_dd RMS error is 1.5 % of q_dd's RMS (bench/bench_smoothing.py).
       window: 32                        # online sliding window [samples]
       delay: 0.02                       # online estimate this far behind the newest sample [s]
       max_gap: 0.25                     # a longer gap resets the online estimator [s]
+      online_cutoff: 50.0               # online smoothing: half gain at this frequency [Hz]

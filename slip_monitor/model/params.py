@@ -152,21 +152,32 @@ class SimulationParams:
 
 @dataclass(frozen=True)
 class EstimationParams:
-    """Joint velocity and acceleration estimation (3.8.1, Ch. 6)."""
+    """Joint velocity and acceleration estimation (3.8.1, Ch. 6; slip_monitor.model.smoothing).
+
+    tolerance_pct is read as an RMS deviation of tolerance_pct/100 times each
+    joint's range (see smoothing.spaps_bound). online_cutoff sets the online
+    spline's fixed smoothing: it halves a sinusoid of that frequency; the
+    natural spline's end effect decays over about 0.7 / online_cutoff
+    seconds, so delay should exceed that (and q_dd at delay 0 is 0).
+    """
 
     tolerance_pct: float = 0.002   # offline spaps tolerance, % of each joint's range
     window: int = 32               # online sliding window [samples]
     delay: float = 0.02            # online evaluation time behind the newest sample [s]
     max_gap: float = 0.25          # a longer gap between samples resets the online estimator [s]
+    online_cutoff: float = 50.0    # online smoothing: half gain at this frequency [Hz]
 
     def __post_init__(self):
         object.__setattr__(self, 'tolerance_pct',
                            _check_range('estimation.tolerance_pct', self.tolerance_pct, 0.0, 100.0))
-        if isinstance(self.window, bool) or not isinstance(self.window, int) or self.window < 5:
-            raise ValueError(f'estimation.window={self.window!r}; expected an integer >= 5')
+        # The upper bound keeps the per-sample refit cost bounded (linear in window).
+        if isinstance(self.window, bool) or not isinstance(self.window, int) or not 5 <= self.window <= 1000:
+            raise ValueError(f'estimation.window={self.window!r}; expected an integer 5 <= window <= 1000')
         object.__setattr__(self, 'delay', _check_range('estimation.delay', self.delay, 0.0, 10.0))
         object.__setattr__(self, 'max_gap',
                            _check_range('estimation.max_gap', self.max_gap, 0.0, 60.0, lo_open=True))
+        object.__setattr__(self, 'online_cutoff',
+                           _check_range('estimation.online_cutoff', self.online_cutoff, 0.0, 1e4, lo_open=True))
 
 
 @dataclass(frozen=True)
