@@ -31,9 +31,11 @@ Both estimators solve the penalised least-squares problem
 whose solution is the natural cubic spline with knots at the samples, by the
 Reinsch algorithm (Green & Silverman, *Nonparametric Regression and
 Generalized Linear Models*, 1994, ch. 2): a symmetric five-band system solved
-by banded Cholesky (LAPACK ``dpbsv`` from :mod:`scipy.linalg.lapack`). It is the problem
-:func:`scipy.interpolate.make_smoothing_spline` solves, at a cost linear in the
-number of samples and small enough to repeat for every incoming sample.
+by banded Cholesky (LAPACK ``dpbsv`` from :mod:`scipy.linalg.lapack`). It is
+the problem :func:`scipy.interpolate.make_smoothing_spline` solves, at a cost
+linear in the number of samples and small enough to repeat for every incoming
+sample (make_smoothing_spline takes about 1.8 ms for 32 samples here, and
+hundreds of ms for a 15000-sample log, once per root-finding step).
 
 Units: t in s, q in the joint's unit (rad, or m for the finger gap); q_d per s,
 q_dd per s^2. Arrays put time first: q is (T, J), J = 7 for the thesis's arm
@@ -186,11 +188,13 @@ def smoothing_spline_knots(t, y, lam, w):
     """
     h = t[1:] - t[:-1]
     a = 1 / h
-    d = 1 / w
-    ab = np.zeros((3, t.size - 2))
-    ab[2] = (h[:-1] + h[1:]) / 3 + lam * (d[:-2] * a[:-1]**2 + d[1:-1] * (a[:-1] + a[1:])**2 + d[2:] * a[1:]**2)
-    ab[1, 1:] = h[1:-1] / 6 - lam * a[1:-1] * (d[1:-2] * (a[:-2] + a[1:-1]) + d[2:-1] * (a[1:-1] + a[2:]))
-    ab[0, 2:] = lam * d[2:-2] * a[1:-2] * a[2:-1]
+    lam_d = lam / w
+    a_sum = a[:-1] + a[1:]
+    # Upper band storage of R + lam Q^T W^-1 Q; LAPACK ignores ab[0, :2], ab[1, 0].
+    ab = np.empty((3, t.size - 2))
+    ab[2] = (h[:-1] + h[1:]) / 3 + lam_d[:-2] * a[:-1]**2 + lam_d[1:-1] * a_sum**2 + lam_d[2:] * a[1:]**2
+    ab[1, 1:] = h[1:-1] / 6 - a[1:-1] * (lam_d[1:-2] * a_sum[:-1] + lam_d[2:-1] * a_sum[1:])
+    ab[0, 2:] = lam_d[2:-2] * a[1:-2] * a[2:-1]
     slope = (y[1:] - y[:-1]) * a[:, None]
     # LAPACK's banded Cholesky directly: solveh_banded's wrapping costs more
     # than the solve at online window sizes.
@@ -200,13 +204,10 @@ def smoothing_spline_knots(t, y, lam, w):
                                     f'are t strictly increasing and w > 0?')
     gamma = np.zeros_like(y)
     gamma[1:-1] = gamma_inner
-    # Q gamma as differences of the curvature's slopes, zero beyond the ends.
-    curvature_slope = (gamma[1:] - gamma[:-1]) * a[:, None]
-    q_gamma = np.empty_like(y)
-    q_gamma[0] = curvature_slope[0]
-    q_gamma[1:-1] = curvature_slope[1:] - curvature_slope[:-1]
-    q_gamma[-1] = -curvature_slope[-1]
-    return y - lam * d[:, None] * q_gamma, gamma
+    # Q gamma: differences of the curvature's slopes, taken as zero beyond the ends.
+    curvature_slope = np.zeros((t.size + 1, y.shape[1]))
+    curvature_slope[1:-1] = (gamma[1:] - gamma[:-1]) * a[:, None]
+    return y - lam_d[:, None] * (curvature_slope[1:] - curvature_slope[:-1]), gamma
 
 
 def natural_spline_at(t, g, gamma, t_eval):
@@ -275,8 +276,6 @@ def _spaps_lam(t, y, w, tol):
         hi += _BRACKET_STEP
     else:
         return math.exp(hi)  # E cannot be told from the line's: as smooth as representable
-    if lo == hi:
-        return math.exp(lo)
     root = brentq(excess, lo, hi, xtol=_LOG_LAM_XTOL)
     # E rises with lam: step below brentq's error so that E <= tol holds.
     return math.exp(max(root - 2 * _LOG_LAM_XTOL, lo))
@@ -440,13 +439,14 @@ class JointStateWindow:
     search, keeps that cost bounded and the smoothing the same in every window.
 
     The natural spline has zero curvature at its ends, so q_dd at delay = 0
-    is 0 by construction, and biased for delays shorter than a few sample
-    intervals or than 1 / (2 pi cutoff); q_d is usable at delay = 0.
+    is 0 by construction. The end's pull decays over about 0.7 / cutoff
+    seconds (to 5 %) when the cutoff is below the sampling rate, else over
+    about three sample intervals: delay should exceed both. q_d is usable at
+    delay = 0 (a few % off, bench/bench_smoothing.py).
 
     Time going backwards, repeating (closer than :data:`MIN_STEP`), or
-    jumping by more than ``max_gap``
-    empties the window (``resets``, ``last_reset_reason``); the sample that
-    caused it starts the new window. Samples with a non-finite value or the
+    jumping by more than ``max_gap`` empties the window (``resets``,
+    ``last_reset_reason``); the sample that caused it starts the new window. Samples with a non-finite value or the
     wrong shape are skipped (``rejected``, ``last_reject_reason``). Neither
     raises.
 
@@ -457,7 +457,7 @@ class JointStateWindow:
     :param n_joints: J, joints per sample, >= 1.
     """
 
-    def __init__(self, window=32, delay=0.02, max_gap=0.25, cutoff=10.0, n_joints=7):
+    def __init__(self, window=32, delay=0.02, max_gap=0.25, cutoff=50.0, n_joints=7):
         if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 5:
             raise ValueError(f'window={window!r}; expected an integer window >= 5')
         if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)) or n_joints < 1:
