@@ -12,7 +12,7 @@ in contact frame i and J, G^T have 4 rows per contact.
 
 import numpy as np
 
-from slip_monitor.model.kinematics import point_jacobian, point_jacobian_dot
+from slip_monitor.model.kinematics import cross, point_jacobian, point_jacobian_dot
 from slip_monitor.model.rotations import skew
 
 N_CONTACTS = 2
@@ -104,6 +104,107 @@ def grasp_matrix_transpose_dot(R_wc, omega_f, p_wc, v_wc, p_wo, v_wo):
     rows[..., :3, 3:] = -R_cw_dot @ lever - R_cw @ lever_dot
     rows[..., 3:, 3:] = R_cw_dot
     return _select(rows).reshape(R_wc.shape[0], 4 * N_CONTACTS, 6)
+
+
+def contact_point_motion(frames, omega, omega_dot, v, a, T_wc, qd, qdd, robot):
+    """Velocity and acceleration of each contact point, moving with its finger, world frame.
+
+    Finger i rides the last (prismatic) joint with sign +1 / -1 (3.4):
+    c_i = O_{n-1} + rho_i, rho_i turning with the finger and sliding along
+    z_{n-1} at +-1/2 q_7 rate. frames (T, n + 1, 4, 4); omega, omega_dot,
+    v, a (T, n + 1, 3) from frame_motion; T_wc (T, 2, 4, 4); qd, qdd (T, n).
+    Returns v_wc, a_wc, each (T, 2, 3).
+    """
+    sign = np.asarray(FINGER_SIGN)[None, :, None]
+    scale = robot.joint_scale[-1]
+    axis = frames[:, -2, None, :3, 2]
+    slide, slide_rate = sign * scale * qd[:, -1, None, None] * axis, sign * scale * qdd[:, -1, None, None] * axis
+    w, w_dot = omega[:, -1, None], omega_dot[:, -1, None]
+    rho = T_wc[:, :, :3, 3] - frames[:, -2, None, :3, 3]
+    v_wc = v[:, -2, None] + cross(w, rho) + slide
+    a_wc = a[:, -2, None] + cross(w_dot, rho) + cross(w, cross(w, rho)) + 2.0 * cross(w, slide) + slide_rate
+    return v_wc, a_wc
+
+
+def to_contact(R_wc, x):
+    """World vectors x (T, 2, 3) seen in their contact frames, R_c^T x."""
+    return np.einsum('tcji,tcj->tci', R_wc, x)
+
+
+def arm_contact_twist(R_wc, v_wc, omega_f):
+    """J qd (3.7-3.9) without forming J: per contact (R_c^T v_c, x_c . omega_f), (T, 8)."""
+    return np.concatenate([to_contact(R_wc, v_wc), np.einsum('tci,ti->tc', R_wc[..., 0], omega_f)[..., None]],
+                          axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+
+
+def arm_contact_acceleration(R_wc, v_wc, a_wc, omega_f, omega_dot_f):
+    """J qdd + J_dot qd = d/dt (J qd) without forming J or J_dot, (T, 8).
+
+    d/dt (R_c^T v_c) = R_c^T (a_c - omega_f x v_c); d/dt (x_c . omega_f) =
+    x_c . omega_dot_f, as (omega_f x x_c) . omega_f = 0.
+    """
+    linear = to_contact(R_wc, a_wc - cross(omega_f[:, None], v_wc))
+    torsion = np.einsum('tci,ti->tc', R_wc[..., 0], omega_dot_f)[..., None]
+    return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+
+
+def grasp_transpose_apply(R_wc, lever, nu):
+    """G^T nu (3.4) without forming G: per contact (R_c^T (v + omega x r_i), x_c . omega).
+
+    lever (T, 2, 3): r_i = c_i - p; nu (T, 6). Returns (T, 8).
+    """
+    omega = nu[:, None, 3:]
+    linear = to_contact(R_wc, nu[:, None, :3] + cross(omega, lever))
+    torsion = np.sum(R_wc[..., 0] * omega, axis=-1)[..., None]
+    return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+
+
+def grasp_transpose_dot_apply(R_wc, omega_f, lever, v_wc, nu):
+    """G_dot^T nu without forming G_dot: R_c^T (omega x (c_dot - v) - omega_f x (v + omega x r)), (T, 8).
+
+    The torsion row is (omega_f x x_c) . omega. Arguments as grasp_transpose_apply,
+    with omega_f (T, 3) the finger's angular velocity and v_wc (T, 2, 3) c_dot.
+    """
+    v, omega = nu[:, None, :3], nu[:, None, 3:]
+    turn = omega_f[:, None]
+    shift = cross(omega, v_wc - v) - cross(turn, v + cross(omega, lever))
+    torsion = np.sum(cross(turn, R_wc[..., 0]) * omega, axis=-1)[..., None]
+    return np.concatenate([to_contact(R_wc, shift), torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+
+
+def grasp_apply(R_wc, lever, lam):
+    """G lambda (3.13) without forming G: sum over contacts of (R_c f_c, r_i x R_c f_c + x_c tau_c), (T, 6)."""
+    lam = lam.reshape(len(R_wc), N_CONTACTS, 4)
+    force = np.einsum('tcij,tcj->tci', R_wc, lam[..., :3])
+    torque = cross(lever, force) + R_wc[..., 0] * lam[..., 3:]
+    return np.concatenate([force.sum(axis=1), torque.sum(axis=1)], axis=-1)
+
+
+def grasp_gram_solve(R_wc, lever, y):
+    """(G G^T)^{-1} y for two soft contacts, in closed form; y (T, 6) or (T, 6, k).
+
+    G G^T = [[2 I, -[s]], [[s], D]] with s = r_1 + r_2 and
+    D = sum (|r_i|^2 I - r_i r_i^T + x_i x_i^T); eliminating the force block
+    leaves M omega = tau - s x f / 2 with M = D + [s]^2 / 2, a symmetric 3 x 3
+    inverted by its adjugate, and then v = (f + s x omega) / 2.
+    """
+    column = y.ndim == 2
+    y = y[..., None] if column else y
+    x = R_wc[..., 0]
+    s = lever.sum(axis=1)
+    eye = np.eye(3)
+    D = (np.einsum('tci,tci->t', lever, lever)[:, None, None] * eye
+         - np.einsum('tci,tcj->tij', lever, lever) + np.einsum('tci,tcj->tij', x, x))
+    M = D + 0.5 * (s[:, :, None] * s[:, None, :] - np.sum(s * s, axis=-1)[:, None, None] * eye)
+    adjugate = np.stack([cross(M[:, 1], M[:, 2]), cross(M[:, 2], M[:, 0]), cross(M[:, 0], M[:, 1])], axis=-1)
+    determinant = np.einsum('ti,ti->t', M[:, 0], adjugate[:, :, 0])
+    f, tau = y[:, :3], y[:, 3:]
+    s_col = s[:, :, None]
+    rhs = tau - 0.5 * np.moveaxis(cross(np.moveaxis(s_col, 1, -1), np.moveaxis(f, 1, -1)), -1, 1)
+    omega = np.einsum('tij,tjk->tik', adjugate, rhs) / determinant[:, None, None]
+    v = 0.5 * (f + np.moveaxis(cross(np.moveaxis(s_col, 1, -1), np.moveaxis(omega, 1, -1)), -1, 1))
+    out = np.concatenate([v, omega], axis=1)
+    return out[..., 0] if column else out
 
 
 def left_pseudo_inverse(G_T):

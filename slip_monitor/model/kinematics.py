@@ -10,21 +10,14 @@ frame k sits on link k, and joint k moves frame k about/along z_{k-1}.
 import numpy as np
 
 
-def dh_transform(theta, d, a, alpha):
-    """Link transform A_i of the standard DH convention, eq. (2.20).
+def cross(a, b):
+    """Cross product a x b over the last axis (3,), for any broadcastable batch shapes.
 
-    theta, d, a, alpha: broadcastable arrays [rad, m, m, rad].
-    Returns (..., 4, 4).
+    numpy.cross checks and moves axes on every call; this is the bare formula.
     """
-    theta, d, a, alpha = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (theta, d, a, alpha)))
-    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    zero, one = np.zeros_like(ct), np.ones_like(ct)
-    return np.stack([
-        np.stack([ct, -st * ca, st * sa, a * ct], axis=-1),
-        np.stack([st, ct * ca, -ct * sa, a * st], axis=-1),
-        np.stack([zero, sa, ca, d], axis=-1),
-        np.stack([zero, zero, zero, one], axis=-1),
-    ], axis=-2)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def _check_joints(q, robot):
@@ -39,18 +32,66 @@ def forward_kinematics(q, robot):
 
     q: (T, n) joint positions [rad or m]; robot: RobotParams.
     Returns T_0k (T, n + 1, 4, 4), T_00 = identity.
+
+    Each A_k is applied as what it is, a turn theta about z_{k-1}, a shift d
+    along it, a shift a along the new x and a twist alpha about it, on the
+    axis vectors of frame k-1: the same product as (2.20), without
+    4 x 4 matrix products per sample (slow in numpy for small stacks).
     """
     q = _check_joints(q, robot)
     scale, prismatic = np.asarray(robot.joint_scale), robot.prismatic
     variable = scale * q
     theta = np.asarray(robot.theta_offset) + np.where(prismatic, 0.0, variable)
     d = np.asarray(robot.d) + np.where(prismatic, variable, 0.0)
-    A = dh_transform(theta, d, np.asarray(robot.a), np.asarray(robot.alpha))
-    frames = np.empty((q.shape[0], robot.n_joints + 1, 4, 4))
-    frames[:, 0] = np.eye(4)
+    cos_t, sin_t = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    frames = np.zeros((q.shape[0], robot.n_joints + 1, 4, 4))
+    frames[:, :, 3, 3] = 1.0
+    frames[:, 0, :3, :3] = np.eye(3)
+    x, y, z = (frames[:, 0, :3, k] for k in range(3))
+    origin = frames[:, 0, :3, 3]
     for k in range(robot.n_joints):
-        frames[:, k + 1] = frames[:, k] @ A[:, k]
+        ca, sa = np.cos(robot.alpha[k]), np.sin(robot.alpha[k])
+        x_turned = cos_t[:, k] * x + sin_t[:, k] * y
+        y_turned = cos_t[:, k] * y - sin_t[:, k] * x
+        origin = origin + d[:, k, None] * z + robot.a[k] * x_turned
+        x, y, z = x_turned, ca * y_turned + sa * z, ca * z - sa * y_turned
+        frames[:, k + 1, :3, 0], frames[:, k + 1, :3, 1], frames[:, k + 1, :3, 2] = x, y, z
+        frames[:, k + 1, :3, 3] = origin
     return frames
+
+
+def frame_motion(frames, qd, qdd, robot):
+    """Velocities and accelerations of every link frame, world frame.
+
+    The outward recursion of rigid-body kinematics: joint k adds its rate
+    about (revolute) or along (prismatic) z_{k-1} to link k-1's motion.
+    frames: (T, n + 1, 4, 4) from forward_kinematics; qd, qdd: (T, n).
+    Returns omega, omega_dot [rad/s, rad/s^2] and v, a [m/s, m/s^2] of the
+    frame origins, each (T, n + 1, 3); index 0 is the base.
+    """
+    qd, qdd = _check_joints(qd, robot), _check_joints(qdd, robot)
+    scale = np.asarray(robot.joint_scale)
+    rate, accel = scale * qd, scale * qdd
+    z, origin = frames[:, :, :3, 2], frames[:, :, :3, 3]
+    shape = origin.shape
+    omega, omega_dot, v, a = (np.zeros(shape) for _ in range(4))
+    for k in range(1, robot.n_joints + 1):
+        axis = z[:, k - 1]
+        lever = origin[:, k] - origin[:, k - 1]
+        spin, spin_rate = axis * rate[:, k - 1, None], axis * accel[:, k - 1, None]
+        if robot.prismatic[k - 1]:
+            omega[:, k], omega_dot[:, k] = omega[:, k - 1], omega_dot[:, k - 1]
+            w = omega[:, k]
+            v[:, k] = v[:, k - 1] + cross(w, lever) + spin
+            a[:, k] = (a[:, k - 1] + cross(omega_dot[:, k], lever) + cross(w, cross(w, lever))
+                       + 2.0 * cross(w, spin) + spin_rate)
+        else:
+            omega[:, k] = omega[:, k - 1] + spin
+            omega_dot[:, k] = omega_dot[:, k - 1] + spin_rate + cross(omega[:, k - 1], spin)
+            w = omega[:, k]
+            v[:, k] = v[:, k - 1] + cross(w, lever)
+            a[:, k] = a[:, k - 1] + cross(omega_dot[:, k], lever) + cross(w, cross(w, lever))
+    return omega, omega_dot, v, a
 
 
 def frame_velocities(frames, qd, robot):
@@ -59,19 +100,7 @@ def frame_velocities(frames, qd, robot):
     frames: (T, n + 1, 4, 4) from forward_kinematics; qd: (T, n).
     Returns omega (T, n + 1, 3) [rad/s], v (T, n + 1, 3) [m/s]; index 0 is the base.
     """
-    qd = _check_joints(qd, robot)
-    rate = np.asarray(robot.joint_scale) * qd
-    z, origin = frames[:, :, :3, 2], frames[:, :, :3, 3]
-    omega = np.zeros(origin.shape)
-    v = np.zeros(origin.shape)
-    for k in range(1, robot.n_joints + 1):
-        axis_rate = z[:, k - 1] * rate[:, k - 1, None]
-        if robot.prismatic[k - 1]:
-            omega[:, k] = omega[:, k - 1]
-            v[:, k] = v[:, k - 1] + np.cross(omega[:, k], origin[:, k] - origin[:, k - 1]) + axis_rate
-        else:
-            omega[:, k] = omega[:, k - 1] + axis_rate
-            v[:, k] = v[:, k - 1] + np.cross(omega[:, k], origin[:, k] - origin[:, k - 1])
+    omega, _, v, _ = frame_motion(frames, qd, np.zeros_like(qd), robot)
     return omega, v
 
 

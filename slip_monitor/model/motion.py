@@ -15,10 +15,10 @@ import math
 import numpy as np
 from scipy.interpolate import BPoly
 
-from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot,
-                                      grasp_matrix_transpose, grasp_matrix_transpose_dot,
-                                      left_pseudo_inverse)
-from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
+from slip_monitor.model.grasp import (arm_contact_acceleration, arm_contact_twist, contact_frames,
+                                      contact_point_motion, grasp_apply, grasp_gram_solve,
+                                      grasp_transpose_apply, grasp_transpose_dot_apply)
+from slip_monitor.model.kinematics import forward_kinematics, frame_motion
 from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
 
 # Body axes of the object in the finger frame 7: x_o = x_7, y_o = z_7 (the
@@ -32,16 +32,14 @@ class ArmMotion:
 
     T_wc (T, 2, 4, 4) contact frames; v_wc (T, 2, 3) contact point
     velocities; omega_f (T, 3) finger angular velocity; R_wf (T, 3, 3) finger
-    (frame n) orientation; J, J_dot (T, 8, n); arm_twist = J qd and
-    arm_accel = J qdd + J_dot qd, (T, 8), per contact (v, omega_x) in c_i.
+    (frame n) orientation; arm_twist = J qd and arm_accel = J qdd + J_dot qd,
+    (T, 8), per contact (v, omega_x) in frame c_i (3.7-3.9).
     """
 
     T_wc: np.ndarray
     v_wc: np.ndarray
     omega_f: np.ndarray
     R_wf: np.ndarray
-    J: np.ndarray
-    J_dot: np.ndarray
     arm_twist: np.ndarray
     arm_accel: np.ndarray
 
@@ -71,15 +69,20 @@ class ObjectMotion:
 
 
 def arm_motion(q, qd, qdd, robot, gripper):
-    """Contact frames, J (3.9), J_dot and the arm's contact twists for (T, n) joint samples."""
+    """Contact frames and the arm's contact twists J qd, J qdd + J_dot qd for (T, n) joint samples.
+
+    The twists come from the outward velocity and acceleration recursion,
+    which gives J qd and d/dt (J qd) of (3.9) without forming J (the tests
+    check them against contact_jacobian and contact_jacobian_dot).
+    """
     frames = forward_kinematics(q, robot)
-    omega, v = frame_velocities(frames, qd, robot)
+    omega, omega_dot, v, a = frame_motion(frames, qd, qdd, robot)
     T_wc = contact_frames(frames, q[:, -1], gripper.contact_offset)
-    J, jacobians = contact_jacobian(frames, T_wc, robot)
-    J_dot, v_wc = contact_jacobian_dot(frames, omega, v, T_wc, jacobians, qd, robot)
-    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[:, -1], R_wf=frames[:, -1, :3, :3], J=J, J_dot=J_dot,
-                     arm_twist=np.einsum('tij,tj->ti', J, qd),
-                     arm_accel=np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd))
+    v_wc, a_wc = contact_point_motion(frames, omega, omega_dot, v, a, T_wc, qd, qdd, robot)
+    R_wc = T_wc[:, :, :3, :3]
+    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[:, -1], R_wf=frames[:, -1, :3, :3],
+                     arm_twist=arm_contact_twist(R_wc, v_wc, omega[:, -1]),
+                     arm_accel=arm_contact_acceleration(R_wc, v_wc, a_wc, omega[:, -1], omega_dot[:, -1]))
 
 
 def grasp_pose(arm):
@@ -98,18 +101,22 @@ def object_acceleration(arm, p_wo, nu, alpha=0.0):
 
     arm: ArmMotion (T samples); p_wo (T, 3); nu (T, 6). Returns (T, 6).
     """
-    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
-    G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, arm.omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
-    rhs = arm.arm_accel - np.einsum('tij,tj->ti', G_T_dot, nu) + alpha * (
-        arm.arm_twist - np.einsum('tij,tj->ti', G_T, nu))
-    return np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), rhs)
+    lever = arm.p_wc - p_wo[:, None]
+    rhs = arm.arm_accel - grasp_transpose_dot_apply(arm.R_wc, arm.omega_f, lever, arm.v_wc, nu)
+    if alpha:
+        rhs = rhs + alpha * (arm.arm_twist - grasp_transpose_apply(arm.R_wc, lever, nu))
+    return left_inverse_apply(arm.R_wc, lever, rhs)
+
+
+def left_inverse_apply(R_wc, lever, b):
+    """G^{+L} b = (G G^T)^{-1} G b of (3.12), for b (T, 8)."""
+    return grasp_gram_solve(R_wc, lever, grasp_apply(R_wc, lever, b))
 
 
 def direct_motion(arm):
     """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
     p_wo, R_wo = grasp_pose(arm)
-    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
-    nu = np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), arm.arm_twist)
+    nu = left_inverse_apply(arm.R_wc, arm.p_wc - p_wo[:, None], arm.arm_twist)
     nu_dot = object_acceleration(arm, p_wo, nu)
     return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(p_wo)))
 
@@ -249,7 +256,7 @@ class ReferenceMotion:
         states = []
         if self._y is None:
             p0, R0 = grasp_pose(arm)
-            self._y = list(p0[0]) + list(rot_to_quat(R0[0])) + [0.0] * 6
+            self._y = p0[0].tolist() + rot_to_quat(R0[0]).tolist() + [0.0] * 6  # floats, not numpy scalars: 10x faster
             states.append(list(self._y))
             knot_t, knots, node_stages = t, (q, qd, qdd), stages
         else:
@@ -265,7 +272,7 @@ class ReferenceMotion:
         trajectory = joint_trajectory(knot_t, *knots) if len(knot_t) > 1 else None
         inner = _stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2))) if len(times) else []
         offset = 0
-        for k, (hk, n) in enumerate(zip(h, n_steps)):
+        for k, (hk, n) in enumerate(zip(h.tolist(), n_steps.tolist())):
             segment = inner[offset:offset + 2 * n - 1]
             offset += 2 * n - 1
             nodes = [node_stages[k]] + segment[1::2] + [node_stages[k + 1]]

@@ -114,7 +114,7 @@ class OsqpContactWrenches:
         bound_low = np.zeros(len(self._bounded))
         bound_high = np.full(len(self._bounded), np.inf)
         self._solver.update(Ax=self._A.data, l=np.r_[w, bound_low], u=np.r_[w, bound_high])
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         if result.info.status_val not in (1, 2):  # solved, solved inaccurate
             raise ValueError(f'OSQP failed on QP (3.15): {result.info.status}')
         return np.array(result.x)
