@@ -6,9 +6,9 @@ import pytest
 from slip_monitor.model.analysis import contact_wrenches
 from slip_monitor.model.grasp import contact_frames, grasp_matrix_transpose
 from slip_monitor.model.kinematics import forward_kinematics
-from slip_monitor.model.wrench import exact_contact_wrenches, OsqpContactWrenches
+from slip_monitor.model.wrench import exact_contact_wrenches, exact_two_soft_contact_wrenches, OsqpContactWrenches
 
-from model_cases import GAP, THESIS
+from model_cases import THESIS
 
 
 def random_grasps(n, seed):
@@ -19,11 +19,17 @@ def random_grasps(n, seed):
     G = np.swapaxes(grasp_matrix_transpose(T_wc[:, :, :3, :3], T_wc[:, :, :3, 3], p_wo), -1, -2)
     # Wrenches of a 0.08 kg ball under up to a few g, and torques to match.
     w = np.column_stack([rng.normal(scale=2.0, size=(n, 3)), rng.normal(scale=0.02, size=(n, 3))])
-    return G, w
+    return G, w, T_wc[:, :, :3, :3], T_wc[:, :, :3, 3] - p_wo[:, None]
+
+
+def test_closed_form_solver_equals_the_matrix_one():
+    G, w, R_wc, lever = random_grasps(2000, seed=9)
+    np.testing.assert_allclose(exact_two_soft_contact_wrenches(R_wc, lever, w), exact_contact_wrenches(G, w),
+                               atol=1e-10)
 
 
 def test_exact_solver_agrees_with_osqp():
-    G, w = random_grasps(3000, seed=4)
+    G, w, _, _ = random_grasps(3000, seed=4)
     exact = exact_contact_wrenches(G, w)
     osqp = OsqpContactWrenches().solve_all(G, w)
     assert np.max(np.abs(exact - osqp)) <= 1e-8
@@ -38,7 +44,7 @@ def test_exact_solver_agrees_with_osqp():
 def test_exact_solver_is_the_constrained_minimum():
     # Any feasible point moved along the null space of G (keeping the bounds)
     # is no smaller: check against random feasible perturbations.
-    G, w = random_grasps(200, seed=5)
+    G, w, _, _ = random_grasps(200, seed=5)
     lam = exact_contact_wrenches(G, w)
     rng = np.random.default_rng(6)
     for G_t, lam_t in zip(G, lam):
@@ -52,16 +58,14 @@ def test_exact_solver_is_the_constrained_minimum():
 def test_lateral_push_is_taken_by_one_finger():
     # A force along contact 1's normal only: the min-norm split would pull on
     # finger 2; with (3.15c) finger 1 pushes it all.
-    G, _ = random_grasps(1, seed=7)
-    normal_1 = G[0, :3, 0]
-    lam = exact_contact_wrenches(G, np.r_[normal_1, np.cross(G[0, 3:, 0] * 0, normal_1)][None] * 1.5)
+    G, _, _, _ = random_grasps(1, seed=7)
+    lam = exact_contact_wrenches(G, 1.5 * G[:, :, 0])  # G e_1: the wrench of a unit push on finger 1
     assert lam[0, 0] == pytest.approx(1.5, abs=1e-9) and lam[0, 4] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_solver_choice():
-    G, w = random_grasps(5, seed=8)
-    G_T = np.swapaxes(G, -1, -2)
-    np.testing.assert_allclose(contact_wrenches(G_T, w, 'osqp'), contact_wrenches(G_T, w, 'exact'), atol=1e-8)
+    _, w, R_wc, lever = random_grasps(5, seed=8)
+    np.testing.assert_allclose(contact_wrenches(R_wc, lever, w, 'osqp'), contact_wrenches(R_wc, lever, w, 'exact'),
+                               atol=1e-8)
     with pytest.raises(ValueError, match="solver='qp'"):
-        contact_wrenches(G_T, w, 'qp')
-    assert GAP > 0
+        contact_wrenches(R_wc, lever, w, 'qp')

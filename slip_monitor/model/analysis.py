@@ -10,7 +10,7 @@ from slip_monitor.model.friction import (friction_limits, friction_quality, gras
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.motion import arm_motion, direct_motion, ReferenceMotion
 from slip_monitor.model.slip import slip_regions
-from slip_monitor.model.wrench import exact_contact_wrenches, OsqpContactWrenches
+from slip_monitor.model.wrench import exact_two_soft_contact_wrenches, OsqpContactWrenches
 
 MODES = ('direct', 'reference')
 
@@ -66,12 +66,16 @@ def _check_motion(t, q, qd, qdd, n_joints):
     return (t, *arrays)
 
 
-def contact_wrenches(G_T, w, solver='exact'):
-    """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP."""
-    G = np.swapaxes(G_T, -1, -2)
+def contact_wrenches(R_wc, lever, w, solver='exact'):
+    """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP.
+
+    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p; w (T, 6).
+    """
     if solver == 'exact':
-        return exact_contact_wrenches(G, w)
+        return exact_two_soft_contact_wrenches(R_wc, lever, w)
     if solver == 'osqp':
+        # G depends on the contacts only through r_i = c_i - p, so measure from p.
+        G = np.swapaxes(grasp_matrix_transpose(R_wc, lever, np.zeros((len(w), 3))), -1, -2)
         return OsqpContactWrenches(G.shape[-1]).solve_all(G, w)
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
@@ -122,7 +126,6 @@ def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
     """
     inertia = world_inertia(motion.R_wo, body_inertia(gap, params.object.diameter, params.object.mass))
     w = object_wrench(motion.nu, motion.nu_dot, params.object.mass, inertia, params.robot.gravity)
-    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, motion.p_wo)
-    lam = contact_wrenches(G_T, w, solver).reshape(len(t), 2, 4)
+    lam = contact_wrenches(arm.R_wc, arm.p_wc - motion.p_wo[:, None], w, solver).reshape(len(t), 2, 4)
     return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))

@@ -20,12 +20,17 @@ SOFT_CONTACT_ROWS = (0, 1, 2, 3)   # S_i of 3.2.2 picks (v_x, v_y, v_z, omega_x)
 FINGER_SIGN = (1.0, -1.0)          # contact 2 moves against z_6 as the gap opens (3.4)
 
 
+# Contact frame axes in the finger frame 7 (H_c1^7, H_c2^7 of 3.8.2): x along
+# -z_7 / +z_7 (into the object), z along -y_7 (the approach direction).
+R_FINGER_CONTACT = np.array([[[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]],
+                             [[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]]])
+
+
 def finger_to_contact(gap, contact_offset):
     """H_c1^7 and H_c2^7 of 3.8.2; gap (T,) = q_7 [m], contact_offset = d_c [m]. Returns (T, 2, 4, 4)."""
     gap = np.asarray(gap, dtype=float)
     H = np.zeros(gap.shape + (N_CONTACTS, 4, 4))
-    H[..., 0, :3, :3] = [[0, 1, 0], [0, 0, -1], [-1, 0, 0]]
-    H[..., 1, :3, :3] = [[0, -1, 0], [0, 0, -1], [1, 0, 0]]
+    H[..., :3, :3] = R_FINGER_CONTACT
     H[..., :, 1, 3] = -contact_offset
     H[..., 1, 2, 3] = -gap
     H[..., :, 3, 3] = 1.0
@@ -33,8 +38,19 @@ def finger_to_contact(gap, contact_offset):
 
 
 def contact_frames(frames, gap, contact_offset):
-    """Contact frames T_wc = T_w7 H_ci^7 (3.8.2); frames (T, n + 1, 4, 4). Returns (T, 2, 4, 4)."""
-    return frames[:, -1, None] @ finger_to_contact(gap, contact_offset)
+    """Contact frames T_wc = T_w7 H_ci^7 (3.8.2); frames (T, n + 1, 4, 4). Returns (T, 2, 4, 4).
+
+    Multiplied out: the rotations are constant in frame 7 and the offsets
+    (0, -d_c, 0), (0, -d_c, -q_7) are its axes scaled.
+    """
+    R_w7, p_w7 = frames[:, -1, :3, :3], frames[:, -1, :3, 3]
+    T_wc = np.zeros((len(frames), N_CONTACTS, 4, 4))
+    T_wc[:, :, :3, :3] = np.einsum('tij,cjk->tcik', R_w7, R_FINGER_CONTACT)
+    shifted = p_w7 - contact_offset * R_w7[:, :, 1]
+    T_wc[:, 0, :3, 3] = shifted
+    T_wc[:, 1, :3, 3] = shifted - np.asarray(gap, dtype=float)[:, None] * R_w7[:, :, 2]
+    T_wc[:, :, 3, 3] = 1.0
+    return T_wc
 
 
 def _select(twist_rows):
@@ -180,31 +196,32 @@ def grasp_apply(R_wc, lever, lam):
     return np.concatenate([force.sum(axis=1), torque.sum(axis=1)], axis=-1)
 
 
-def grasp_gram_solve(R_wc, lever, y):
-    """(G G^T)^{-1} y for two soft contacts, in closed form; y (T, 6) or (T, 6, k).
+class GraspGram:
+    """G G^T of two soft contacts, factored once to solve (G G^T)^{-1} y for many y.
 
     G G^T = [[2 I, -[s]], [[s], D]] with s = r_1 + r_2 and
     D = sum (|r_i|^2 I - r_i r_i^T + x_i x_i^T); eliminating the force block
     leaves M omega = tau - s x f / 2 with M = D + [s]^2 / 2, a symmetric 3 x 3
     inverted by its adjugate, and then v = (f + s x omega) / 2.
+    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p.
     """
-    column = y.ndim == 2
-    y = y[..., None] if column else y
-    x = R_wc[..., 0]
-    s = lever.sum(axis=1)
-    eye = np.eye(3)
-    D = (np.einsum('tci,tci->t', lever, lever)[:, None, None] * eye
-         - np.einsum('tci,tcj->tij', lever, lever) + np.einsum('tci,tcj->tij', x, x))
-    M = D + 0.5 * (s[:, :, None] * s[:, None, :] - np.sum(s * s, axis=-1)[:, None, None] * eye)
-    adjugate = np.stack([cross(M[:, 1], M[:, 2]), cross(M[:, 2], M[:, 0]), cross(M[:, 0], M[:, 1])], axis=-1)
-    determinant = np.einsum('ti,ti->t', M[:, 0], adjugate[:, :, 0])
-    f, tau = y[:, :3], y[:, 3:]
-    s_col = s[:, :, None]
-    rhs = tau - 0.5 * np.moveaxis(cross(np.moveaxis(s_col, 1, -1), np.moveaxis(f, 1, -1)), -1, 1)
-    omega = np.einsum('tij,tjk->tik', adjugate, rhs) / determinant[:, None, None]
-    v = 0.5 * (f + np.moveaxis(cross(np.moveaxis(s_col, 1, -1), np.moveaxis(omega, 1, -1)), -1, 1))
-    out = np.concatenate([v, omega], axis=1)
-    return out[..., 0] if column else out
+
+    def __init__(self, R_wc, lever):
+        x = R_wc[..., 0]
+        s = lever.sum(axis=1)
+        outer = np.einsum('tci,tcj->tij', x, x) - np.einsum('tci,tcj->tij', lever, lever) \
+            + 0.5 * s[:, :, None] * s[:, None, :]
+        diagonal = np.einsum('tci,tci->t', lever, lever) - 0.5 * np.einsum('ti,ti->t', s, s)
+        M = outer + diagonal[:, None, None] * np.eye(3)
+        adjugate = np.stack([cross(M[:, 1], M[:, 2]), cross(M[:, 2], M[:, 0]), cross(M[:, 0], M[:, 1])], axis=-1)
+        self._inverse = adjugate / np.einsum('ti,ti->t', M[:, 0], adjugate[:, :, 0])[:, None, None]
+        self._s = s
+
+    def solve(self, y):
+        """(G G^T)^{-1} y for y (T, 6)."""
+        f, tau = y[:, :3], y[:, 3:]
+        omega = np.einsum('tij,tj->ti', self._inverse, tau - 0.5 * cross(self._s, f))
+        return np.concatenate([0.5 * (f + cross(self._s, omega)), omega], axis=1)
 
 
 def left_pseudo_inverse(G_T):

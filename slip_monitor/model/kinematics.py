@@ -10,11 +10,22 @@ frame k sits on link k, and joint k moves frame k about/along z_{k-1}.
 import numpy as np
 
 
+LEVI_CIVITA = np.zeros((3, 3, 3))
+LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
+LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
+SMALL_BATCH = 64  # rows below which one einsum call beats the six-product formula
+
+
 def cross(a, b):
     """Cross product a x b over the last axis (3,), for any broadcastable batch shapes.
 
-    numpy.cross checks and moves axes on every call; this is the bare formula.
+    numpy.cross checks and moves axes on every call. The online monitor runs
+    one sample at a time, where call overhead dominates and a single einsum
+    with the Levi-Civita symbol is fastest; long logs are faster with the
+    bare six-product formula.
     """
+    if a.size < 3 * SMALL_BATCH and b.size < 3 * SMALL_BATCH:
+        return np.einsum('ijk,...j,...k->...i', LEVI_CIVITA, a, b)
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
@@ -40,23 +51,26 @@ def forward_kinematics(q, robot):
     """
     q = _check_joints(q, robot)
     scale, prismatic = np.asarray(robot.joint_scale), robot.prismatic
-    variable = scale * q
-    theta = np.asarray(robot.theta_offset) + np.where(prismatic, 0.0, variable)
-    d = np.asarray(robot.d) + np.where(prismatic, variable, 0.0)
-    cos_t, sin_t = np.cos(theta)[..., None], np.sin(theta)[..., None]
-    frames = np.zeros((q.shape[0], robot.n_joints + 1, 4, 4))
-    frames[:, :, 3, 3] = 1.0
-    frames[:, 0, :3, :3] = np.eye(3)
-    x, y, z = (frames[:, 0, :3, k] for k in range(3))
-    origin = frames[:, 0, :3, 3]
+    variable = (scale * q).T
+    theta = np.asarray(robot.theta_offset)[:, None] + np.where(prismatic[:, None], 0.0, variable)
+    d = np.asarray(robot.d)[:, None] + np.where(prismatic[:, None], variable, 0.0)
+    cos_t, sin_t, d = np.cos(theta)[..., None], np.sin(theta)[..., None], d[..., None]
+    T = q.shape[0]
+    x, y, z = (np.broadcast_to(np.eye(3)[k], (T, 3)) for k in range(3))
+    origin = np.zeros((T, 3))
+    axes, origins = [(x, y, z)], [origin]
     for k in range(robot.n_joints):
         ca, sa = np.cos(robot.alpha[k]), np.sin(robot.alpha[k])
-        x_turned = cos_t[:, k] * x + sin_t[:, k] * y
-        y_turned = cos_t[:, k] * y - sin_t[:, k] * x
-        origin = origin + d[:, k, None] * z + robot.a[k] * x_turned
+        x_turned = cos_t[k] * x + sin_t[k] * y
+        y_turned = cos_t[k] * y - sin_t[k] * x
+        origin = origin + d[k] * z + robot.a[k] * x_turned
         x, y, z = x_turned, ca * y_turned + sa * z, ca * z - sa * y_turned
-        frames[:, k + 1, :3, 0], frames[:, k + 1, :3, 1], frames[:, k + 1, :3, 2] = x, y, z
-        frames[:, k + 1, :3, 3] = origin
+        axes.append((x, y, z))
+        origins.append(origin)
+    frames = np.zeros((T, robot.n_joints + 1, 4, 4))
+    frames[:, :, :3, :3] = np.stack([np.stack(xyz, axis=-1) for xyz in axes], axis=1)
+    frames[:, :, :3, 3] = np.stack(origins, axis=1)
+    frames[:, :, 3, 3] = 1.0
     return frames
 
 
@@ -71,27 +85,26 @@ def frame_motion(frames, qd, qdd, robot):
     """
     qd, qdd = _check_joints(qd, robot), _check_joints(qdd, robot)
     scale = np.asarray(robot.joint_scale)
-    rate, accel = scale * qd, scale * qdd
-    z, origin = frames[:, :, :3, 2], frames[:, :, :3, 3]
-    shape = origin.shape
-    omega, omega_dot, v, a = (np.zeros(shape) for _ in range(4))
+    rate, accel = (scale * qd).T[..., None], (scale * qdd).T[..., None]
+    z = np.ascontiguousarray(np.moveaxis(frames[:, :, :3, 2], 1, 0))
+    origin = np.ascontiguousarray(np.moveaxis(frames[:, :, :3, 3], 1, 0))
+    zero = np.zeros(origin.shape[1:])
+    omega, omega_dot, v, a = [zero], [zero], [zero], [zero]
     for k in range(1, robot.n_joints + 1):
-        axis = z[:, k - 1]
-        lever = origin[:, k] - origin[:, k - 1]
-        spin, spin_rate = axis * rate[:, k - 1, None], axis * accel[:, k - 1, None]
+        lever = origin[k] - origin[k - 1]
+        spin, spin_rate = z[k - 1] * rate[k - 1], z[k - 1] * accel[k - 1]
+        w_prev = omega[-1]
         if robot.prismatic[k - 1]:
-            omega[:, k], omega_dot[:, k] = omega[:, k - 1], omega_dot[:, k - 1]
-            w = omega[:, k]
-            v[:, k] = v[:, k - 1] + cross(w, lever) + spin
-            a[:, k] = (a[:, k - 1] + cross(omega_dot[:, k], lever) + cross(w, cross(w, lever))
-                       + 2.0 * cross(w, spin) + spin_rate)
+            w, w_dot = w_prev, omega_dot[-1]
+            v.append(v[-1] + cross(w, lever) + spin)
+            a.append(a[-1] + cross(w_dot, lever) + cross(w, cross(w, lever)) + 2.0 * cross(w, spin) + spin_rate)
         else:
-            omega[:, k] = omega[:, k - 1] + spin
-            omega_dot[:, k] = omega_dot[:, k - 1] + spin_rate + cross(omega[:, k - 1], spin)
-            w = omega[:, k]
-            v[:, k] = v[:, k - 1] + cross(w, lever)
-            a[:, k] = a[:, k - 1] + cross(omega_dot[:, k], lever) + cross(w, cross(w, lever))
-    return omega, omega_dot, v, a
+            w, w_dot = w_prev + spin, omega_dot[-1] + spin_rate + cross(w_prev, spin)
+            v.append(v[-1] + cross(w, lever))
+            a.append(a[-1] + cross(w_dot, lever) + cross(w, cross(w, lever)))
+        omega.append(w)
+        omega_dot.append(w_dot)
+    return tuple(np.stack(x, axis=1) for x in (omega, omega_dot, v, a))
 
 
 def frame_velocities(frames, qd, robot):

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 from slip_monitor.model.grasp import (arm_contact_acceleration, arm_contact_twist, contact_frames,
-                                      contact_point_motion, grasp_apply, grasp_gram_solve,
+                                      contact_point_motion, grasp_apply, GraspGram,
                                       grasp_transpose_apply, grasp_transpose_dot_apply)
 from slip_monitor.model.kinematics import forward_kinematics, frame_motion
 from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
@@ -96,28 +96,27 @@ def _pose_drift(p_wo, R_wo, arm, radius):
     return np.linalg.norm(p_wo - p_grasp, axis=-1) + radius * angle
 
 
-def object_acceleration(arm, p_wo, nu, alpha=0.0):
+def object_acceleration(arm, p_wo, nu, alpha=0.0, gram=None):
     """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)), (3.12) and 3.8.3.
 
-    arm: ArmMotion (T samples); p_wo (T, 3); nu (T, 6). Returns (T, 6).
+    arm: ArmMotion (T samples); p_wo (T, 3); nu (T, 6); gram: their
+    GraspGram when the caller has it. Returns (T, 6).
     """
     lever = arm.p_wc - p_wo[:, None]
+    gram = GraspGram(arm.R_wc, lever) if gram is None else gram
     rhs = arm.arm_accel - grasp_transpose_dot_apply(arm.R_wc, arm.omega_f, lever, arm.v_wc, nu)
     if alpha:
         rhs = rhs + alpha * (arm.arm_twist - grasp_transpose_apply(arm.R_wc, lever, nu))
-    return left_inverse_apply(arm.R_wc, lever, rhs)
-
-
-def left_inverse_apply(R_wc, lever, b):
-    """G^{+L} b = (G G^T)^{-1} G b of (3.12), for b (T, 8)."""
-    return grasp_gram_solve(R_wc, lever, grasp_apply(R_wc, lever, b))
+    return gram.solve(grasp_apply(arm.R_wc, lever, rhs))
 
 
 def direct_motion(arm):
     """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
     p_wo, R_wo = grasp_pose(arm)
-    nu = left_inverse_apply(arm.R_wc, arm.p_wc - p_wo[:, None], arm.arm_twist)
-    nu_dot = object_acceleration(arm, p_wo, nu)
+    lever = arm.p_wc - p_wo[:, None]
+    gram = GraspGram(arm.R_wc, lever)
+    nu = gram.solve(grasp_apply(arm.R_wc, lever, arm.arm_twist))  # G^{+L} J qd
+    nu_dot = object_acceleration(arm, p_wo, nu, gram=gram)
     return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(p_wo)))
 
 

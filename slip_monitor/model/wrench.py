@@ -8,74 +8,96 @@ never makes the problem infeasible. Two solvers that must agree:
 
 - exact_contact_wrenches: the min-norm solution lambda* = G^+ w plus the
   smallest correction inside the null space of G that makes the bounded
-  normals non-negative, found by trying every set of active bounds
-  (2^k sets for k contacts; 4 here), batched over samples.
+  normals non-negative, found by trying the four sets of active bounds,
+  batched over samples (exact_two_soft_contact_wrenches: the same without
+  forming G, for the gripper's two soft contacts).
 - OsqpContactWrenches: the same QP with OSQP, warm-started from the
   previous sample as the thesis warm-starts quadprog.
 """
-
-from itertools import combinations
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from slip_monitor.model.grasp import GraspGram, grasp_transpose_apply
+from slip_monitor.model.kinematics import cross
+
 NORMAL_ROWS = (0, 4)  # lambda_1,fx and lambda_2,fx in lambda (8,)
 FEASIBILITY_TOL = 1e-12  # N: how negative a bounded normal may be from round-off
 
 
-def _active_sets(n_bounds):
-    return [subset for size in range(n_bounds + 1) for subset in combinations(range(n_bounds), size)]
+def smallest_feasible_correction(lam_star, P_cols):
+    """Add the smallest null-space step that makes both bounded normals >= 0.
 
-
-def exact_contact_wrenches(G, w, bounded=NORMAL_ROWS):
-    """Solve QP (3.15) exactly for every sample.
-
-    G (T, 6, m) grasp matrix, w (T, 6) total contact wrench; bounded: the
-    entries of lambda held >= 0. Returns lambda (T, m).
-
-    With lambda = lambda* + P y (P the projector on null(G)) the objective is
-    |lambda*|^2 + |P y|^2, so the answer is the smallest null-space step that
-    satisfies the bounds. For an active set A the step is
-    P E_A (E_A^T P E_A)^{-1} (-lambda*_A), with multipliers
-    mu_A = -(E_A^T P E_A)^{-1} lambda*_A that must be >= 0 (KKT); the QP is
-    strictly convex, so exactly one set is feasible with mu_A >= 0.
+    lam_star (T, m): min-norm solution G^+ w; P_cols (T, m, 2): the columns
+    of the null-space projector P = I - G^+ G at the two bounded entries.
+    With lambda = lambda* + P y the objective is |lambda*|^2 + |P y|^2, so the
+    answer is the smallest step satisfying the bounds. For an active set A the
+    step is P E_A (E_A^T P E_A)^{-1} (-lambda*_A), with KKT multipliers
+    mu_A = -(E_A^T P E_A)^{-1} lambda*_A >= 0; the QP is strictly convex, so
+    one of the four sets {}, {1}, {2}, {1, 2} is feasible, tried in that order.
     """
-    G = np.asarray(G, dtype=float)
-    w = np.asarray(w, dtype=float)
-    bounded = np.asarray(bounded)
-    GGt = G @ np.swapaxes(G, -1, -2)
-    dual = np.linalg.solve(GGt, w[..., None])[..., 0]
-    lam_star = np.einsum('tij,ti->tj', G, dual)
-    # P[:, b] = e_b - G^T (G G^T)^{-1} G e_b, the null-space projector's bounded columns.
-    G_b = G[:, :, bounded]
-    P_cols = -np.swapaxes(G, -1, -2) @ np.linalg.solve(GGt, G_b)
-    P_cols[:, bounded, np.arange(bounded.size)] += 1.0
-    P_bb = P_cols[:, bounded, :]
-    solution = np.full_like(lam_star, np.nan)
-    unsolved = np.ones(lam_star.shape[0], dtype=bool)
-    for active in _active_sets(bounded.size):
-        active = list(active)
-        candidate = lam_star.copy()
-        ok = unsolved.copy()
-        if active:
-            P_aa = P_bb[:, active][:, :, active]
-            # A bound whose null-space column vanishes cannot be moved (singular P_aa).
-            solvable = np.abs(np.linalg.det(P_aa)) > 1e-14
-            ok &= solvable
-            mu = np.zeros((lam_star.shape[0], len(active)))
-            mu[solvable] = np.linalg.solve(P_aa[solvable], -lam_star[solvable][:, bounded[active], None])[..., 0]
-            ok &= np.all(mu >= -FEASIBILITY_TOL, axis=-1)
-            candidate += np.einsum('tma,ta->tm', P_cols[:, :, active], mu)
-            candidate[:, bounded[active]] = 0.0
-        ok &= np.all(candidate[:, bounded] >= -FEASIBILITY_TOL, axis=-1)
-        solution[ok] = candidate[ok]
-        unsolved &= ~ok
-    if np.any(unsolved):
-        first = int(np.argmax(unsolved))
-        raise ValueError(f'exact_contact_wrenches: no feasible active set at sample {first} '
-                         f'(w={w[first].tolist()}); is G rank-deficient?')
+    rows = np.asarray(NORMAL_ROWS)
+    b = lam_star[:, rows]
+    P = P_cols[:, rows, :]
+    p11, p12, p22 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
+    solution = lam_star.copy()
+    done = np.all(b >= -FEASIBILITY_TOL, axis=1)
+    for k in (0, 1):
+        pivot = P[:, k, k]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            mu = np.where(pivot > FEASIBILITY_TOL, -b[:, k] / pivot, -1.0)
+        trial = lam_star + mu[:, None] * P_cols[:, :, k]
+        ok = ~done & (mu >= -FEASIBILITY_TOL) & (trial[:, rows[1 - k]] >= -FEASIBILITY_TOL)
+        solution[ok] = trial[ok]
+        done |= ok
+    # Both bounds active; for two opposed normals the squeeze is their only
+    # null-space direction, so P_bb is singular and this set never applies.
+    determinant = p11 * p22 - p12 * p12
+    regular = np.abs(determinant) > FEASIBILITY_TOL
+    safe = np.where(regular, determinant, 1.0)
+    mu1 = np.where(regular, (-p22 * b[:, 0] + p12 * b[:, 1]) / safe, -1.0)
+    mu2 = np.where(regular, (p12 * b[:, 0] - p11 * b[:, 1]) / safe, -1.0)
+    both = ~done & (mu1 >= -FEASIBILITY_TOL) & (mu2 >= -FEASIBILITY_TOL)
+    solution[both] = (lam_star + mu1[:, None] * P_cols[:, :, 0] + mu2[:, None] * P_cols[:, :, 1])[both]
+    done |= both
+    if not np.all(done):
+        first = int(np.argmin(done))
+        raise ValueError(f'QP (3.15) has no solution with both normals >= 0 at sample {first} '
+                         f'(lambda*={lam_star[first].tolist()}); is G rank-deficient?')
+    solution[:, rows] = np.maximum(solution[:, rows], 0.0)
     return solution
+
+
+def exact_contact_wrenches(G, w):
+    """Solve QP (3.15) exactly for every sample, any grasp matrix G (T, 6, 8); w (T, 6) -> lambda (T, 8)."""
+    G = np.asarray(G, dtype=float)
+    GGt = G @ np.swapaxes(G, -1, -2)
+    rhs = np.concatenate([np.asarray(w, dtype=float)[..., None], G[:, :, NORMAL_ROWS]], axis=-1)
+    solved = np.linalg.solve(GGt, rhs)
+    lam_star = np.einsum('tij,ti->tj', G, solved[..., 0])
+    P_cols = -np.einsum('tij,tik->tjk', G, solved[..., 1:])
+    P_cols[:, NORMAL_ROWS, [0, 1]] += 1.0
+    return smallest_feasible_correction(lam_star, P_cols)
+
+
+def exact_two_soft_contact_wrenches(R_wc, lever, w):
+    """QP (3.15) exactly for the gripper's two soft contacts, without forming G.
+
+    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p; w (T, 6).
+    G e_b for a bounded normal is the unit wrench (x_b, r_b x x_b) of that
+    contact's normal force; (G G^T)^{-1} comes in closed form.
+    """
+    gram = GraspGram(R_wc, lever)
+    lam_star = grasp_transpose_apply(R_wc, lever, gram.solve(w))
+    P_cols = []
+    for k, row in enumerate(NORMAL_ROWS):
+        normal = R_wc[:, k, :, 0]
+        unit = np.concatenate([normal, cross(lever[:, k], normal)], axis=-1)
+        column = -grasp_transpose_apply(R_wc, lever, gram.solve(unit))
+        column[:, row] += 1.0
+        P_cols.append(column)
+    return smallest_feasible_correction(lam_star, np.stack(P_cols, axis=-1))
 
 
 class OsqpContactWrenches:

@@ -1,0 +1,101 @@
+"""Direct and reference object motion must agree; the pieces they share must match their definitions."""
+
+import numpy as np
+
+from slip_monitor.model import analyze
+from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot, GraspGram,
+                                      grasp_apply, grasp_matrix_transpose, grasp_matrix_transpose_dot,
+                                      grasp_transpose_apply, grasp_transpose_dot_apply, left_pseudo_inverse)
+from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
+from slip_monitor.model.motion import _stage_rates, _stages, arm_motion, object_acceleration
+
+from model_cases import GAP, smooth_motion, THESIS, with_section
+
+
+def moving_gap(t, q, qd, qdd):
+    q[:, 6] = GAP + 0.002 * np.sin(1.5 * t)
+    qd[:, 6] = 0.003 * np.cos(1.5 * t)
+    qdd[:, 6] = -0.0045 * np.sin(1.5 * t)
+    return t, q, qd, qdd
+
+
+def test_arm_twists_equal_the_contact_jacobian_products():
+    t, q, qd, qdd = moving_gap(*smooth_motion(duration=3.0, rate=50.0))
+    arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
+    frames = forward_kinematics(q, THESIS.robot)
+    T_wc = contact_frames(frames, q[:, -1], THESIS.gripper.contact_offset)
+    J, world = contact_jacobian(frames, T_wc, THESIS.robot)
+    omega, v = frame_velocities(frames, qd, THESIS.robot)
+    J_dot, _ = contact_jacobian_dot(frames, omega, v, T_wc, world, qd, THESIS.robot)
+    np.testing.assert_allclose(arm.arm_twist, np.einsum('tij,tj->ti', J, qd), atol=1e-12)
+    np.testing.assert_allclose(arm.arm_accel, np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd),
+                               atol=1e-11)
+
+
+def test_operator_forms_equal_the_matrices():
+    rng = np.random.default_rng(10)
+    t, q, qd, qdd = moving_gap(*smooth_motion(duration=2.0, rate=20.0))
+    arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
+    p_wo = arm.p_wc.mean(axis=1) + rng.normal(scale=0.002, size=(len(t), 3))
+    lever = arm.p_wc - p_wo[:, None]
+    nu, lam = rng.normal(size=(len(t), 6)), rng.normal(size=(len(t), 8))
+    G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
+    G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, arm.omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
+    np.testing.assert_allclose(grasp_transpose_apply(arm.R_wc, lever, nu), np.einsum('tij,tj->ti', G_T, nu),
+                               atol=1e-12)
+    np.testing.assert_allclose(grasp_transpose_dot_apply(arm.R_wc, arm.omega_f, lever, arm.v_wc, nu),
+                               np.einsum('tij,tj->ti', G_T_dot, nu), atol=1e-12)
+    np.testing.assert_allclose(grasp_apply(arm.R_wc, lever, lam), np.einsum('tji,tj->ti', G_T, lam), atol=1e-12)
+    gram_inverse_G = np.einsum('tij,tjk->tik', np.linalg.inv(np.swapaxes(G_T, 1, 2) @ G_T), np.swapaxes(G_T, 1, 2))
+    np.testing.assert_allclose(left_pseudo_inverse(G_T), gram_inverse_G, atol=1e-9)
+    np.testing.assert_allclose(GraspGram(arm.R_wc, lever).solve(grasp_apply(arm.R_wc, lever, lam)),
+                               np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), lam), atol=1e-9)
+
+
+def test_scalar_stage_rates_equal_the_batched_equations():
+    rng = np.random.default_rng(11)
+    t, q, qd, qdd = moving_gap(*smooth_motion(duration=2.0, rate=20.0))
+    arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
+    p_wo = arm.p_wc.mean(axis=1) + rng.normal(scale=0.002, size=(len(t), 3))
+    nu = rng.normal(size=(len(t), 6))
+    eps = rng.normal(size=(len(t), 4))
+    eps /= np.linalg.norm(eps, axis=1, keepdims=True)
+    alpha = THESIS.simulation.baumgarte_alpha
+    expected = object_acceleration(arm, p_wo, nu, alpha)
+    for k, stage in enumerate(_stages(arm)):
+        rates = _stage_rates(np.r_[p_wo[k], eps[k], nu[k]].tolist(), stage, alpha)
+        np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)
+        np.testing.assert_allclose(rates[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))
+        omega = np.r_[0.0, nu[k, 3:]]  # (2.4) by hand: 1/2 [0; w] (x) eps
+        e0, ev = eps[k, 0], eps[k, 1:]
+        np.testing.assert_allclose(rates[3:7], 0.5 * np.r_[-omega[1:] @ ev, e0 * omega[1:] + np.cross(omega[1:], ev)],
+                                   atol=1e-15)
+
+
+def test_reference_and_direct_agree_on_a_multi_joint_motion():
+    t, q, qd, qdd = moving_gap(*smooth_motion(duration=10.0, rate=100.0))
+    direct = analyze(t, q, qd, qdd, THESIS, mode='direct')
+    reference = analyze(t, q, qd, qdd, THESIS, mode='reference')
+    scale = np.max(np.abs(direct.lam))
+    assert np.max(np.abs(reference.lam - direct.lam)) <= 1e-3 * scale
+    np.testing.assert_allclose(reference.quality_contacts, direct.quality_contacts, rtol=1e-3, atol=1e-6)
+    assert np.max(reference.motion.pose_drift) < 1e-6  # metres, over 10 s
+
+
+def test_baumgarte_term_stops_the_drift():
+    # A log that starts mid-motion: the thesis starts the object at rest, so
+    # its twist is wrong at first. Without the Baumgarte term that error is
+    # never corrected and the object drifts out of the grasp; with it, the
+    # twist error dies out within a few 1/alpha and the drift stops growing.
+    t, q, qd, qdd = smooth_motion(duration=6.0, rate=100.0)
+    start = slice(150, None)
+    stiff = analyze(t[start], q[start], qd[start], qdd[start], THESIS, mode='reference')
+    loose = analyze(t[start], q[start], qd[start], qdd[start],
+                    with_section(THESIS, 'simulation', baumgarte_alpha=0.0), mode='reference')
+    drift_free = loose.motion.pose_drift
+    assert drift_free[-1] > 0.1 and np.all(np.diff(drift_free[10:]) > 0)  # grows to > 10 cm
+    settled = stiff.t > stiff.t[0] + 10.0 / THESIS.simulation.baumgarte_alpha
+    drift = stiff.motion.pose_drift[settled]
+    # What is left is the offset gathered while the twist caught up, about
+    # |v_0| / alpha; velocity-level Baumgarte cannot undo a position error.
+    assert drift.max() - drift.min() < 1e-6 and drift.max() < 1e-2
