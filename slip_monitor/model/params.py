@@ -69,6 +69,9 @@ class RobotParams:
             raise ValueError('robot.joint_type is empty; expected one entry per joint')
         for i, kind in enumerate(self.joint_type):
             _check_choice(f'robot.joint_type[{i}]', kind, JOINT_TYPES)
+        if self.joint_type[-1] != 'prismatic':
+            raise ValueError(f'robot.joint_type[{n - 1}]={self.joint_type[-1]!r}; the last joint is the finger gap '
+                             'and must be prismatic')
         for name in ('a', 'alpha', 'd', 'theta_offset', 'joint_scale'):
             object.__setattr__(self, name, _check_vector(f'robot.{name}', getattr(self, name), n))
         object.__setattr__(self, 'gravity', _check_vector('robot.gravity', self.gravity, 3))
@@ -267,7 +270,8 @@ def load_params(path):
     try:
         document = yaml.safe_load(path.read_text())
     except yaml.YAMLError as err:
-        raise ValueError(f'{path}: not valid YAML ({err})') from None
+        detail = ' '.join(str(err).split())  # one line: PyYAML's message spans several
+        raise ValueError(f'{path}: not valid YAML ({detail})') from None
     try:
         return params_from_dict(ros_parameters(document, path))
     except ValueError as err:
