@@ -12,7 +12,7 @@ in contact frame i and J, G^T have 4 rows per contact.
 
 import numpy as np
 
-from slip_monitor.model.kinematics import cross, point_jacobian, point_jacobian_dot
+from slip_monitor.model.kinematics import cross, dot, point_jacobian, point_jacobian_dot
 from slip_monitor.model.rotations import skew
 
 N_CONTACTS = 2
@@ -38,14 +38,18 @@ def finger_to_contact(gap, contact_offset):
 
 
 def contact_frames(frames, gap, contact_offset):
-    """Contact frames T_wc = T_w7 H_ci^7 (3.8.2); frames (T, n + 1, 4, 4). Returns (T, 2, 4, 4).
+    """Contact frames T_wc = T_w7 H_ci^7 (3.8.2); frames (T, n + 1, 4, 4). Returns (T, 2, 4, 4)."""
+    return finger_contact_frames(frames[:, -1, :3, :3], frames[:, -1, :3, 3], gap, contact_offset)
+
+
+def finger_contact_frames(R_w7, p_w7, gap, contact_offset):
+    """T_wc = T_w7 H_ci^7 (3.8.2) from the finger frame R_w7 (T, 3, 3), p_w7 (T, 3). Returns (T, 2, 4, 4).
 
     Multiplied out: the rotations are constant in frame 7 and the offsets
     (0, -d_c, 0), (0, -d_c, -q_7) are its axes scaled.
     """
-    R_w7, p_w7 = frames[:, -1, :3, :3], frames[:, -1, :3, 3]
-    T_wc = np.zeros((len(frames), N_CONTACTS, 4, 4))
-    T_wc[:, :, :3, :3] = np.einsum('tij,cjk->tcik', R_w7, R_FINGER_CONTACT)
+    T_wc = np.zeros((len(R_w7), N_CONTACTS, 4, 4))
+    T_wc[:, :, :3, :3] = np.moveaxis(np.tensordot(R_w7, R_FINGER_CONTACT, axes=([2], [1])), 2, 1)
     shifted = p_w7 - contact_offset * R_w7[:, :, 1]
     T_wc[:, 0, :3, 3] = shifted
     T_wc[:, 1, :3, 3] = shifted - np.asarray(gap, dtype=float)[:, None] * R_w7[:, :, 2]
@@ -122,23 +126,23 @@ def grasp_matrix_transpose_dot(R_wc, omega_f, p_wc, v_wc, p_wo, v_wo):
     return _select(rows).reshape(R_wc.shape[0], 4 * N_CONTACTS, 6)
 
 
-def contact_point_motion(frames, omega, omega_dot, v, a, T_wc, qd, qdd, robot):
+def contact_point_motion(chain, omega, omega_dot, v, a, T_wc, qd, qdd, robot):
     """Velocity and acceleration of each contact point, moving with its finger, world frame.
 
     Finger i rides the last (prismatic) joint with sign +1 / -1 (3.4):
     c_i = O_{n-1} + rho_i, rho_i turning with the finger and sliding along
-    z_{n-1} at +-1/2 q_7 rate. frames (T, n + 1, 4, 4); omega, omega_dot,
-    v, a (T, n + 1, 3) from frame_motion; T_wc (T, 2, 4, 4); qd, qdd (T, n).
+    z_{n-1} at +-1/2 q_7 rate. chain: Chain; omega, omega_dot, v, a: lists
+    from chain_motion; T_wc (T, 2, 4, 4); qd, qdd (T, n).
     Returns v_wc, a_wc, each (T, 2, 3).
     """
     sign = np.asarray(FINGER_SIGN)[None, :, None]
     scale = robot.joint_scale[-1]
-    axis = frames[:, -2, None, :3, 2]
+    axis = chain.z[-2][:, None]
     slide, slide_rate = sign * scale * qd[:, -1, None, None] * axis, sign * scale * qdd[:, -1, None, None] * axis
-    w, w_dot = omega[:, -1, None], omega_dot[:, -1, None]
-    rho = T_wc[:, :, :3, 3] - frames[:, -2, None, :3, 3]
-    v_wc = v[:, -2, None] + cross(w, rho) + slide
-    a_wc = a[:, -2, None] + cross(w_dot, rho) + cross(w, cross(w, rho)) + 2.0 * cross(w, slide) + slide_rate
+    w, w_dot = omega[-1][:, None], omega_dot[-1][:, None]
+    rho = T_wc[:, :, :3, 3] - chain.origin[-2][:, None]
+    v_wc = v[-2][:, None] + cross(w, rho) + slide
+    a_wc = a[-2][:, None] + cross(w_dot, rho) + cross(w, cross(w, rho)) + 2.0 * cross(w, slide) + slide_rate
     return v_wc, a_wc
 
 
@@ -149,7 +153,7 @@ def to_contact(R_wc, x):
 
 def arm_contact_twist(R_wc, v_wc, omega_f):
     """J qd (3.7-3.9) without forming J: per contact (R_c^T v_c, x_c . omega_f), (T, 8)."""
-    return np.concatenate([to_contact(R_wc, v_wc), np.einsum('tci,ti->tc', R_wc[..., 0], omega_f)[..., None]],
+    return np.concatenate([to_contact(R_wc, v_wc), dot(R_wc[..., 0], omega_f[:, None])[..., None]],
                           axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
 
 
@@ -160,7 +164,7 @@ def arm_contact_acceleration(R_wc, v_wc, a_wc, omega_f, omega_dot_f):
     x_c . omega_dot_f, as (omega_f x x_c) . omega_f = 0.
     """
     linear = to_contact(R_wc, a_wc - cross(omega_f[:, None], v_wc))
-    torsion = np.einsum('tci,ti->tc', R_wc[..., 0], omega_dot_f)[..., None]
+    torsion = dot(R_wc[..., 0], omega_dot_f[:, None])[..., None]
     return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
 
 
@@ -171,7 +175,7 @@ def grasp_transpose_apply(R_wc, lever, nu):
     """
     omega = nu[:, None, 3:]
     linear = to_contact(R_wc, nu[:, None, :3] + cross(omega, lever))
-    torsion = np.sum(R_wc[..., 0] * omega, axis=-1)[..., None]
+    torsion = dot(R_wc[..., 0], omega)[..., None]
     return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
 
 
@@ -184,7 +188,7 @@ def grasp_transpose_dot_apply(R_wc, omega_f, lever, v_wc, nu):
     v, omega = nu[:, None, :3], nu[:, None, 3:]
     turn = omega_f[:, None]
     shift = cross(omega, v_wc - v) - cross(turn, v + cross(omega, lever))
-    torsion = np.sum(cross(turn, R_wc[..., 0]) * omega, axis=-1)[..., None]
+    torsion = dot(cross(turn, R_wc[..., 0]), omega)[..., None]
     return np.concatenate([to_contact(R_wc, shift), torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
 
 
@@ -193,7 +197,7 @@ def grasp_apply(R_wc, lever, lam):
     lam = lam.reshape(len(R_wc), N_CONTACTS, 4)
     force = np.einsum('tcij,tcj->tci', R_wc, lam[..., :3])
     torque = cross(lever, force) + R_wc[..., 0] * lam[..., 3:]
-    return np.concatenate([force.sum(axis=1), torque.sum(axis=1)], axis=-1)
+    return np.concatenate([force[:, 0] + force[:, 1], torque[:, 0] + torque[:, 1]], axis=-1)
 
 
 class GraspGram:
@@ -204,23 +208,34 @@ class GraspGram:
     leaves M omega = tau - s x f / 2 with M = D + [s]^2 / 2, a symmetric 3 x 3
     inverted by its adjugate, and then v = (f + s x omega) / 2.
     R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p.
+    The six entries of M are kept as (T,) arrays: 3 x 3 stacks are slow in numpy.
     """
 
     def __init__(self, R_wc, lever):
         x = R_wc[..., 0]
-        s = lever.sum(axis=1)
-        outer = np.einsum('tci,tcj->tij', x, x) - np.einsum('tci,tcj->tij', lever, lever) \
-            + 0.5 * s[:, :, None] * s[:, None, :]
-        diagonal = np.einsum('tci,tci->t', lever, lever) - 0.5 * np.einsum('ti,ti->t', s, s)
-        M = outer + diagonal[:, None, None] * np.eye(3)
-        adjugate = np.stack([cross(M[:, 1], M[:, 2]), cross(M[:, 2], M[:, 0]), cross(M[:, 0], M[:, 1])], axis=-1)
-        self._inverse = adjugate / np.einsum('ti,ti->t', M[:, 0], adjugate[:, :, 0])[:, None, None]
+        x1, x2, r1, r2 = x[:, 0], x[:, 1], lever[:, 0], lever[:, 1]
+        s = r1 + r2
+        trace = dot(r1, r1) + dot(r2, r2) - 0.5 * dot(s, s)
+
+        def entry(i, j):
+            value = (x1[:, i] * x1[:, j] + x2[:, i] * x2[:, j] - r1[:, i] * r1[:, j] - r2[:, i] * r2[:, j]
+                     + 0.5 * s[:, i] * s[:, j])
+            return value + trace if i == j else value
+
+        a, b, c, d, e, f = entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 1), entry(1, 2), entry(2, 2)
+        A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+        D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+        inv_det = 1.0 / (a * A + b * B + c * C)
+        self._inverse = [[A * inv_det, B * inv_det, C * inv_det], [B * inv_det, D * inv_det, E * inv_det],
+                         [C * inv_det, E * inv_det, F * inv_det]]
         self._s = s
 
     def solve(self, y):
         """(G G^T)^{-1} y for y (T, 6)."""
-        f, tau = y[:, :3], y[:, 3:]
-        omega = np.einsum('tij,tj->ti', self._inverse, tau - 0.5 * cross(self._s, f))
+        f = y[:, :3]
+        rhs = y[:, 3:] - 0.5 * cross(self._s, f)
+        omega = np.stack([row[0] * rhs[:, 0] + row[1] * rhs[:, 1] + row[2] * rhs[:, 2] for row in self._inverse],
+                         axis=-1)
         return np.concatenate([0.5 * (f + cross(self._s, omega)), omega], axis=1)
 
 

@@ -7,6 +7,8 @@ Frames are numbered as the thesis's: frame 0 is the base (the N-frame),
 frame k sits on link k, and joint k moves frame k about/along z_{k-1}.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -31,6 +33,11 @@ def cross(a, b):
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
+def dot(a, b):
+    """a . b over the last axis (3,), written out: numpy's reductions over short axes are slow."""
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+
+
 def _check_joints(q, robot):
     q = np.asarray(q, dtype=float)
     if q.ndim != 2 or q.shape[1] != robot.n_joints:
@@ -38,11 +45,26 @@ def _check_joints(q, robot):
     return q
 
 
-def forward_kinematics(q, robot):
-    """Frames of every link, T_0k = A_1 ... A_k (2.20, Table 3.2).
+@dataclass(frozen=True)
+class Chain:
+    """Link frames 0..n as lists of (T, 3) arrays: axes x, y, z and origins, world frame.
 
-    q: (T, n) joint positions [rad or m]; robot: RobotParams.
-    Returns T_0k (T, n + 1, 4, 4), T_00 = identity.
+    The pipeline works on these; stacking them into (T, n + 1, 4, 4)
+    matrices costs more than computing them on this machine's memory.
+    """
+
+    x: list
+    y: list
+    z: list
+    origin: list
+
+    def rotation(self, k):
+        """R_0k (T, 3, 3) of link k."""
+        return np.stack([self.x[k], self.y[k], self.z[k]], axis=-1)
+
+
+def link_chain(q, robot):
+    """The DH chain (2.20, Table 3.2) for (T, n) joint positions q [rad or m], as a :class:`Chain`.
 
     Each A_k is applied as what it is, a turn theta about z_{k-1}, a shift d
     along it, a shift a along the new x and a twist alpha about it, on the
@@ -55,40 +77,48 @@ def forward_kinematics(q, robot):
     theta = np.asarray(robot.theta_offset)[:, None] + np.where(prismatic[:, None], 0.0, variable)
     d = np.asarray(robot.d)[:, None] + np.where(prismatic[:, None], variable, 0.0)
     cos_t, sin_t, d = np.cos(theta)[..., None], np.sin(theta)[..., None], d[..., None]
-    T = q.shape[0]
-    x, y, z = (np.broadcast_to(np.eye(3)[k], (T, 3)) for k in range(3))
-    origin = np.zeros((T, 3))
-    axes, origins = [(x, y, z)], [origin]
+    x, y, z = (np.broadcast_to(np.eye(3)[k], (q.shape[0], 3)) for k in range(3))
+    origin = np.zeros((q.shape[0], 3))
+    chain = Chain([x], [y], [z], [origin])
     for k in range(robot.n_joints):
         ca, sa = np.cos(robot.alpha[k]), np.sin(robot.alpha[k])
         x_turned = cos_t[k] * x + sin_t[k] * y
         y_turned = cos_t[k] * y - sin_t[k] * x
         origin = origin + d[k] * z + robot.a[k] * x_turned
         x, y, z = x_turned, ca * y_turned + sa * z, ca * z - sa * y_turned
-        axes.append((x, y, z))
-        origins.append(origin)
-    frames = np.zeros((T, robot.n_joints + 1, 4, 4))
-    frames[:, :, :3, :3] = np.stack([np.stack(xyz, axis=-1) for xyz in axes], axis=1)
-    frames[:, :, :3, 3] = np.stack(origins, axis=1)
+        for column, value in zip((chain.x, chain.y, chain.z, chain.origin), (x, y, z, origin)):
+            column.append(value)
+    return chain
+
+
+def forward_kinematics(q, robot):
+    """Frames of every link, T_0k = A_1 ... A_k (2.20, Table 3.2).
+
+    q: (T, n) joint positions [rad or m]; robot: RobotParams.
+    Returns T_0k (T, n + 1, 4, 4), T_00 = identity.
+    """
+    chain = link_chain(q, robot)
+    frames = np.zeros((len(chain.origin[0]), len(chain.origin), 4, 4))
+    for k, axis in enumerate((chain.x, chain.y, chain.z, chain.origin)):
+        frames[:, :, :3, k] = np.stack(axis, axis=1)
     frames[:, :, 3, 3] = 1.0
     return frames
 
 
-def frame_motion(frames, qd, qdd, robot):
-    """Velocities and accelerations of every link frame, world frame.
+def chain_motion(chain, qd, qdd, robot):
+    """Velocities and accelerations of every link frame, world frame, as lists over links 0..n.
 
     The outward recursion of rigid-body kinematics: joint k adds its rate
     about (revolute) or along (prismatic) z_{k-1} to link k-1's motion.
-    frames: (T, n + 1, 4, 4) from forward_kinematics; qd, qdd: (T, n).
-    Returns omega, omega_dot [rad/s, rad/s^2] and v, a [m/s, m/s^2] of the
-    frame origins, each (T, n + 1, 3); index 0 is the base.
+    chain: Chain; qd, qdd: (T, n). Returns lists omega, omega_dot
+    [rad/s, rad/s^2], v, a [m/s, m/s^2] of the frame origins, each of
+    (T, 3) arrays.
     """
     qd, qdd = _check_joints(qd, robot), _check_joints(qdd, robot)
     scale = np.asarray(robot.joint_scale)
     rate, accel = (scale * qd).T[..., None], (scale * qdd).T[..., None]
-    z = np.ascontiguousarray(np.moveaxis(frames[:, :, :3, 2], 1, 0))
-    origin = np.ascontiguousarray(np.moveaxis(frames[:, :, :3, 3], 1, 0))
-    zero = np.zeros(origin.shape[1:])
+    z, origin = chain.z, chain.origin
+    zero = np.zeros(origin[0].shape)
     omega, omega_dot, v, a = [zero], [zero], [zero], [zero]
     for k in range(1, robot.n_joints + 1):
         lever = origin[k] - origin[k - 1]
@@ -104,7 +134,16 @@ def frame_motion(frames, qd, qdd, robot):
             a.append(a[-1] + cross(w_dot, lever) + cross(w, cross(w, lever)))
         omega.append(w)
         omega_dot.append(w_dot)
-    return tuple(np.stack(x, axis=1) for x in (omega, omega_dot, v, a))
+    return omega, omega_dot, v, a
+
+
+def frame_motion(frames, qd, qdd, robot):
+    """Velocities and accelerations of every link frame (chain_motion), each (T, n + 1, 3).
+
+    frames: (T, n + 1, 4, 4) from forward_kinematics; qd, qdd: (T, n).
+    """
+    chain = Chain(*([frames[:, k, :3, column] for k in range(frames.shape[1])] for column in range(4)))
+    return tuple(np.stack(x, axis=1) for x in chain_motion(chain, qd, qdd, robot))
 
 
 def frame_velocities(frames, qd, robot):

@@ -15,10 +15,10 @@ import math
 import numpy as np
 from scipy.interpolate import BPoly
 
-from slip_monitor.model.grasp import (arm_contact_acceleration, arm_contact_twist, contact_frames,
-                                      contact_point_motion, grasp_apply, GraspGram,
+from slip_monitor.model.grasp import (arm_contact_acceleration, arm_contact_twist, contact_point_motion,
+                                      finger_contact_frames, grasp_apply, GraspGram,
                                       grasp_transpose_apply, grasp_transpose_dot_apply)
-from slip_monitor.model.kinematics import forward_kinematics, frame_motion
+from slip_monitor.model.kinematics import chain_motion, link_chain
 from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
 
 # Body axes of the object in the finger frame 7: x_o = x_7, y_o = z_7 (the
@@ -75,14 +75,15 @@ def arm_motion(q, qd, qdd, robot, gripper):
     which gives J qd and d/dt (J qd) of (3.9) without forming J (the tests
     check them against contact_jacobian and contact_jacobian_dot).
     """
-    frames = forward_kinematics(q, robot)
-    omega, omega_dot, v, a = frame_motion(frames, qd, qdd, robot)
-    T_wc = contact_frames(frames, q[:, -1], gripper.contact_offset)
-    v_wc, a_wc = contact_point_motion(frames, omega, omega_dot, v, a, T_wc, qd, qdd, robot)
+    chain = link_chain(q, robot)
+    omega, omega_dot, v, a = chain_motion(chain, qd, qdd, robot)
+    R_wf = chain.rotation(-1)
+    T_wc = finger_contact_frames(R_wf, chain.origin[-1], q[:, -1], gripper.contact_offset)
+    v_wc, a_wc = contact_point_motion(chain, omega, omega_dot, v, a, T_wc, qd, qdd, robot)
     R_wc = T_wc[:, :, :3, :3]
-    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[:, -1], R_wf=frames[:, -1, :3, :3],
-                     arm_twist=arm_contact_twist(R_wc, v_wc, omega[:, -1]),
-                     arm_accel=arm_contact_acceleration(R_wc, v_wc, a_wc, omega[:, -1], omega_dot[:, -1]))
+    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[-1], R_wf=R_wf,
+                     arm_twist=arm_contact_twist(R_wc, v_wc, omega[-1]),
+                     arm_accel=arm_contact_acceleration(R_wc, v_wc, a_wc, omega[-1], omega_dot[-1]))
 
 
 def grasp_pose(arm):

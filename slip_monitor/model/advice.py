@@ -1,0 +1,107 @@
+"""Grip advice: the finger gap that keeps both contacts under a target quality (3.22, 4.3, 7.1).
+
+The thesis's outlook (Ch. 7) suggests using the friction ellipsoids online
+to vary the grip. At the current contact wrench lambda (held fixed: the QP
+answer does not depend on the grip force, and the small change of contact
+geometry and inertia with q_7 is ignored), the gap q_7 enters only through
+the grip force, N_i(q_7) = lambda_i,fx + F_ob(d_e - q_7) (4.3), and with it
+f_t,max = mu N_i (3.16) and m_n,max (3.20). The advice is the *widest* gap,
+i.e. the gentlest grip, whose Q_i (3.22) are all at or below the target.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from slip_monitor.model.friction import friction_limits, friction_quality, object_force
+
+# Gaps tried across (0, d_e) before root finding. F_ob of a fitted
+# polynomial need not be monotone over the whole range; the grid finds the
+# widest feasible stretch, brentq then refines its upper edge. 64 points put
+# them < 1 mm apart for the thesis's 52.7 mm ball.
+GRID_POINTS = 64
+# brentq's absolute tolerance on the gap [m]: 0.1 um, below what a gripper
+# resolves (the PG 70 positions to 10 um); a finer one costs iterations online.
+GAP_XTOL = 1e-7
+
+
+@dataclass(frozen=True)
+class GripAdvice:
+    """Answer of :func:`grip_advice`.
+
+    gap: advised finger gap q_7 [m] (nan when none suffices); feasible: a gap
+    in (0, d_e] meets the target; grip_force: F_ob at that gap [N];
+    quality_contacts: (Q_1, Q_2) there; reason: one line saying why when not
+    feasible, or what limited the gap.
+    """
+
+    gap: float
+    feasible: bool
+    grip_force: float
+    quality_contacts: tuple
+    reason: str
+
+
+def quality_at_gaps(gaps, lam, params):
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for finger gaps (G,) [m] -> (G, 2).
+
+    lam: (f_x, f_y, f_z, tau_x) per contact in its frame, before the grip
+    force (GraspResult.lam of one sample).
+    """
+    gaps = np.asarray(gaps, dtype=float)
+    lam = np.asarray(lam, dtype=float)
+    grip = object_force(gaps, params.object.diameter, params.object.force_poly)
+    normal = lam[None, :, 0] + grip[:, None]
+    f_t_max, m_n_max = friction_limits(normal, params.friction)
+    # (2,) loads broadcast against the (G, 2) limits.
+    return friction_quality(np.hypot(lam[:, 1], lam[:, 2]), lam[:, 3], f_t_max, m_n_max)
+
+
+def _advice(gap, lam, params, reason):
+    quality = quality_at_gaps([gap], lam, params)[0]
+    grip = float(object_force([gap], params.object.diameter, params.object.force_poly)[0])
+    return GripAdvice(gap=float(gap), feasible=True, grip_force=grip,
+                      quality_contacts=tuple(float(x) for x in quality), reason=reason)
+
+
+def grip_advice(lam, params, target):
+    """Widest finger gap in (0, d_e] whose Q_1 and Q_2 are both <= target, at the wrench lam.
+
+    :param lam: (2, 4) local contact wrenches before the grip force [N, N m].
+    :param params: Params (object.diameter, object.force_poly, friction).
+    :param target: the margin, 0 < target < 1 (Q_i = 1 is slip).
+    :return: :class:`GripAdvice`; ``feasible`` False, gap nan, when even the
+        tightest gap tried (d_e / (GRID_POINTS + 1)) leaves a Q_i above target.
+
+    Level static hold of the thesis's ball (lambda_i = (0, m g / 2, 0, 0)),
+    target 0.25: F_ob = m g / (2 mu sqrt(0.25)) = 2.109 N, which the force
+    polynomial (4.6) reaches at d_e - q_7 = 4.98 mm, so gap = 47.72 mm.
+    """
+    if not (isinstance(target, (int, float)) and 0.0 < target < 1.0):
+        raise ValueError(f'target={target!r}; expected 0 < target < 1')
+    lam = np.asarray(lam, dtype=float)
+    if lam.shape != (2, 4) or not np.all(np.isfinite(lam)):
+        raise ValueError(f'lam.shape={lam.shape}; expected (2, 4) finite local wrenches')
+    diameter = params.object.diameter
+
+    def excess(gap):
+        # Q / (1 + Q) maps Q = inf (no normal force) to 1, so brentq sees finite values.
+        worst = float(np.max(quality_at_gaps([gap], lam, params)))
+        return (1.0 if math.isinf(worst) else worst / (1.0 + worst)) - target / (1.0 + target)
+
+    if excess(diameter) <= 0.0:
+        return _advice(diameter, lam, params, 'no squeeze needed: the normal wrench alone meets the target')
+    gaps = diameter * np.arange(1, GRID_POINTS + 1) / (GRID_POINTS + 1)
+    worst = np.max(quality_at_gaps(gaps, lam, params), axis=1)
+    ok = np.flatnonzero(worst <= target)
+    if ok.size == 0:
+        tightest = float(worst[0])
+        return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan, quality_contacts=(math.nan, math.nan),
+                          reason=f'no gap in (0, d_e={diameter:g} m) brings both Q_i to <= {target:g}; '
+                                 f'the tightest tried, {gaps[0]:.4g} m, leaves max Q_i = {tightest:.3g}')
+    lo = float(gaps[ok[-1]])
+    hi = float(gaps[ok[-1] + 1]) if ok[-1] + 1 < gaps.size else diameter
+    gap = brentq(excess, lo, hi, xtol=GAP_XTOL) if excess(lo) < 0.0 else lo
+    return _advice(gap, lam, params, f'widest gap with max Q_i <= {target:g}')
