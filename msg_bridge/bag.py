@@ -1,0 +1,119 @@
+"""rosbag2 bags of ``sensor_msgs/JointState`` <-> arrays, with ``rosbags`` (no rosbag2_py wheel).
+
+Bags written here open in ``ros2 bag play`` / ``ros2 bag info``: a folder
+with ``metadata.yaml`` and one ``.mcap`` (storage ``mcap``) or ``.db3``
+(``sqlite3``) file. :func:`read_joint_bag` opens either the folder or the
+storage file itself. Record times equal the header stamps on writing; on
+reading, the header stamp is the sample time.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import get_typestore, Stores
+
+from msg_bridge.joint_state import JointNameMap, JointStateError, NS_PER_S, read_joint_state
+
+STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+BAG_SUFFIXES = ('.mcap', '.db3')
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+# rosbag2 metadata version that Jazzy's ros2 bag reads and writes.
+BAG_VERSION = 9
+_TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+class BagFormatError(ValueError):
+    """A bag that cannot be read as a JointState stream; the text names the bag and the record."""
+
+
+@dataclass(frozen=True)
+class JointBag:
+    """A JointState stream: stamps_ns (T,) int; names (n,); positions (T, n) in the names' order."""
+
+    stamps_ns: np.ndarray
+    names: tuple
+    positions: np.ndarray
+    path: str = ''
+
+
+def is_bag(path):
+    """True for a rosbag2 folder (with metadata.yaml) or a .mcap / .db3 file."""
+    path = Path(path)
+    return path.suffix in BAG_SUFFIXES or (path.is_dir() and (path / 'metadata.yaml').exists())
+
+
+def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', storage='mcap'):
+    """Write JointState messages (names, positions[k]) stamped stamps_ns[k] to a new bag folder ``path``.
+
+    storage: 'mcap' or 'sqlite3'. Raises ValueError if the folder exists or
+    the shapes disagree.
+    """
+    if storage not in STORAGES:
+        raise ValueError(f'storage={storage!r}; expected one of {", ".join(STORAGES)}')
+    path = Path(path)
+    if path.exists():
+        raise ValueError(f'{path}: already exists; a bag is written to a new folder')
+    stamps_ns = np.asarray(stamps_ns, dtype=np.int64)
+    positions = np.asarray(positions, dtype=np.float64)
+    names = list(names)
+    if positions.shape != (stamps_ns.size, len(names)):
+        raise ValueError(f'positions.shape={positions.shape}; expected (T, n) = ({stamps_ns.size}, {len(names)})')
+    types = _TYPESTORE.types
+    JointState, Header, Time = (types[name] for name in (JOINT_STATE, 'std_msgs/msg/Header',
+                                                         'builtin_interfaces/msg/Time'))
+    empty = np.empty(0, dtype=np.float64)
+    with Writer(path, version=BAG_VERSION, storage_plugin=STORAGES[storage]) as writer:
+        connection = writer.add_connection(topic, JOINT_STATE, typestore=_TYPESTORE)
+        for stamp_ns, row in zip(stamps_ns.tolist(), positions):
+            sec, nanosec = divmod(stamp_ns, NS_PER_S)
+            msg = JointState(header=Header(stamp=Time(sec=sec, nanosec=nanosec), frame_id=''), name=names,
+                             position=row, velocity=empty, effort=empty)
+            writer.write(connection, stamp_ns, _TYPESTORE.serialize_cdr(msg, JOINT_STATE))
+    return path
+
+
+def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
+    """Read the JointState messages of ``topic`` into arrays.
+
+    joint_names: joints every message must have; optional: joints taken
+    when the first message has them (then every message must). Returns
+    :class:`JointBag` with names = joint_names + the optional ones found.
+    Raises BagFormatError naming the bag and the record (1-based) for an
+    unreadable bag, an unknown topic, a message of another type, or a
+    message missing a joint or holding a non-finite value.
+    """
+    path = Path(path)
+    stamps, rows, names = [], [], None
+    try:
+        with Reader(path) as reader:
+            connections = [c for c in reader.connections if c.topic == topic]
+            if not connections:
+                topics = ', '.join(sorted(reader.topics)) or 'none'
+                raise BagFormatError(f'{path}: no topic {topic!r} (topics: {topics})')
+            for connection in connections:
+                if connection.msgtype != JOINT_STATE:
+                    raise BagFormatError(f'{path}: topic {topic!r} holds {connection.msgtype}; expected {JOINT_STATE}')
+            for record, (connection, _, data) in enumerate(reader.messages(connections), start=1):
+                try:
+                    msg = _TYPESTORE.deserialize_cdr(data, connection.msgtype)
+                except Exception as err:  # rosbags raises assorted errors for corrupt CDR
+                    raise BagFormatError(f'{path}: record {record} on {topic}: cannot decode ({err})') from None
+                if names is None:
+                    names = tuple(joint_names) + tuple(n for n in optional if n in msg.name)
+                    joint_map = JointNameMap(names)
+                try:
+                    _, q = read_joint_state(msg, joint_map)
+                except JointStateError as err:
+                    raise BagFormatError(f'{path}: record {record} on {topic}: {err}') from None
+                stamps.append(msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec)
+                rows.append(q)
+    except BagFormatError:
+        raise
+    except Exception as err:  # rosbags' ReaderError and friends, or a missing file
+        raise BagFormatError(f'{path}: not a readable rosbag2 bag ({err})') from None
+    if not rows:
+        raise BagFormatError(f'{path}: topic {topic!r} has no messages')
+    return JointBag(stamps_ns=np.array(stamps, dtype=np.int64), names=names, positions=np.array(rows),
+                    path=str(path))

@@ -1,0 +1,160 @@
+"""Grasp model results -> the monitor's output messages, and back for readers.
+
+One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
+
+- per contact i, in frame ``contact_i`` (x = normal into the object, z =
+  approach): ``WrenchStamped`` of the contact wrench, force (N_i, f_y, f_z)
+  with N_i = lambda_i,fx + F_ob, torque (tau_x, 0, 0); ``WrenchStamped`` of the
+  friction limit, the ellipsoid's semi-axes (N_i, f_t,max, f_t,max),
+  (m_n,max, 0, 0); ``Float64`` Q_i and ``Bool`` slip;
+- for the grasp: ``Float64`` Q (7.1), ``Bool`` slip (any contact);
+- ``JointState`` "state": the per-sample numbers with a stamp (std_msgs
+  scalars carry none), one named entry each in :data:`STATE_FIELDS`;
+- ``MarkerArray``: the friction ellipsoids at the contacts scaled by their
+  limits (thesis Fig. 3.6) and the tangential force as an arrow; an arrow
+  inside its ellipsoid holds;
+- ``JointState`` grip advice of the gripper joint: position = gap [m],
+  effort = F_ob at that gap [N].
+
+Units SI; stamps are integer ns of ROS time.
+"""
+
+from dataclasses import dataclass
+import math
+
+from geometry_msgs.msg import Point, WrenchStamped
+import numpy as np
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, ColorRGBA, Float64
+from visualization_msgs.msg import Marker, MarkerArray
+
+from msg_bridge.joint_state import ns_to_stamp, stamp_to_ns
+from slip_monitor.model.rotations import rot_to_quat
+
+CONTACT_FRAMES = ('contact_1', 'contact_2')
+STATE_FIELDS = ('quality', 'quality_1', 'quality_2', 'slip', 'slip_1', 'slip_2', 'grasp_lost', 'grip_force',
+                'normal_1', 'normal_2', 'tangential_1', 'tangential_2', 'f_t_max_1', 'f_t_max_2')
+# RGBA of the markers: holding well, near the limit (above warn_quality), slipping.
+COLOR_OK = (0.1, 0.8, 0.1, 0.6)
+COLOR_WARN = (1.0, 0.7, 0.0, 0.6)
+COLOR_SLIP = (0.9, 0.1, 0.1, 0.8)
+# An arrow's shaft and head diameters, as fractions of the friction ellipsoid's width.
+ARROW_SHAFT, ARROW_HEAD = 0.1, 0.2
+
+
+@dataclass(frozen=True)
+class GraspMessages:
+    """Messages of one sample; per-contact tuples are (contact 1, contact 2)."""
+
+    wrenches: tuple
+    limits: tuple
+    qualities: tuple
+    slips: tuple
+    quality: Float64
+    slip: Bool
+    state: JointState
+
+
+def _wrench(stamp, frame_id, force, torque):
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z = (float(v) for v in force)
+    msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z = (float(v) for v in torque)
+    return msg
+
+
+def grasp_messages(stamp_ns, result, k=0):
+    """Messages for sample k of a GraspResult, stamped stamp_ns [ns]."""
+    stamp = ns_to_stamp(stamp_ns)
+    lam = result.lam[k]
+    normal, f_t_max, m_n_max = result.normal_force[k], result.f_t_max[k], result.m_n_max[k]
+    quality_contacts, slip = result.quality_contacts[k], result.slip[k]
+    wrenches = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], lam[i, 1], lam[i, 2]), (lam[i, 3], 0.0, 0.0))
+                     for i in range(2))
+    limits = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], f_t_max[i], f_t_max[i]), (m_n_max[i], 0.0, 0.0))
+                   for i in range(2))
+    state = JointState()
+    state.header.stamp = stamp
+    state.name = list(STATE_FIELDS)
+    state.position = [float(v) for v in (
+        result.quality[k], quality_contacts[0], quality_contacts[1], bool(slip.any()), slip[0], slip[1],
+        result.grasp_lost[k], result.grip_force[k], normal[0], normal[1], result.tangential_force[k, 0],
+        result.tangential_force[k, 1], f_t_max[0], f_t_max[1])]
+    return GraspMessages(wrenches=wrenches, limits=limits,
+                         qualities=tuple(Float64(data=float(v)) for v in quality_contacts),
+                         slips=tuple(Bool(data=bool(v)) for v in slip),
+                         quality=Float64(data=float(result.quality[k])), slip=Bool(data=bool(slip.any())),
+                         state=state)
+
+
+def read_state(msg):
+    """(stamp_ns, {field: value}) of a "state" JointState; flags come back as bool."""
+    values = dict(zip(msg.name, msg.position))
+    for name in ('slip', 'slip_1', 'slip_2', 'grasp_lost'):
+        if name in values:
+            values[name] = values[name] != 0.0
+    return stamp_to_ns(msg.header.stamp), values
+
+
+def read_contact_wrench(msg):
+    """(stamp_ns, frame_id, normal N [N], tangential |(f_y, f_z)| [N], torsion tau_x [N m])."""
+    force, torque = msg.wrench.force, msg.wrench.torque
+    return stamp_to_ns(msg.header.stamp), msg.header.frame_id, force.x, math.hypot(force.y, force.z), torque.x
+
+
+def _color(rgba):
+    return ColorRGBA(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3])
+
+
+def _contact_color(quality, slip, warn_quality):
+    return _color(COLOR_SLIP if slip else COLOR_WARN if quality > warn_quality else COLOR_OK)
+
+
+def friction_markers(stamp_ns, result, frame_id, force_scale, torque_scale, warn_quality, k=0):
+    """MarkerArray for sample k: per contact an ellipsoid (ns 'friction_ellipsoid') and an arrow ('tangential_force').
+
+    The ellipsoid sits at the contact, axes along the contact frame: along
+    the normal m_n,max * torque_scale, across it f_t,max * force_scale [m].
+    The arrow is the tangential force (f_y, f_z) * force_scale from the
+    contact. frame_id: the model's world frame (robot base).
+    """
+    stamp = ns_to_stamp(stamp_ns)
+    markers = MarkerArray()
+    for i in range(2):
+        R_wc = result.T_wc[k, i, :3, :3]
+        p_wc = result.T_wc[k, i, :3, 3]
+        color = _contact_color(result.quality_contacts[k, i], result.slip[k, i], warn_quality)
+        width = float(result.f_t_max[k, i]) * force_scale
+        ellipsoid = Marker(ns='friction_ellipsoid', id=i + 1, type=Marker.SPHERE, action=Marker.ADD, color=color)
+        ellipsoid.header.stamp, ellipsoid.header.frame_id = stamp, frame_id
+        ellipsoid.pose.position = Point(x=float(p_wc[0]), y=float(p_wc[1]), z=float(p_wc[2]))
+        w, x, y, z = (float(v) for v in rot_to_quat(R_wc))
+        ellipsoid.pose.orientation.w, ellipsoid.pose.orientation.x = w, x
+        ellipsoid.pose.orientation.y, ellipsoid.pose.orientation.z = y, z
+        ellipsoid.scale.x = float(result.m_n_max[k, i]) * torque_scale
+        ellipsoid.scale.y = ellipsoid.scale.z = width
+        tip = p_wc + R_wc @ np.array([0.0, result.lam[k, i, 1], result.lam[k, i, 2]]) * force_scale
+        arrow = Marker(ns='tangential_force', id=i + 1, type=Marker.ARROW, action=Marker.ADD, color=color)
+        arrow.header.stamp, arrow.header.frame_id = stamp, frame_id
+        arrow.pose.orientation.w = 1.0
+        arrow.points = [Point(x=float(a), y=float(b), z=float(c)) for a, b, c in (p_wc, tip)]
+        arrow.scale.x, arrow.scale.y = ARROW_SHAFT * width, ARROW_HEAD * width
+        markers.markers.extend([ellipsoid, arrow])
+    return markers
+
+
+def grip_advice_message(stamp_ns, joint_name, advice):
+    """JointState of the gripper joint: position [advice.gap] [m], effort [advice.grip_force] [N].
+
+    None when the advice is not feasible (no gap meets the target): a
+    controller gets no message rather than a number it must not use.
+    """
+    if not advice.feasible:
+        return None
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.name = [joint_name]
+    msg.position = [float(advice.gap)]
+    msg.effort = [float(advice.grip_force)]
+    return msg

@@ -1,0 +1,112 @@
+"""ROS parameters <-> nested dicts shaped like the parameter files.
+
+A parameter file nests sections (``object: diameter: ...``); ROS names the
+same value ``object.diameter``. :func:`declare_section` declares one
+section of a settings dataclass (:mod:`slip_monitor.settings`) with typed,
+ranged descriptors; :func:`declare_tree` declares free-form sections (the
+model's) with typed, read-only descriptors, their ranges being checked by
+``slip_monitor.model.params_from_dict`` at start-up. Both turn every ROS
+refusal (wrong type, out of range) into a ValueError that names the
+parameter and what it accepts.
+"""
+
+from dataclasses import fields
+import math
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.exceptions import ParameterException
+
+from slip_monitor.settings import allowed
+
+_TYPE_NAMES = {ParameterType.PARAMETER_BOOL: 'a bool', ParameterType.PARAMETER_INTEGER: 'an integer',
+               ParameterType.PARAMETER_DOUBLE: 'a double (write 1.0, not 1)',
+               ParameterType.PARAMETER_STRING: 'a string', ParameterType.PARAMETER_STRING_ARRAY: 'a list of strings',
+               ParameterType.PARAMETER_DOUBLE_ARRAY: 'a list of doubles', ParameterType.PARAMETER_INTEGER_ARRAY:
+               'a list of integers', ParameterType.PARAMETER_BOOL_ARRAY: 'a list of bools'}
+_FIELD_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+                float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+                tuple: ParameterType.PARAMETER_STRING_ARRAY}
+
+
+def value_type(value):
+    """ParameterType of a YAML value (lists by their first item; an empty list is a string list)."""
+    if isinstance(value, (list, tuple)):
+        first = value[0] if value else ''
+        return {bool: ParameterType.PARAMETER_BOOL_ARRAY, int: ParameterType.PARAMETER_INTEGER_ARRAY,
+                float: ParameterType.PARAMETER_DOUBLE_ARRAY}.get(type(first), ParameterType.PARAMETER_STRING_ARRAY)
+    return {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+            float: ParameterType.PARAMETER_DOUBLE}.get(type(value), ParameterType.PARAMETER_STRING)
+
+
+def _declare(node, name, default, descriptor, expected):
+    try:
+        value = node.declare_parameter(name, default, descriptor).value
+    except ParameterException as err:
+        raise ValueError(f'parameter {name}: {err}; expected {expected}') from None
+    return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+
+
+def field_descriptor(name, f):
+    """ParameterDescriptor of a settings dataclass field (type, range or choices, read-only unless dynamic)."""
+    spec = f.metadata
+    kind = _FIELD_TYPES[f.type]
+    descriptor = ParameterDescriptor(name=name, type=kind, description=spec['doc'], read_only=not spec['dynamic'],
+                                     additional_constraints=allowed(spec, name))
+    finite = math.isfinite(spec['lo']) and math.isfinite(spec['hi'])
+    if kind == ParameterType.PARAMETER_DOUBLE and finite:
+        # ROS ranges are closed; open ends are checked by the dataclass.
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec['lo']),
+                                                              to_value=float(spec['hi']), step=0.0)]
+    elif kind == ParameterType.PARAMETER_INTEGER and finite:
+        descriptor.integer_range = [IntegerRange(from_value=int(spec['lo']), to_value=int(spec['hi']), step=1)]
+    return descriptor
+
+
+def declare_section(node, section, cls, defaults):
+    """Declare ``section.<field>`` for every field of dataclass cls; returns {field: value}.
+
+    defaults: {field: value} (from config/nodes.yaml).
+    """
+    values = {}
+    for f in fields(cls):
+        name = f'{section}.{f.name}'
+        if f.name not in defaults:
+            raise ValueError(f'parameter {name} has no default in the nodes\' settings file')
+        descriptor = field_descriptor(name, f)
+        expected = f'{_TYPE_NAMES[descriptor.type]}, {descriptor.additional_constraints}'.rstrip(', ')
+        values[f.name] = _declare(node, name, defaults[f.name], descriptor, expected)
+    return values
+
+
+def flatten(tree, prefix=''):
+    """{'a': {'b': 1}} -> {'a.b': 1}."""
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def nest(flat):
+    """{'a.b': 1} -> {'a': {'b': 1}}."""
+    tree = {}
+    for name, value in flat.items():
+        *sections, key = name.split('.')
+        branch = tree
+        for section in sections:
+            branch = branch.setdefault(section, {})
+        branch[key] = value
+    return tree
+
+
+def declare_tree(node, tree, description):
+    """Declare every leaf of a nested dict read-only with its YAML type; returns the values, nested."""
+    values = {}
+    for name, default in flatten(tree).items():
+        kind = value_type(default)
+        descriptor = ParameterDescriptor(name=name, type=kind, description=description, read_only=True)
+        values[name] = _declare(node, name, default, descriptor, _TYPE_NAMES[kind])
+    return nest(values)
