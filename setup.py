@@ -24,6 +24,8 @@ setup(
             'slip-monitor = slip_monitor.cli:main',
             'irc5_egm_bridge = msg_bridge.egm_bridge_node:main',
             'irc5_egm_simulator = msg_bridge.egm_simulator:main',
+            'slip_monitor_node = slip_monitor.nodes.monitor:main',
+            'slip_replay_node = slip_monitor.nodes.replay:main',
         ],
     },
 )

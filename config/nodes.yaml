@@ -1,0 +1,39 @@
+# Default settings of slip_monitor_node (monitor) and slip_replay_node
+# (replay); the model's parameters are in irb140_pg70_ball.yaml. Each node
+# reads these first, then the files given with --ros-args --params-file, then
+# -p overrides. Descriptions and allowed ranges: slip_monitor/settings.py and
+# the README's "ROS interface".
+/**:
+  ros__parameters:
+    monitor:
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      gripper_joint: gripper_finger_gap
+      finger_gap: 0.0457                # q7 [m]: Table 5.1's most common gap
+      warn_quality: 0.8
+      advice_target: 0.5                # half the friction limit, as a margin
+      advice_period: 0.02               # [s] of sample time: 50 Hz is plenty for a gripper
+      advice_joint: gripper_finger_gap
+      qos_reliability: best_effort      # matches best-effort and reliable publishers
+      qos_depth: 50                     # 0.2 s at 250 Hz
+      diagnostics_period: 1.0
+      markers_period: 0.05              # [s] of sample time: 20 Hz for RViz
+      marker_frame: base_link
+      marker_force_scale: 0.01          # 1 cm per N of f_t,max
+      marker_torque_scale: 1.0          # 1 cm per 10 mN m of m_n,max
+      log_throttle: 5.0
+    replay:
+      log: ''
+      rate: 1.0
+      loop: false
+      publish_clock: false
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      gripper_joint: gripper_finger_gap
+      bag_topic: /joint_states
+      qos_depth: 100
+      ack_topic: slip_monitor/state       # the monitor's stamped per-sample output
+      ack_lag: 0.02                     # = the model's estimation.delay
+      ack_timeout: 0.05
+      wait_for_subscribers: 0
+      wait_timeout: 10.0
+      linger: 1.0
+      tick: 0.001                       # 1 ms timing jitter

@@ -1,0 +1,143 @@
+"""Settings of the nodes (not of the model): frozen dataclasses, checked on creation.
+
+Each field carries its own description and allowed range in its metadata,
+so one table gives the check here, the ROS ParameterDescriptor the node
+declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
+The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
+``replay``), installed beside the model's parameter file; a user's
+parameter file may override any of them in the same sections.
+"""
+
+from dataclasses import dataclass, field, fields
+import math
+from pathlib import Path
+
+import yaml
+
+from slip_monitor.model.params import _check_choice, _check_range, default_params_path, ros_parameters
+
+RELIABILITY = ('best_effort', 'reliable')
+
+
+def setting(doc, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False, choices=(), dynamic=False):
+    """Field metadata: description, range (numbers) or choices (strings), changeable at run time."""
+    return field(metadata=dict(doc=doc, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, choices=choices,
+                               dynamic=dynamic))
+
+
+def allowed(spec, name):
+    """Human-readable allowed values of a setting, as error messages and descriptors state them."""
+    if spec['choices']:
+        return 'one of ' + ', '.join(spec['choices'])
+    left = f'{spec["lo"]:g} {"<" if spec["lo_open"] else "<="} ' if spec['lo'] > -math.inf else ''
+    right = f' {"<" if spec["hi_open"] else "<="} {spec["hi"]:g}' if spec['hi'] < math.inf else ''
+    return f'{left}{name}{right}' if left or right else ''
+
+
+def _check_field(section, f, value):
+    key = f'{section}.{f.name}'
+    spec = f.metadata
+    if f.type is bool:
+        if not isinstance(value, bool):
+            raise ValueError(f'{key}={value!r}; expected true or false')
+        return value
+    if f.type is str:
+        if not isinstance(value, str):
+            raise ValueError(f'{key}={value!r}; expected a string')
+        return _check_choice(key, value, spec['choices']) if spec['choices'] else value
+    if f.type is tuple:
+        if isinstance(value, str) or not all(isinstance(v, str) and v for v in value):
+            raise ValueError(f'{key}={value!r}; expected a list of names')
+        if len(set(value)) != len(value) or not value:
+            raise ValueError(f'{key}={list(value)!r}; expected distinct names, at least one')
+        return tuple(value)
+    if f.type is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ValueError(f'{key}={value!r}; expected an integer {allowed(spec, f.name)}')
+    checked = _check_range(key, value, spec['lo'], spec['hi'], spec['lo_open'], spec['hi_open'])
+    return int(checked) if f.type is int else checked
+
+
+def _validate(instance, section):
+    for f in fields(instance):
+        object.__setattr__(instance, f.name, _check_field(section, f, getattr(instance, f.name)))
+
+
+@dataclass(frozen=True)
+class MonitorSettings:
+    """The ``monitor`` section: what ``slip_monitor_node`` reads besides the model."""
+
+    joint_names: tuple = setting('JointState names of the six arm joints q1..q6, in DH order')
+    gripper_joint: str = setting("JointState name carrying the finger gap q7 [m]; a message without it uses "
+                                 "monitor.finger_gap; '' never reads it")
+    finger_gap: float = setting('finger gap q7 [m] when the message carries none (the IRC5 does not report '
+                                'the gripper); changeable at run time', 0.0, 0.5, lo_open=True, dynamic=True)
+    warn_quality: float = setting('Q_i above which a contact is reported WARN on /diagnostics (1 is slip)',
+                                  0.0, 1.0, lo_open=True)
+    advice_target: float = setting('Q_i target of ~/grip_advice: the widest gap keeping both Q_i at or below it',
+                                   0.0, 1.0, lo_open=True, hi_open=True)
+    advice_period: float = setting('sample time [s] between ~/grip_advice messages; 0 = every sample', 0.0, 10.0)
+    advice_joint: str = setting('joint name in the ~/grip_advice JointState')
+    qos_reliability: str = setting('reliability of the joint_states subscription; best_effort also matches '
+                                   'reliable publishers', choices=RELIABILITY)
+    qos_depth: int = setting('queue depth of the joint_states subscription [messages]', 1, 10000)
+    diagnostics_period: float = setting('wall time [s] between /diagnostics reports', 0.1, 60.0)
+    markers_period: float = setting('sample time [s] between ~/markers messages; 0 = every sample', 0.0, 10.0)
+    marker_frame: str = setting('frame_id of ~/markers: the robot base, the model\'s world frame')
+    marker_force_scale: float = setting('ellipsoid size per newton of friction limit [m/N]', 0.0, 1.0,
+                                        lo_open=True)
+    marker_torque_scale: float = setting('ellipsoid size along the normal per N m of torsion limit [m/(N m)]',
+                                         0.0, 1000.0, lo_open=True)
+    log_throttle: float = setting('shortest wall time [s] between two log lines about bad input', 0.0, 3600.0)
+
+    def __post_init__(self):
+        _validate(self, 'monitor')
+
+
+@dataclass(frozen=True)
+class ReplaySettings:
+    """The ``replay`` section: what ``slip_replay_node`` reads."""
+
+    log: str = setting("joint log to play: a CSV log (data/README.md), or a rosbag2 bag (.mcap, .db3, or its "
+                       "folder)")
+    rate: float = setting('playback speed: 1 = real time, 2 = twice as fast; 0 = as fast as the monitor keeps up '
+                          '(see ack_topic)', 0.0, 100.0)
+    loop: bool = setting('start again at the end (stamps jump back, as ros2 bag play --loop)')
+    publish_clock: bool = setting('publish /clock from the log time and stamp with it (for use_sim_time); '
+                                  'otherwise stamps are wall time from the start')
+    joint_names: tuple = setting('JointState names of q1..q6 (CSV) / arm joints read from the bag')
+    gripper_joint: str = setting("JointState name of the finger gap q7 [m]; '' publishes the arm joints only")
+    bag_topic: str = setting('JointState topic read from a bag')
+    qos_depth: int = setting('queue depth of the reliable joint_states publisher [messages]', 1, 10000)
+    ack_topic: str = setting("rate 0 only: the monitor's stamped output (sensor_msgs/JointState ~/state) whose "
+                             "arrival releases the next sample; '' paces by ack_timeout alone")
+    ack_lag: float = setting('rate 0 only: the monitor answers for sample t at t - ack_lag, its '
+                             'estimation.delay [s]', 0.0, 10.0)
+    ack_timeout: float = setting('rate 0 only: wall time [s] to wait for the answer before sending the next '
+                                 'sample anyway (estimator warm-up, skipped samples)', 0.0, 10.0, lo_open=True)
+    wait_for_subscribers: int = setting('subscribers of joint_states to wait for before the first sample',
+                                        0, 1000)
+    wait_timeout: float = setting('longest wall time [s] to wait for them; then start anyway', 0.0, 600.0)
+    linger: float = setting('wall time [s] to stay up after the last sample so reliable readers get it',
+                            0.0, 60.0)
+    tick: float = setting('timer period [s] that checks which samples are due; their timing jitter',
+                          0.0, 1.0, lo_open=True)
+
+    def __post_init__(self):
+        _validate(self, 'replay')
+
+
+def nodes_config_path():
+    """config/nodes.yaml, the nodes' default settings, beside the model's parameter file."""
+    return Path(default_params_path()).with_name('nodes.yaml')
+
+
+def node_defaults(section):
+    """The default values of one section (``monitor``, ``replay``) from :func:`nodes_config_path`."""
+    path = nodes_config_path()
+    try:
+        raw = ros_parameters(yaml.safe_load(path.read_text()), path)
+    except (OSError, yaml.YAMLError) as err:
+        raise ValueError(f'{path}: cannot read the nodes\' default settings ({err})') from None
+    if not isinstance(raw.get(section), dict):
+        raise ValueError(f'{path}: no {section} section')
+    return raw[section]
