@@ -1,0 +1,251 @@
+"""``slip-monitor demo`` (``tools/demo``): a logged experiment through the live monitor, over real ROS.
+
+Starts ``slip_monitor_node`` and ``slip_replay_node`` as two processes that
+talk over DDS (namespace /slip_demo, localhost discovery unless
+ROS_AUTOMATIC_DISCOVERY_RANGE is set), the replay driving /clock and the
+monitor on sim time. This process listens to the monitor's ``~/state``,
+prints each slip region's start and end as it happens, then a summary
+(with the offline model's answer on the same log for comparison), and
+writes a Figure 6.1-style plot: combined tangential force, friction limit
+and predicted slip regions.
+
+The default log is the reconstructed experiment UD-7 (data/experiments/)
+when it exists, else the SYNTHETIC up-down log (slip_monitor.synthetic).
+"""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from msg_bridge.diagnostics_reader import read_diagnostic_array
+from msg_bridge.grasp_outputs import read_state
+from slip_monitor.model import analyze, load_params
+from slip_monitor.model.online import SlipEdgeTracker
+from slip_monitor.model.params import default_params_path
+from slip_monitor.model.smoothing import fit_joint_splines
+from slip_monitor.joint_log import read_joint_log
+from slip_monitor.synthetic import DEFAULT_LOG as SYNTHETIC_LOG, write_updown_log
+
+PROJECT = Path(__file__).resolve().parents[2]
+# UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
+# predicts no slip, UD-7 (47.65 mm) predicts it inside its observed slide (Table 5.1).
+RECONSTRUCTED_LOG = PROJECT / 'data' / 'experiments' / 'UD-7.csv'
+NAMESPACE = '/slip_demo'
+# Wall-time limits [s]: node start-up and DDS discovery; the replay beyond the log's own duration.
+STARTUP_TIMEOUT = 20.0
+REPLAY_MARGIN = 30.0
+# After the replay ends: how long to keep listening for the last outputs, and to wait for the monitor to stop [s].
+DRAIN_TIME = 1.0
+STOP_TIMEOUT = 10.0
+SPIN_STEP = 0.05
+# Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
+STATE_DEPTH = 1000
+INPUT_STATUS = 'slip_monitor: input'
+NS_PER_S = 1_000_000_000
+
+
+def default_log():
+    """UD-7 when the reconstructed experiments exist, else the SYNTHETIC log (written if missing)."""
+    if RECONSTRUCTED_LOG.exists():
+        return RECONSTRUCTED_LOG
+    return SYNTHETIC_LOG if SYNTHETIC_LOG.exists() else write_updown_log(SYNTHETIC_LOG)
+
+
+def register(subparsers):
+    parser = subparsers.add_parser('demo', help='replay a logged experiment through the live monitor (ROS)',
+                                   description=__doc__.split('\n\n')[0])
+    parser.add_argument('--log', type=Path, help=f'CSV joint log (default {RECONSTRUCTED_LOG.name} if '
+                                                 f'present, else {SYNTHETIC_LOG.name})')
+    parser.add_argument('--params', type=Path, default=None, help='parameter file (default the thesis set-up)')
+    parser.add_argument('--rate', type=float, default=1.0,
+                        help='replay speed: 1 real time (default), 0 as fast as the monitor keeps up')
+    parser.add_argument('--mode', choices=('direct', 'reference'), help='model mode (default: the parameter file)')
+    parser.add_argument('--plot', type=Path, help='PNG to write (default ./<log name>_live_slip.png)')
+    parser.set_defaults(func=run)
+
+
+def _ros_env():
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return env
+
+
+def _start(command, env):
+    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+
+
+def _stop(process):
+    """SIGINT (the nodes' clean shutdown), then SIGKILL; returns its output."""
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(STOP_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    return process.stdout.read() if process.stdout else ''
+
+
+class _Listener:
+    """The demo's rclpy side: collects ~/state, prints slip edges as they come."""
+
+    def __init__(self):
+        self.node = Node('slip_demo_listener', namespace=NAMESPACE)
+        self.node.create_subscription(JointState, 'slip_monitor/state', self._on_state, STATE_DEPTH)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATE_DEPTH)
+        self.rows = []
+        self.tracker = SlipEdgeTracker()
+        self.input_status = {}
+
+    def publishers(self):
+        return self.node.count_publishers(f'{NAMESPACE}/slip_monitor/state')
+
+    def _on_diagnostics(self, msg):
+        status = read_diagnostic_array(msg).get(INPUT_STATUS)
+        if status is not None:
+            self.input_status = status[2]
+
+    def _on_state(self, msg):
+        stamp_ns, values = read_state(msg)
+        t = stamp_ns / NS_PER_S
+        self.rows.append((t, values['tangential_1'] + values['tangential_2'], values['f_t_max_1'] + values['f_t_max_2'],
+                          values['quality_1'], values['quality_2'], values['slip_1'], values['slip_2']))
+        for event in self.tracker.update(t, (values['slip_1'], values['slip_2']),
+                                         (values['quality_1'], values['quality_2']), values['grasp_lost']):
+            print(_describe(event), flush=True)
+
+    def spin(self, seconds):
+        rclpy.spin_once(self.node, timeout_sec=seconds)
+
+
+def _describe(event):
+    if event.kind == 'start':
+        note = ', grasp lost' if event.grasp_lost else ''
+        return (f'  {event.t:8.3f} s  slip START  contact {event.contact}  '
+                f'(Q_{event.contact} = {event.quality:.3g}{note})')
+    region = event.region
+    return (f'  {event.t:8.3f} s  slip END    contact {event.contact}  ({region.start:.3f} -> {region.end:.3f} s, '
+            f'peak Q = {region.peak_quality:.3g})')
+
+
+def offline_regions(log, params, mode):
+    """The model over the whole log with the offline spline (3.8.1): its slip regions."""
+    splines = fit_joint_splines(log.t, log.q, params.estimation.tolerance_pct)
+    t = splines.spline.x
+    return analyze(t, *splines(t), params, mode=mode).regions
+
+
+def plot_run(path, rows, title):
+    """Figure 6.1-style PNG: combined tangential force, friction limit, predicted slip regions; Q_i below."""
+    # Imported here: matplotlib takes longer to load than every other command needs.
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    data = np.array(rows, dtype=float)
+    t = data[:, 0]
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), height_ratios=(2, 1))
+    top.plot(t, data[:, 1], color='k', lw=1.0, label='combined tangential force f_t,1 + f_t,2')
+    top.plot(t, data[:, 2], color='tab:blue', lw=1.5, label='friction limit f_t,max,1 + f_t,max,2')
+    # Shaded half a sample either side of each slipping sample, so a one-sample region still shows.
+    top.fill_between(t, 0, 1, where=data[:, 5] > 0, step='mid', color='tab:green', alpha=0.4,
+                     transform=top.get_xaxis_transform(), label='predicted slip (live monitor)')
+    top.set_ylabel('force [N]')
+    top.legend(loc='upper left', fontsize='small')
+    top.set_title(title)
+    bottom.plot(t, data[:, 3], lw=1.0, label='Q_1')
+    bottom.plot(t, data[:, 4], lw=1.0, ls='--', label='Q_2')
+    bottom.axhline(1.0, color='tab:red', lw=1.0, label='slip (Q_i = 1)')
+    finite = data[:, 3:5][np.isfinite(data[:, 3:5])]
+    bottom.set_ylim(0.0, max(1.2, float(finite.max()) * 1.05) if finite.size else 1.2)
+    bottom.set_xlabel('time [s]')
+    bottom.set_ylabel('Q_i (3.22)')
+    bottom.legend(loc='upper left', fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(args):
+    log_path = args.log or default_log()
+    params_path = args.params or default_params_path()
+    params = load_params(params_path)
+    mode = args.mode or params.simulation.mode
+    log = read_joint_log(log_path)
+    synthetic = 'SYNTHETIC' in ' '.join(log.meta.values())
+    plot_path = args.plot or Path.cwd() / f'{Path(log_path).stem}_live_slip.png'
+    duration = float(log.t[-1] - log.t[0])
+    print(f'slip-monitor demo: {log_path}{" (SYNTHETIC)" if synthetic else ""}, {log.t.size} samples, '
+          f'{duration:.1f} s, {mode} mode, rate {args.rate:g}')
+
+    env = _ros_env()
+    os.environ.update(env)
+    rclpy.init(args=[])
+    monitor = replay = None
+    try:
+        listener = _Listener()
+        ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
+        monitor = _start(['slip_monitor_node', *ros, '--params-file', str(params_path), '-p', 'use_sim_time:=true',
+                          '-p', f'simulation.mode:={mode}', '-p', 'monitor.qos_reliability:=reliable'], env)
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while listener.publishers() == 0:
+            if monitor.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f'slip_monitor_node did not come up:\n{_stop(monitor)}')
+            listener.spin(SPIN_STEP)
+        print(f'monitor up (namespace {NAMESPACE}); replaying; slip regions as the monitor reports them:')
+        replay = _start(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}', '-p', f'replay.rate:={args.rate}',
+                         '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1'], env)
+        deadline = time.monotonic() + STARTUP_TIMEOUT + REPLAY_MARGIN + duration / max(args.rate, 1.0)
+        while replay.poll() is None:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'replay did not finish in time:\n{_stop(replay)}')
+            listener.spin(SPIN_STEP)
+        if replay.returncode != 0:
+            raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{_stop(replay)}')
+        drain_until = time.monotonic() + DRAIN_TIME
+        while time.monotonic() < drain_until:
+            listener.spin(SPIN_STEP)
+        for event in listener.tracker.close():
+            print(_describe(event) + '  (open at the end)')
+        monitor_output = _stop(monitor)
+    finally:
+        for process in (replay, monitor):
+            if process is not None:
+                _stop(process)
+        rclpy.try_shutdown()
+
+    regions = listener.tracker.regions
+    if not listener.rows:
+        print(f'no output from the monitor; its log:\n{monitor_output}', file=sys.stderr)
+        return 1
+    first = min((r.start for r in regions), default=None)
+    offline = offline_regions(log, params, mode)
+    print('\nsummary')
+    print(f'  monitor outputs      {len(listener.rows)} of {log.t.size} samples '
+          f'(the estimator needs {params.estimation.window} to start)')
+    print(f'  slip regions (live)  {sum(r.contact == 1 for r in regions)} at contact 1, '
+          f'{sum(r.contact == 2 for r in regions)} at contact 2; '
+          f'first slip {"none" if first is None else f"at {first:.3f} s"}; '
+          f'{sum(r.end - r.start for r in regions if r.contact == 1):.3f} s slipping at contact 1')
+    first_offline = min((r.start for r in offline), default=None)
+    print(f'  offline model        {sum(r.contact == 1 for r in offline)} regions at contact 1; first slip '
+          f'{"none" if first_offline is None else f"at {first_offline:.3f} s"}')
+    status = listener.input_status
+    if status:
+        latency = ', '.join(f'{key[8:-3]} {float(status[key]):.2f} ms' for key in status if key.startswith('latency_'))
+        print(f'  monitor input        {status.get("received")} received, {status.get("skipped")} skipped, '
+              f'{status.get("estimator_resets")} estimator resets; processing latency (last report) {latency}')
+    title = f'{Path(log_path).name}{" (SYNTHETIC)" if synthetic else ""}: live monitor, {mode} mode'
+    plot_run(plot_path, listener.rows, title)
+    print(f'  plot                 {plot_path}')
+    return 0
