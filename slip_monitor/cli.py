@@ -3,9 +3,9 @@
 import argparse
 import sys
 
-from slip_monitor.commands import calibrate, demo
+from slip_monitor.commands import analyze, animate, calibrate, demo, evaluate, make_experiments
 
-COMMANDS = (demo, calibrate)
+COMMANDS = (demo, calibrate, make_experiments, analyze, evaluate, animate)
 
 
 def build_parser():
