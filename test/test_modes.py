@@ -62,7 +62,7 @@ def test_scalar_stage_rates_equal_the_batched_equations():
     eps /= np.linalg.norm(eps, axis=1, keepdims=True)
     alpha = THESIS.simulation.baumgarte_alpha
     expected = object_acceleration(arm, p_wo, nu, alpha)
-    for k, stage in enumerate(_stages(arm)):
+    for k, stage in enumerate(_stages(arm, alpha)):
         rates = _stage_rates(np.r_[p_wo[k], eps[k], nu[k]].tolist(), stage, alpha)
         np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)
         np.testing.assert_allclose(rates[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))

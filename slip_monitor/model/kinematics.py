@@ -34,7 +34,7 @@ def cross(a, b):
 
 
 def dot(a, b):
-    """a . b over the last axis (3,), written out: numpy's reductions over short axes are slow."""
+    """Dot product a . b over the last axis (3,), written out: short-axis reductions are slow in numpy."""
     return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
 
 

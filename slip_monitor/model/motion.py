@@ -131,32 +131,35 @@ def direct_motion(arm):
 def _stage_rates(y, stage, alpha):
     """y_dot of 3.8.3 for one state y (13 floats: p, eps, nu) and one arm stage.
 
-    stage: (contacts, omega_f, arm_twist, arm_accel), contacts a pair of
-    (c_i, (x_i, y_i, z_i), c_dot_i): position, frame axes and velocity of
-    contact i, all float tuples in the world frame. Written out in scalars:
-    it runs four times per RK4 step.
+    stage: the 41 floats of one arm stage laid out as _stages makes them:
+    per contact i, c_i, its frame axes x_i, y_i, z_i and c_dot_i (15 floats,
+    world frame); then omega_f (3) and the arm's drive
+    J qdd + J_dot qd + alpha J qd (8). Written out in scalars: it runs four
+    times per RK4 step.
     """
     px, py, pz, e0, e1, e2, e3, vx, vy, vz, wx, wy, wz = y
-    contacts, (ox, oy, oz), twist, accel = stage
+    ox, oy, oz = stage[30:33]
+    drive = stage[33:41]
     fx = fy = fz = tx = ty = tz = sx = sy = sz = 0.0
     d00 = d01 = d02 = d11 = d12 = d22 = 0.0
-    for i, ((cx, cy, cz), axes, (cdx, cdy, cdz)) in enumerate(contacts):
-        (x0, x1, x2), (y0, y1, y2), (z0, z1, z2) = axes
+    for i in (0, 1):
+        cx, cy, cz, x0, x1, x2, y0, y1, y2, z0, z1, z2, cdx, cdy, cdz = stage[15 * i:15 * i + 15]
         rx, ry, rz = cx - px, cy - py, cz - pz
         # u = v + omega x r: the object's velocity at c_i, so G^T nu = (R_c^T u, x_c . omega).
         ux, uy, uz = vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
-        # G_dot^T nu = (R_c^T h, (omega_f x x_c) . omega) with h = omega x (c_dot - v) - omega_f x u.
+        # G_dot^T nu = (R_c^T h, (omega_f x x_c) . omega) with h = omega x (c_dot - v) - omega_f x u;
+        # b = drive - (G_dot^T + alpha G^T) nu needs R_c^T (h + alpha u).
         dx, dy, dz = cdx - vx, cdy - vy, cdz - vz
-        hx = wy * dz - wz * dy - (oy * uz - oz * uy)
-        hy = wz * dx - wx * dz - (oz * ux - ox * uz)
-        hz = wx * dy - wy * dx - (ox * uy - oy * ux)
+        hx = wy * dz - wz * dy - (oy * uz - oz * uy) + alpha * ux
+        hy = wz * dx - wx * dz - (oz * ux - ox * uz) + alpha * uy
+        hz = wx * dy - wy * dx - (ox * uy - oy * ux) + alpha * uz
         j = 4 * i
-        b0 = accel[j] - (x0 * hx + x1 * hy + x2 * hz) + alpha * (twist[j] - (x0 * ux + x1 * uy + x2 * uz))
-        b1 = accel[j + 1] - (y0 * hx + y1 * hy + y2 * hz) + alpha * (twist[j + 1] - (y0 * ux + y1 * uy + y2 * uz))
-        b2 = accel[j + 2] - (z0 * hx + z1 * hy + z2 * hz) + alpha * (twist[j + 2] - (z0 * ux + z1 * uy + z2 * uz))
-        b3 = (accel[j + 3] - ((oy * x2 - oz * x1) * wx + (oz * x0 - ox * x2) * wy + (ox * x1 - oy * x0) * wz)
-              + alpha * (twist[j + 3] - (x0 * wx + x1 * wy + x2 * wz)))
-        # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
+        b0 = drive[j] - (x0 * hx + x1 * hy + x2 * hz)
+        b1 = drive[j + 1] - (y0 * hx + y1 * hy + y2 * hz)
+        b2 = drive[j + 2] - (z0 * hx + z1 * hy + z2 * hz)
+        b3 = drive[j + 3] - ((oy * x2 - oz * x1 + alpha * x0) * wx + (oz * x0 - ox * x2 + alpha * x1) * wy
+                             + (ox * x1 - oy * x0 + alpha * x2) * wz)
+    # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
         gx, gy, gz = b0 * x0 + b1 * y0 + b2 * z0, b0 * x1 + b1 * y1 + b2 * z1, b0 * x2 + b1 * y2 + b2 * z2
         fx, fy, fz = fx + gx, fy + gy, fz + gz
         tx, ty, tz = (tx + ry * gz - rz * gy + x0 * b3, ty + rz * gx - rx * gz + x1 * b3,
@@ -189,24 +192,24 @@ def _stage_rates(y, stage, alpha):
             lx, ly, lz, ax, ay, az)
 
 
-def _stages(arm):
-    """Per-time stage tuples for _stage_rates from an ArmMotion."""
-    p_wc, R_wc, v_wc = arm.p_wc.tolist(), arm.R_wc.transpose(0, 1, 3, 2).tolist(), arm.v_wc.tolist()
-    return [(tuple((p_wc[t][i], R_wc[t][i], v_wc[t][i]) for i in range(len(p_wc[t]))),
-             omega, twist, accel)
-            for t, (omega, twist, accel) in enumerate(zip(arm.omega_f.tolist(), arm.arm_twist.tolist(),
-                                                          arm.arm_accel.tolist()))]
+def _stages(arm, alpha):
+    """Per-time stages for _stage_rates from an ArmMotion: lists of 41 floats (see _stage_rates)."""
+    per_contact = np.concatenate([arm.p_wc, np.swapaxes(arm.R_wc, -1, -2).reshape(-1, 2, 9), arm.v_wc], axis=-1)
+    drive = arm.arm_accel + alpha * arm.arm_twist
+    return np.concatenate([per_contact.reshape(-1, 30), arm.omega_f, drive], axis=1).tolist()
 
 
 def _rk4_step(y, h, stage_start, stage_mid, stage_end, alpha):
     """One step of the classical RK4 of Table 3.3 from state y (13 floats)."""
+    half, sixth = 0.5 * h, h / 6.0
     k1 = _stage_rates(y, stage_start, alpha)
-    k2 = _stage_rates([a + 0.5 * h * b for a, b in zip(y, k1)], stage_mid, alpha)
-    k3 = _stage_rates([a + 0.5 * h * b for a, b in zip(y, k2)], stage_mid, alpha)
+    k2 = _stage_rates([a + half * b for a, b in zip(y, k1)], stage_mid, alpha)
+    k3 = _stage_rates([a + half * b for a, b in zip(y, k2)], stage_mid, alpha)
     k4 = _stage_rates([a + h * b for a, b in zip(y, k3)], stage_end, alpha)
-    y_next = [a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
-    norm = math.sqrt(sum(e * e for e in y_next[3:7]))
-    y_next[3:7] = [e / norm for e in y_next[3:7]]  # keep eps a unit quaternion (2.1.2)
+    y_next = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
+    e0, e1, e2, e3 = y_next[3:7]
+    norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
+    y_next[3:7] = e0 / norm, e1 / norm, e2 / norm, e3 / norm  # keep eps a unit quaternion (2.1.2)
     return y_next
 
 
@@ -252,7 +255,7 @@ class ReferenceMotion:
         arm: their ArmMotion, when the caller has it already.
         """
         arm = self._arm(q, qd, qdd) if arm is None else arm
-        stages = _stages(arm)
+        stages = _stages(arm, self._alpha)
         states = []
         if self._y is None:
             p0, R0 = grasp_pose(arm)
@@ -270,7 +273,8 @@ class ReferenceMotion:
         times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)]
                                or [np.empty(0)])
         trajectory = joint_trajectory(knot_t, *knots) if len(knot_t) > 1 else None
-        inner = _stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2))) if len(times) else []
+        inner = (_stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)), self._alpha)
+                 if len(times) else [])
         offset = 0
         for k, (hk, n) in enumerate(zip(h.tolist(), n_steps.tolist())):
             segment = inner[offset:offset + 2 * n - 1]
@@ -282,7 +286,7 @@ class ReferenceMotion:
         self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), stages[-1]
         y = np.array(states)
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
-        nu_dot = np.array([_stage_rates(state, stage, self._alpha)[7:] for state, stage in zip(states, stages)])
+        nu_dot = object_acceleration(arm, p_wo, nu, self._alpha)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))
 
