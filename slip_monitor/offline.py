@@ -27,6 +27,9 @@ BAG_GRIPPER_JOINT = 'gripper_finger_gap'
 BAG_TOPIC = '/joint_states'
 # Plot size, like the thesis's Figures 6.1 and 6.2 on a page.
 PLOT_SIZE_PX = (1200, 500)
+# A slip of a few milliseconds is narrower than a pixel over a whole log: draw
+# every predicted span at least this wide.
+MIN_SPAN_PX = 3
 PLOT_DPI = 100
 
 
@@ -243,9 +246,12 @@ def plot_analysis(analysis, path, comparison=None, size_px=PLOT_SIZE_PX):
             label='combined tangential force $f_{1,t} + f_{2,t}$')
     ax.plot(t, result.f_t_max.sum(axis=1), color='tab:blue', lw=1.2,
             label=r'combined friction limit $\mu (N_1 + N_2)$')
+    axes_px = ax.get_position().width * size_px[0]
+    min_width = MIN_SPAN_PX * (t[-1] - t[0]) / axes_px
     for k, (start, end) in enumerate(merge_intervals(analysis.slip_intervals())):
-        ax.axvspan(start, max(end, start + (t[1] - t[0] if t.size > 1 else 0.0)), color='tab:green', alpha=0.35,
-                   lw=0, label='predicted slip' if k == 0 else None)
+        middle, half = (start + end) / 2, max(end - start, min_width) / 2
+        ax.axvspan(middle - half, middle + half, color='tab:green', alpha=0.35, lw=0,
+                   label='predicted slip' if k == 0 else None)
     if comparison is not None:
         for k, (start, end, _) in enumerate(comparison.observation.observed_intervals()):
             ax.axvspan(start, end, color='tab:red', alpha=0.25, lw=0, label='observed slip' if k == 0 else None)
