@@ -177,7 +177,7 @@ EgmHeader = _CLASSES['EgmHeader']
 
 # ---------------------------------------------------------------- decoding
 
-DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count', 'out_of_order', 'queue_overflow')
+DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count', 'out_of_order')
 
 
 class EgmDecodeError(ValueError):
@@ -509,20 +509,10 @@ class EgmInput:
         self.clock = ClockOffsetTracker(window_s=self.params.clock_window_s)
         self._period = _Period(start_ns=start_ns)
 
-    def drop(self, reason, count=1, detail=''):
-        """Count ``count`` datagrams dropped for ``reason`` (one of DROP_REASONS).
-
-        queue_overflow datagrams never reach :meth:`feed`, so they are
-        counted as received here, keeping received == published + dropped.
-        """
-        if reason not in self.dropped:
-            raise ValueError(f'drop reason {reason!r}; expected one of {", ".join(DROP_REASONS)}')
-        self.dropped[reason] += count
-        if reason == 'queue_overflow':
-            self.received += count
-        if detail:
-            self.last_error = detail
-        self._period.dropped += count
+    def _drop(self, reason, detail):
+        self.dropped[reason] += 1
+        self.last_error = detail
+        self._period.dropped += 1
 
     def feed(self, data, sender, receive_ns):
         """Handle one datagram received at ``receive_ns`` (ROS time) from ``sender`` (address, port).
@@ -535,16 +525,16 @@ class EgmInput:
         self._period.received += 1
         address = sender[0] if sender else ''
         if self.params.allowed_sender and address != self.params.allowed_sender:
-            self.drop('foreign_sender', detail=f'datagram from {address}, allowed {self.params.allowed_sender}')
+            self._drop('foreign_sender', f'datagram from {address}, allowed {self.params.allowed_sender}')
             return None
         try:
             sample = decode_egm_robot(data, self.params.expected_joints, sender)
         except EgmDecodeError as err:
-            self.drop(err.reason, detail=f'from {address}: {err}')
+            self._drop(err.reason, f'from {address}: {err}')
             return None
         gaps_before = self.sequence.gaps
         if self.sequence.update(sample.seqno) == 'late':
-            self.drop('out_of_order', detail=f'seqno {sample.seqno} after {self.sequence.newest}')
+            self._drop('out_of_order', f'seqno {sample.seqno} after {self.sequence.newest}')
             return None
         self._period.gaps += self.sequence.gaps - gaps_before
         self.clock.update(sample.robot_time_ns, receive_ns)

@@ -1,9 +1,12 @@
 """The ``irc5_egm_bridge`` node: EGM datagrams from an ABB IRC5 in, JointState out.
 
-Passive: it only listens. A thread blocks on the UDP socket and hands each
-datagram, with its receive time, to the executor through a guard condition,
-so spinning never waits on the network; the executor decodes, counts and
-publishes (all bookkeeping is :class:`msg_bridge.egm.EgmInput`).
+Passive: it only listens. A thread of its own blocks on the UDP socket,
+stamps, decodes, counts and publishes each datagram (all bookkeeping is
+:class:`msg_bridge.egm.EgmInput`), so spinning never waits on the network.
+The executor keeps the diagnostics timer and parameter services. Handing
+each datagram to the executor instead (a guard condition per datagram)
+cost about 0.2 ms of CPU per wake-up in rclpy's Python executor, nearly a
+fifth of a core at 250 Hz; rclpy publishers may be used from any thread.
 
 Publishes ``joint_states`` (sensor_msgs/JointState, rad) and ``/diagnostics``
 (one status: counts received / published / dropped by reason, sequence gaps
@@ -12,7 +15,6 @@ and reorders, input rate, clock offset).
     irc5_egm_bridge --ros-args -p bind_address:=0.0.0.0 -p allowed_sender:=192.168.125.1
 """
 
-from collections import deque
 import socket
 import sys
 import threading
@@ -33,9 +35,6 @@ NODE_NAME = 'irc5_egm_bridge'
 DEFAULT_JOINT_NAMES = [f'joint_{i}' for i in range(1, 7)]
 # An EgmRobot datagram is a few hundred bytes; the largest UDP payload fits anyway.
 RECEIVE_BYTES = 65535
-# 4 s of datagrams at 250 Hz: enough to ride out a stalled executor without
-# letting the backlog, and with it the publish latency, grow without bound.
-QUEUE_LENGTH = 1024
 # How often the receive thread looks up from the socket to see whether the
 # node is being destroyed.
 SHUTDOWN_POLL_S = 0.2
@@ -126,10 +125,8 @@ class EgmBridgeNode(Node):
         self._input = EgmInput(params, start_ns=self.get_clock().now().nanoseconds)
         self._joint_states = self.create_publisher(JointState, values['topic'], 10)
         self._diagnostics = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._queue = deque(maxlen=QUEUE_LENGTH)
-        self._overflowed = 0
-        self._overflow_counted = 0
-        self._wake = self.create_guard_condition(self._drain)
+        # feed() runs on the socket thread, report() on the executor's.
+        self._input_lock = threading.Lock()
         self.create_timer(values['diagnostics_period'], self._report)
         self._receiver = threading.Thread(target=self._receive, name='egm_receive', daemon=True)
         self._receiver.start()
@@ -144,7 +141,7 @@ class EgmBridgeNode(Node):
             raise ValueError(f'parameter {name}: {err}; expected {_allowed(descriptor)}') from None
 
     def _receive(self):
-        """Socket thread: only receive, stamp and queue; the executor does the rest."""
+        """Socket thread: receive, stamp, decode, count and publish each datagram."""
         clock = self.get_clock()
         while not self._stop.is_set():
             try:
@@ -154,27 +151,24 @@ class EgmBridgeNode(Node):
             except OSError:
                 break
             receive_ns = clock.now().nanoseconds
-            if len(self._queue) == QUEUE_LENGTH:
-                self._overflowed += 1
-            self._queue.append((data, sender, receive_ns))
-            self._wake.trigger()
-
-    def _drain(self):
-        overflowed = self._overflowed
-        if overflowed != self._overflow_counted:
-            self._input.drop('queue_overflow', overflowed - self._overflow_counted,
-                             detail='executor fell behind the socket')
-            self._overflow_counted = overflowed
-        while self._queue:
-            data, sender, receive_ns = self._queue.popleft()
-            result = self._input.feed(data, sender, receive_ns)
-            if result is not None:
-                stamp_ns, sample = result
+            with self._input_lock:
+                result = self._input.feed(data, sender, receive_ns)
+            if result is None:
+                continue
+            stamp_ns, sample = result
+            try:
                 self._joint_states.publish(joint_state_from_arrays(stamp_ns, self._joint_names, sample.q))
+            except Exception:
+                # A signal shuts the context down before main() can stop this
+                # thread; publishing then fails, and that is no error.
+                if self.context.ok():
+                    raise
+                break
 
     def _report(self):
         now_ns = self.get_clock().now().nanoseconds
-        level, message, values = self._input.report(now_ns)
+        with self._input_lock:
+            level, message, values = self._input.report(now_ns)
         status = diagnostic_status(f'{NODE_NAME}: EGM input', level, message,
                                    {'listen': self._where, **values}, hardware_id=self._hardware_id)
         self._diagnostics.publish(diagnostic_array(now_ns, [status]))
