@@ -14,12 +14,12 @@ from dataclasses import fields
 import math
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 
 from slip_monitor.settings import allowed
 
 _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: 'a bool', ParameterType.PARAMETER_INTEGER: 'an integer',
-               ParameterType.PARAMETER_DOUBLE: 'a double (write 1.0, not 1)',
+               ParameterType.PARAMETER_DOUBLE: 'a double (write 1.0, not 1)',  # the usual slip in YAML and -p
                ParameterType.PARAMETER_STRING: 'a string', ParameterType.PARAMETER_STRING_ARRAY: 'a list of strings',
                ParameterType.PARAMETER_DOUBLE_ARRAY: 'a list of doubles', ParameterType.PARAMETER_INTEGER_ARRAY:
                'a list of integers', ParameterType.PARAMETER_BOOL_ARRAY: 'a list of bools'}
@@ -38,11 +38,13 @@ def value_type(value):
             float: ParameterType.PARAMETER_DOUBLE}.get(type(value), ParameterType.PARAMETER_STRING)
 
 
-def _declare(node, name, default, descriptor, expected):
+def _declare(node, name, default, descriptor):
     try:
         value = node.declare_parameter(name, default, descriptor).value
+    except InvalidParameterTypeException as err:
+        raise ValueError(f'parameter {name}: {err}; expected {_TYPE_NAMES[descriptor.type]}') from None
     except ParameterException as err:
-        raise ValueError(f'parameter {name}: {err}; expected {expected}') from None
+        raise ValueError(f'parameter {name}: {err}; expected {descriptor.additional_constraints}') from None
     return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
 
 
@@ -72,9 +74,7 @@ def declare_section(node, section, cls, defaults):
         name = f'{section}.{f.name}'
         if f.name not in defaults:
             raise ValueError(f'parameter {name} has no default in the nodes\' settings file')
-        descriptor = field_descriptor(name, f)
-        expected = f'{_TYPE_NAMES[descriptor.type]}, {descriptor.additional_constraints}'.rstrip(', ')
-        values[f.name] = _declare(node, name, defaults[f.name], descriptor, expected)
+        values[f.name] = _declare(node, name, defaults[f.name], field_descriptor(name, f))
     return values
 
 
@@ -108,5 +108,5 @@ def declare_tree(node, tree, description):
     for name, default in flatten(tree).items():
         kind = value_type(default)
         descriptor = ParameterDescriptor(name=name, type=kind, description=description, read_only=True)
-        values[name] = _declare(node, name, default, descriptor, _TYPE_NAMES[kind])
+        values[name] = _declare(node, name, default, descriptor)
     return nest(values)

@@ -1,0 +1,64 @@
+"""rosbag2 JointState bags through rosbags: both storages, the CSV converter, clear errors."""
+
+import argparse
+
+import numpy as np
+import pytest
+
+from msg_bridge.bag import BagFormatError, read_joint_bag, write_joint_bag
+from slip_monitor.commands import log_to_bag
+from slip_monitor.joint_log import read_joint_log, write_joint_log
+from slip_monitor.replay_schedule import load_replay_source
+
+ARM = [f'joint_{i}' for i in range(1, 7)]
+
+
+def small_log(path, samples=40):
+    t = np.arange(samples) * 0.01
+    q = np.column_stack([np.sin(t + i) for i in range(6)] + [np.full(samples, 0.0457)])
+    write_joint_log(path, t, q, meta={'source': 'test'})
+    return read_joint_log(path)
+
+
+def convert(log_path, bag_path, *extra):
+    parser = argparse.ArgumentParser()
+    log_to_bag.register(parser.add_subparsers())
+    args = parser.parse_args(['log-to-bag', str(log_path), str(bag_path), *extra])
+    return args.func(args)
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_log_to_bag_round_trip(tmp_path, storage):
+    log = small_log(tmp_path / 'log.csv')
+    assert convert(tmp_path / 'log.csv', tmp_path / 'bag', '--storage', storage, '--start', '5') == 0
+    suffix = '.mcap' if storage == 'mcap' else '.db3'
+    assert len(list((tmp_path / 'bag').glob(f'*{suffix}'))) == 1
+    bag = read_joint_bag(tmp_path / 'bag', ARM, optional=('gripper_finger_gap',))
+    assert bag.names == tuple(ARM) + ('gripper_finger_gap',)
+    assert np.array_equal(bag.stamps_ns, np.round((log.t + 5) * 1e9).astype(np.int64))
+    assert np.allclose(bag.positions, log.q, atol=1e-9)
+    storage_file = next((tmp_path / 'bag').glob(f'*{suffix}'))
+    assert np.array_equal(load_replay_source(storage_file, ARM, 'gripper_finger_gap').positions, bag.positions)
+
+
+def test_bag_without_gripper_joint_gives_arm_only(tmp_path):
+    write_joint_bag(tmp_path / 'bag', [1, 2], ARM, np.zeros((2, 6)))
+    bag = read_joint_bag(tmp_path / 'bag', ARM, optional=('gripper_finger_gap',))
+    assert bag.names == tuple(ARM) and bag.positions.shape == (2, 6)
+
+
+def test_unknown_topic_and_missing_joint_named(tmp_path):
+    write_joint_bag(tmp_path / 'bag', [1, 2], ARM[:5], np.zeros((2, 5)), topic='/arm')
+    with pytest.raises(BagFormatError, match=r"no topic '/joint_states' \(topics: /arm\)"):
+        read_joint_bag(tmp_path / 'bag', ARM)
+    with pytest.raises(BagFormatError, match=r"record 1 on /arm: JointState lacks joint 'joint_6'"):
+        read_joint_bag(tmp_path / 'bag', ARM, topic='/arm')
+
+
+def test_not_a_bag_and_existing_target_refused(tmp_path):
+    (tmp_path / 'broken.mcap').write_bytes(b'not an mcap file')
+    with pytest.raises(BagFormatError, match='broken.mcap: not a readable rosbag2 bag'):
+        read_joint_bag(tmp_path / 'broken.mcap', ARM)
+    (tmp_path / 'exists').mkdir()
+    with pytest.raises(ValueError, match='already exists'):
+        write_joint_bag(tmp_path / 'exists', [1], ARM, np.zeros((1, 6)))

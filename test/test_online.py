@@ -1,0 +1,128 @@
+"""Online pipeline (no ROS): slip edges, agreement with the offline model, bad samples, resets."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from slip_monitor.model import analyze, load_params
+from slip_monitor.model.online import OnlineGrasp, SlipEdgeTracker
+from slip_monitor.model.params import default_params_path
+from slip_monitor.model.slip import slip_regions
+from slip_monitor.model.smoothing import fit_joint_splines
+from slip_monitor.replay_schedule import ReplaySchedule
+from slip_monitor.synthetic import updown_chirp, UpDownMotion
+from region_match import assert_regions_match
+
+PARAMS = load_params(default_params_path())
+NS = 1_000_000_000
+
+
+def test_tracker_regions_equal_offline_slip_regions():
+    rng = np.random.default_rng(3)
+    t = np.arange(200) * 0.01
+    quality = rng.uniform(0.5, 1.5, size=(200, 2))
+    slip = quality >= 1.0
+    tracker = SlipEdgeTracker()
+    starts = ends = 0
+    for k in range(t.size):
+        for event in tracker.update(t[k], slip[k], quality[k]):
+            starts += event.kind == 'start'
+            ends += event.kind == 'end'
+    ends += len(tracker.close())
+    online = sorted(tracker.regions, key=lambda r: (r.start, r.contact))
+    assert online == list(slip_regions(t, slip, quality))
+    assert starts == ends == len(online)
+
+
+def short_chirp():
+    return updown_chirp(UpDownMotion(oscillation=6.0, f_start=2.5, f_end=3.8))
+
+
+def test_online_regions_match_offline_analysis():
+    t, q = short_chirp()
+    splines = fit_joint_splines(t, q, PARAMS.estimation.tolerance_pct)
+    offline = [r for r in analyze(t, *splines(t), PARAMS).regions if r.contact == 1]
+    online = OnlineGrasp(PARAMS)
+    for k in range(t.size):
+        online.push(round(t[k] * NS), q[k])
+    online.finish()
+    live = [r for r in online.tracker.regions if r.contact == 1]
+    assert len(offline) >= 3
+    assert_regions_match(live, offline, (t[1] - t[0]) + PARAMS.estimation.delay)
+
+
+def test_reference_mode_runs_online_and_agrees_with_direct():
+    t, q = short_chirp()
+    direct, reference = OnlineGrasp(PARAMS, mode='direct'), OnlineGrasp(PARAMS, mode='reference')
+    pairs = []
+    for k in range(0, 300):
+        a, b = direct.push(round(t[k] * NS), q[k]), reference.push(round(t[k] * NS), q[k])
+        if a.result is not None:
+            pairs.append((a.result.quality_contacts[0], b.result.quality_contacts[0]))
+    assert pairs
+    assert np.allclose(*np.array(pairs).transpose(1, 0, 2), atol=1e-3)
+
+
+def test_bad_samples_rejected_and_stamps_reset_cleanly():
+    t, q = short_chirp()
+    online = OnlineGrasp(PARAMS)
+    for k in range(50):
+        online.push(round(t[k] * NS), q[k])
+    nan = q[50].copy()
+    nan[2] = np.nan
+    assert online.push(round(t[50] * NS), nan).rejected
+    assert online.push(round(t[50] * NS), q[50, :6]).rejected
+    duplicate = online.push(round(t[49] * NS), q[49])
+    assert 'repeated' in duplicate.reset or 'backwards' in duplicate.reset
+    backwards = online.push(round(t[10] * NS), q[10])
+    assert 'backwards' in backwards.reset and backwards.result is None
+    # After a reset the window refills: no stale derivatives come out before it is full.
+    outputs = [online.push(round(t[k] * NS), q[k]).result for k in range(11, 11 + PARAMS.estimation.window)]
+    assert all(r is None for r in outputs[:PARAMS.estimation.window - 2])
+    assert outputs[-1] is not None
+    assert online.window.resets == 2 and online.window.rejected == 2
+
+
+def test_gap_at_or_above_diameter_is_grasp_lost_not_a_crash():
+    t, q = short_chirp()
+    q = q.copy()
+    q[:, 6] = PARAMS.object.diameter
+    online = OnlineGrasp(PARAMS)
+    steps = [online.push(round(t[k] * NS), q[k]) for k in range(60)]
+    results = [s.result for s in steps if s.result is not None]
+    assert results and all(r.grasp_lost[0] and r.slip[0].all() for r in results)
+    starts = [e for s in steps for e in s.events if e.kind == 'start']
+    assert len(starts) == 2 and all(e.grasp_lost for e in starts)
+
+
+def test_replay_schedule_real_time_and_rate_zero():
+    stamps = np.array([0, 10, 30, 60]) * 1_000_000
+    schedule = ReplaySchedule(stamps, rate=1.0, loop=False, source_stamps=True, ack_lag=0.02, ack_timeout=0.5)
+    schedule.start(100.0, 0)
+    assert schedule.due(100.0) == [0]
+    assert schedule.due(100.025) == [1]
+    assert schedule.due(100.2) == [2, 3] and schedule.finished
+    fast = ReplaySchedule(stamps, rate=0.0, loop=True, source_stamps=False, ack_lag=0.02, ack_timeout=0.5)
+    fast.start(0.0, 5 * NS)
+    assert fast.due(0.0) == [0] and fast.due(0.1) == []
+    assert fast.stamp(0) == 5 * NS
+    assert not fast.ack(fast.stamp(0) - 30_000_000)      # an older answer does not release
+    assert fast.ack(fast.stamp(0) - 20_000_000)
+    assert fast.due(0.1) == [1]
+    assert fast.due(0.7) == [2]                            # no answer: the timeout releases
+    fast.ack(fast.stamp(2))
+    assert fast.due(0.7) == [3] and fast.passes == 1 and fast.next_index == 0
+
+
+def test_settings_refuse_out_of_range_naming_key():
+    from slip_monitor.settings import MonitorSettings, node_defaults
+    defaults = node_defaults('monitor')
+    MonitorSettings(**defaults)
+    with pytest.raises(ValueError, match=r'monitor\.advice_target=1\.0; expected 0 < advice_target < 1'):
+        MonitorSettings(**dict(defaults, advice_target=1.0))
+    with pytest.raises(ValueError, match=r'monitor\.qos_reliability'):
+        MonitorSettings(**dict(defaults, qos_reliability='sometimes'))
+    settings = MonitorSettings(**defaults)
+    with pytest.raises(ValueError, match='finger_gap'):
+        dataclasses.replace(settings, finger_gap=0.0)
