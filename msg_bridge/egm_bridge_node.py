@@ -21,15 +21,14 @@ import threading
 
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-import rclpy
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics import diagnostic_status, diagnostic_array
 from msg_bridge.egm import EgmInput, EgmInputParams, STAMPING_MODES, parse_address
 from msg_bridge.joint_state import joint_state_from_arrays
+from slip_monitor.nodes.run import run_node
 
 NODE_NAME = 'irc5_egm_bridge'
 DEFAULT_JOINT_NAMES = [f'joint_{i}' for i in range(1, 7)]
@@ -187,22 +186,10 @@ class EgmBridgeNode(Node):
 
 
 def main(args=None):
-    """Console script ``irc5_egm_bridge``: run the bridge until Ctrl-C or shutdown."""
-    rclpy.init(args=args)
-    try:
-        node = EgmBridgeNode()
-    except ValueError as err:
-        print(f'{NODE_NAME}: {err}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    """Console script ``irc5_egm_bridge``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
+    return run_node(NODE_NAME, __doc__.split('\n\n')[0],
+                    'Everything else is a ROS parameter: --ros-args -p NAME:=VALUE (README "IRC5 EGM bridge").',
+                    EgmBridgeNode, args=args)
 
 
 if __name__ == '__main__':
