@@ -3,9 +3,9 @@
 import argparse
 import sys
 
-from slip_monitor.commands import analyze, animate, calibrate, demo, evaluate, make_experiments
+from slip_monitor.commands import analyze, animate, calibrate, demo, evaluate, log_to_bag, make_experiments
 
-COMMANDS = (demo, calibrate, make_experiments, analyze, evaluate, animate)
+COMMANDS = (demo, calibrate, log_to_bag, make_experiments, analyze, evaluate, animate)
 
 
 def build_parser():
