@@ -113,7 +113,8 @@ class _Listener:
     def _on_diagnostics(self, msg):
         status = read_diagnostic_array(msg).get(INPUT_STATUS)
         if status is not None:
-            self.input_status = status[2]
+            # Merged: a last report without samples keeps the latencies of the one before.
+            self.input_status.update(status[2])
 
     def _on_state(self, msg):
         stamp_ns, values = read_state(msg)
