@@ -14,7 +14,7 @@ from pathlib import Path
 
 import yaml
 
-from slip_monitor.model.params import _check_choice, _check_range, default_params_path, ros_parameters
+from slip_monitor.model.params import check_choice, check_range, default_params_path, ros_parameters
 
 RELIABILITY = ('best_effort', 'reliable')
 
@@ -44,7 +44,7 @@ def _check_field(section, f, value):
     if f.type is str:
         if not isinstance(value, str):
             raise ValueError(f'{key}={value!r}; expected a string')
-        return _check_choice(key, value, spec['choices']) if spec['choices'] else value
+        return check_choice(key, value, spec['choices']) if spec['choices'] else value
     if f.type is tuple:
         if isinstance(value, str) or not all(isinstance(v, str) and v for v in value):
             raise ValueError(f'{key}={value!r}; expected a list of names')
@@ -53,7 +53,7 @@ def _check_field(section, f, value):
         return tuple(value)
     if f.type is int and (isinstance(value, bool) or not isinstance(value, int)):
         raise ValueError(f'{key}={value!r}; expected an integer {allowed(spec, f.name)}')
-    checked = _check_range(key, value, spec['lo'], spec['hi'], spec['lo_open'], spec['hi_open'])
+    checked = check_range(key, value, spec['lo'], spec['hi'], spec['lo_open'], spec['hi_open'])
     return int(checked) if f.type is int else checked
 
 

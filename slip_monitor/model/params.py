@@ -16,7 +16,7 @@ import yaml
 JOINT_TYPES = ('revolute', 'prismatic')
 
 
-def _check_range(key, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
+def check_range(key, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
     """Raise ValueError unless lo (<|<=) value (<|<=) hi; return value as float."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ValueError(f'{key}={value!r}; expected a number')
@@ -30,17 +30,17 @@ def _check_range(key, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=F
     return value
 
 
-def _check_vector(key, value, length=None):
+def check_vector(key, value, length=None):
     """Raise ValueError unless value is a list of finite numbers (of length)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, '__len__'):
         raise ValueError(f'{key}={value!r}; expected a list of numbers')
-    items = tuple(_check_range(f'{key}[{i}]', v) for i, v in enumerate(value))
+    items = tuple(check_range(f'{key}[{i}]', v) for i, v in enumerate(value))
     if length is not None and len(items) != length:
         raise ValueError(f'{key} has {len(items)} entries; expected {length}')
     return items
 
 
-def _check_choice(key, value, choices):
+def check_choice(key, value, choices):
     if value not in choices:
         raise ValueError(f'{key}={value!r}; expected one of {", ".join(choices)}')
     return value
@@ -68,13 +68,13 @@ class RobotParams:
         if n < 1:
             raise ValueError('robot.joint_type is empty; expected one entry per joint')
         for i, kind in enumerate(self.joint_type):
-            _check_choice(f'robot.joint_type[{i}]', kind, JOINT_TYPES)
+            check_choice(f'robot.joint_type[{i}]', kind, JOINT_TYPES)
         if self.joint_type[-1] != 'prismatic':
             raise ValueError(f'robot.joint_type[{n - 1}]={self.joint_type[-1]!r}; the last joint is the finger gap '
                              'and must be prismatic')
         for name in ('a', 'alpha', 'd', 'theta_offset', 'joint_scale'):
-            object.__setattr__(self, name, _check_vector(f'robot.{name}', getattr(self, name), n))
-        object.__setattr__(self, 'gravity', _check_vector('robot.gravity', self.gravity, 3))
+            object.__setattr__(self, name, check_vector(f'robot.{name}', getattr(self, name), n))
+        object.__setattr__(self, 'gravity', check_vector('robot.gravity', self.gravity, 3))
 
     @property
     def n_joints(self):
@@ -94,7 +94,7 @@ class GripperParams:
 
     def __post_init__(self):
         object.__setattr__(self, 'contact_offset',
-                           _check_range('gripper.contact_offset', self.contact_offset, -0.5, 0.5))
+                           check_range('gripper.contact_offset', self.contact_offset, -0.5, 0.5))
 
 
 @dataclass(frozen=True)
@@ -107,9 +107,9 @@ class ObjectParams:
 
     def __post_init__(self):
         object.__setattr__(self, 'diameter',
-                           _check_range('object.diameter', self.diameter, 0.0, 2.0, lo_open=True))
-        object.__setattr__(self, 'mass', _check_range('object.mass', self.mass, 0.0, 100.0, lo_open=True))
-        poly = _check_vector('object.force_poly', self.force_poly)
+                           check_range('object.diameter', self.diameter, 0.0, 2.0, lo_open=True))
+        object.__setattr__(self, 'mass', check_range('object.mass', self.mass, 0.0, 100.0, lo_open=True))
+        poly = check_vector('object.force_poly', self.force_poly)
         if not poly:
             raise ValueError('object.force_poly is empty; expected at least the linear coefficient')
         object.__setattr__(self, 'force_poly', poly)
@@ -125,14 +125,14 @@ class FrictionParams:
     pressure_exponent: float = 4.0  # k of (3.19)
 
     def __post_init__(self):
-        object.__setattr__(self, 'mu', _check_range('friction.mu', self.mu, 0.0, 2.0, lo_open=True))
+        object.__setattr__(self, 'mu', check_range('friction.mu', self.mu, 0.0, 2.0, lo_open=True))
         object.__setattr__(self, 'contact_radius_c',
-                           _check_range('friction.contact_radius_c', self.contact_radius_c, 0.0, 1.0,
+                           check_range('friction.contact_radius_c', self.contact_radius_c, 0.0, 1.0,
                                         lo_open=True))
         object.__setattr__(self, 'contact_radius_gamma',
-                           _check_range('friction.contact_radius_gamma', self.contact_radius_gamma, 0.0, 1.0))
+                           check_range('friction.contact_radius_gamma', self.contact_radius_gamma, 0.0, 1.0))
         object.__setattr__(self, 'pressure_exponent',
-                           _check_range('friction.pressure_exponent', self.pressure_exponent, 0.0, 100.0,
+                           check_range('friction.pressure_exponent', self.pressure_exponent, 0.0, 100.0,
                                         lo_open=True))
 
 
@@ -146,11 +146,11 @@ class SimulationParams:
     step: float = 1e-3              # RK4 step h [s]
 
     def __post_init__(self):
-        _check_choice('simulation.mode', self.mode, ('direct', 'reference'))
-        _check_choice('simulation.wrench_solver', self.wrench_solver, ('exact', 'osqp'))
+        check_choice('simulation.mode', self.mode, ('direct', 'reference'))
+        check_choice('simulation.wrench_solver', self.wrench_solver, ('exact', 'osqp'))
         object.__setattr__(self, 'baumgarte_alpha',
-                           _check_range('simulation.baumgarte_alpha', self.baumgarte_alpha, 0.0, 1e6))
-        object.__setattr__(self, 'step', _check_range('simulation.step', self.step, 0.0, 1.0, lo_open=True))
+                           check_range('simulation.baumgarte_alpha', self.baumgarte_alpha, 0.0, 1e6))
+        object.__setattr__(self, 'step', check_range('simulation.step', self.step, 0.0, 1.0, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -172,15 +172,15 @@ class EstimationParams:
 
     def __post_init__(self):
         object.__setattr__(self, 'tolerance_pct',
-                           _check_range('estimation.tolerance_pct', self.tolerance_pct, 0.0, 100.0))
+                           check_range('estimation.tolerance_pct', self.tolerance_pct, 0.0, 100.0))
         # The upper bound keeps the per-sample refit cost bounded (linear in window).
         if isinstance(self.window, bool) or not isinstance(self.window, int) or not 5 <= self.window <= 1000:
             raise ValueError(f'estimation.window={self.window!r}; expected an integer 5 <= window <= 1000')
-        object.__setattr__(self, 'delay', _check_range('estimation.delay', self.delay, 0.0, 10.0))
+        object.__setattr__(self, 'delay', check_range('estimation.delay', self.delay, 0.0, 10.0))
         object.__setattr__(self, 'max_gap',
-                           _check_range('estimation.max_gap', self.max_gap, 0.0, 60.0, lo_open=True))
+                           check_range('estimation.max_gap', self.max_gap, 0.0, 60.0, lo_open=True))
         object.__setattr__(self, 'online_cutoff',
-                           _check_range('estimation.online_cutoff', self.online_cutoff, 0.0, 1e4, lo_open=True))
+                           check_range('estimation.online_cutoff', self.online_cutoff, 0.0, 1e4, lo_open=True))
 
 
 @dataclass(frozen=True)
@@ -215,7 +215,7 @@ def _section_kwargs(name, raw):
     for key, value in raw.items():
         target = _DEGREE_KEYS.get((name, key))
         if target is not None:
-            value = np.deg2rad(_check_vector(f'{name}.{key}', value)).tolist()
+            value = np.deg2rad(check_vector(f'{name}.{key}', value)).tolist()
             key = target
         kwargs[key] = value
     allowed = {f.name for f in fields(_SECTIONS[name])}
