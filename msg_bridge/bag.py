@@ -5,14 +5,21 @@ with ``metadata.yaml`` and one ``.mcap`` (storage ``mcap``) or ``.db3``
 (``sqlite3``) file. :func:`read_joint_bag` opens either the folder or the
 storage file itself. Record times equal the header stamps on writing; on
 reading, the header stamp is the sample time.
+
+Metadata (a CSV log's ``# key: value`` lines) travels as rosbag2
+``custom_data``: string pairs in the bag's ``metadata.yaml``, the same for
+both storages (``ros2 bag info`` lists them; ``ros2 bag record
+--custom-data key=value`` writes them too). A storage file read on its own
+takes them from the ``metadata.yaml`` of the bag folder it sits in, if any.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.typesys import get_typestore, Stores
+import yaml
 
 from msg_bridge.joint_state import JointNameMap, JointStateError, NS_PER_S, read_joint_state
 
@@ -21,6 +28,7 @@ BAG_SUFFIXES = ('.mcap', '.db3')
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 # rosbag2 metadata version that Jazzy's ros2 bag reads and writes.
 BAG_VERSION = 9
+METADATA_FILE = 'metadata.yaml'
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
 
@@ -30,25 +38,27 @@ class BagFormatError(ValueError):
 
 @dataclass(frozen=True)
 class JointBag:
-    """A JointState stream: stamps_ns (T,) int; names (n,); positions (T, n) in the names' order."""
+    """A JointState stream: stamps_ns (T,) int; names (n,); positions (T, n) in the names' order; meta {str: str}."""
 
     stamps_ns: np.ndarray
     names: tuple
     positions: np.ndarray
     path: str = ''
+    meta: dict = field(default_factory=dict)
 
 
 def is_bag(path):
     """True for a rosbag2 folder (with metadata.yaml) or a .mcap / .db3 file."""
     path = Path(path)
-    return path.suffix in BAG_SUFFIXES or (path.is_dir() and (path / 'metadata.yaml').exists())
+    return path.suffix in BAG_SUFFIXES or (path.is_dir() and (path / METADATA_FILE).exists())
 
 
-def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', storage='mcap'):
+def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', storage='mcap', meta=None):
     """Write JointState messages (names, positions[k]) stamped stamps_ns[k] to a new bag folder ``path``.
 
-    storage: 'mcap' or 'sqlite3'. Raises ValueError if the folder exists or
-    the shapes disagree.
+    storage: 'mcap' or 'sqlite3'; meta: {str: str} stored as the bag's
+    custom_data. Raises ValueError if the folder exists, the shapes
+    disagree or a metadata key or value is not a string.
     """
     if storage not in STORAGES:
         raise ValueError(f'storage={storage!r}; expected one of {", ".join(STORAGES)}')
@@ -63,8 +73,15 @@ def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', st
     types = _TYPESTORE.types
     JointState, Header, Time = (types[name] for name in (JOINT_STATE, 'std_msgs/msg/Header',
                                                          'builtin_interfaces/msg/Time'))
+    meta = dict(meta or {})
+    for key, value in meta.items():
+        if not (isinstance(key, str) and isinstance(value, str)):
+            raise ValueError(f'meta[{key!r}]={value!r}; rosbag2 custom_data holds strings only')
     empty = np.empty(0, dtype=np.float64)
-    with Writer(path, version=BAG_VERSION, storage_plugin=STORAGES[storage]) as writer:
+    writer = Writer(path, version=BAG_VERSION, storage_plugin=STORAGES[storage])
+    for key, value in meta.items():
+        writer.set_custom_data(key, value)
+    with writer:
         connection = writer.add_connection(topic, JOINT_STATE, typestore=_TYPESTORE)
         for stamp_ns, row in zip(stamps_ns.tolist(), positions):
             sec, nanosec = divmod(stamp_ns, NS_PER_S)
@@ -79,7 +96,8 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
 
     joint_names: joints every message must have; optional: joints taken
     when the first message has them (then every message must). Returns
-    :class:`JointBag` with names = joint_names + the optional ones found.
+    :class:`JointBag` with names = joint_names + the optional ones found
+    and meta = the bag's custom_data ({} when it has none).
     Raises BagFormatError naming the bag and the record (1-based) for an
     unreadable bag, an unknown topic, a message of another type, or a
     message missing a joint or holding a non-finite value.
@@ -116,4 +134,27 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
     if not rows:
         raise BagFormatError(f'{path}: topic {topic!r} has no messages')
     return JointBag(stamps_ns=np.array(stamps, dtype=np.int64), names=names, positions=np.array(rows),
-                    path=str(path))
+                    path=str(path), meta=read_custom_data(path))
+
+
+def read_custom_data(path):
+    """The rosbag2 custom_data of a bag folder, or of the folder holding the storage file ``path``: {str: str}.
+
+    {} when there is no metadata.yaml, when it does not list the storage
+    file, or when it holds no custom_data. Raises BagFormatError naming the
+    metadata file when it cannot be parsed.
+    """
+    path = Path(path)
+    folder = path if path.is_dir() else path.parent
+    metadata_path = folder / METADATA_FILE
+    if not metadata_path.exists():
+        return {}
+    try:
+        info = yaml.safe_load(metadata_path.read_text())['rosbag2_bagfile_information']
+        files = {Path(name).name for name in info.get('relative_file_paths') or ()}
+        custom = info.get('custom_data') or {}
+        if path.is_file() and path.name not in files:
+            return {}
+        return {str(key): str(value) for key, value in custom.items()}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError) as err:
+        raise BagFormatError(f'{metadata_path}: not a readable rosbag2 metadata file ({err!r})') from None

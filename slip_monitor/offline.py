@@ -41,7 +41,7 @@ def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, jo
     Bag (a folder with metadata.yaml, or a .mcap / .db3 file): JointState on
     ``topic``, arm joints by name, the gap from ``gripper_joint`` [m] when the
     messages carry it, else ``finger_gap_mm``; times from the header stamps,
-    relative to the first.
+    relative to the first; metadata from the bag's rosbag2 ``custom_data``.
     """
     path = Path(path)
     if path.is_dir() or path.suffix in ('.mcap', '.db3'):
@@ -71,7 +71,8 @@ def _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm):
         record = int(np.flatnonzero(steps < 0)[0]) + 2
         raise ValueError(f'{path}: record {record} on {topic}: time goes backwards')
     t = (bag.stamps_ns - bag.stamps_ns[0]) / 1e9
-    meta = {'source': f'rosbag2 bag, topic {topic}', 't0_ns': str(int(bag.stamps_ns[0]))}
+    # The bag's custom_data (log-to-bag stores the CSV's metadata there) names the experiment, motion and start.
+    meta = {'source': f'rosbag2 bag, topic {topic}', **bag.meta, 't0_ns': str(int(bag.stamps_ns[0]))}
     return JointLog(t=t, q=q, meta=meta, path=str(path))
 
 

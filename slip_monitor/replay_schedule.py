@@ -18,7 +18,7 @@ time of the start. Each loop starts again at the first stamp, so time jumps
 back, as with ``ros2 bag play --loop``.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,18 +33,20 @@ ACK_SLACK_NS = 1_000
 
 @dataclass(frozen=True)
 class ReplaySource:
-    """stamps_ns (T,) int, increasing; names (n,); positions (T, n) [rad, m]."""
+    """stamps_ns (T,) int, increasing; names (n,); positions (T, n) [rad, m]; meta: the log's metadata."""
 
     stamps_ns: np.ndarray
     names: tuple
     positions: np.ndarray
     path: str
+    meta: dict = field(default_factory=dict)
 
 
 def load_replay_source(path, joint_names, gripper_joint='', bag_topic='/joint_states'):
     """Read a CSV log (q1..q6 as joint_names, q7 as gripper_joint unless '') or a bag.
 
-    A bag gives joint_names and, when its messages carry it, gripper_joint.
+    A bag gives joint_names and, when its messages carry it, gripper_joint;
+    its metadata is its custom_data (msg_bridge.bag).
     Raises ValueError (LogFormatError, BagFormatError) naming the file.
     """
     path = Path(path)
@@ -52,18 +54,19 @@ def load_replay_source(path, joint_names, gripper_joint='', bag_topic='/joint_st
         raise ValueError("replay.log=''; expected a CSV joint log or a rosbag2 bag")
     if is_bag(path):
         bag = read_joint_bag(path, joint_names, bag_topic, optional=(gripper_joint,) if gripper_joint else ())
-        stamps_ns, names, positions = bag.stamps_ns, bag.names, bag.positions
+        stamps_ns, names, positions, meta = bag.stamps_ns, bag.names, bag.positions, bag.meta
     else:
         log = read_joint_log(path)
         stamps_ns = np.round(log.t * NS_PER_S).astype(np.int64)
         names = tuple(joint_names) + ((gripper_joint,) if gripper_joint else ())
         positions = log.q if gripper_joint else log.q[:, :len(joint_names)]
+        meta = log.meta
     if positions.shape[1] != len(names):
         raise ValueError(f'{path}: {positions.shape[1]} joints for names {list(names)}')
     if np.any(np.diff(stamps_ns) <= 0):
         k = int(np.flatnonzero(np.diff(stamps_ns) <= 0)[0]) + 1
         raise ValueError(f'{path}: sample {k + 1}: stamp {stamps_ns[k]} ns does not increase')
-    return ReplaySource(stamps_ns=stamps_ns, names=names, positions=positions, path=str(path))
+    return ReplaySource(stamps_ns=stamps_ns, names=names, positions=positions, path=str(path), meta=meta)
 
 
 class ReplaySchedule:

@@ -3,7 +3,10 @@
     slip-monitor log-to-bag data/synthetic/updown_chirp_SYNTHETIC.csv /tmp/updown --storage mcap
 
 Writes sensor_msgs/JointState messages (q1..q6 [rad] and the finger gap q7
-[m]) stamped with the log's times plus ``--start``, on ``--topic``.
+[m]) stamped with the log's times plus ``--start``, on ``--topic``. The log's
+``# key: value`` metadata (experiment, motion, motion_start_s, ...) becomes
+the bag's rosbag2 custom_data, so ``slip-monitor analyze BAG`` and the
+replay read it as they read the CSV's.
 """
 
 from pathlib import Path
@@ -40,7 +43,8 @@ def run(args):
     log = read_joint_log(args.log)
     names = list(args.joint_names) + ([args.gripper_joint] if args.gripper_joint else [])
     stamps_ns = np.round((log.t + args.start) * NS_PER_S).astype(np.int64)
-    write_joint_bag(args.bag, stamps_ns, names, log.q[:, :len(names)], topic=args.topic, storage=args.storage)
+    write_joint_bag(args.bag, stamps_ns, names, log.q[:, :len(names)], topic=args.topic, storage=args.storage,
+                    meta=log.meta)
     print(f'{args.bag}: {len(stamps_ns)} JointState messages on {args.topic} ({args.storage}), '
-          f'{log.t[-1] - log.t[0]:.3f} s from {args.log}')
+          f'{log.t[-1] - log.t[0]:.3f} s from {args.log}; {len(log.meta)} metadata entries as custom_data')
     return 0
