@@ -16,7 +16,6 @@ from slip_monitor.model import analyze, load_params
 from slip_monitor.model.analysis import contact_wrenches
 from slip_monitor.model.motion import arm_motion, direct_motion
 from slip_monitor.model.params import default_params_path
-from slip_monitor.model.wrench import exact_two_soft_contact_wrenches
 
 DURATION, RATE = 20.0, 1000.0
 
@@ -59,11 +58,11 @@ def main():
     arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     obj = direct_motion(arm)
     result = analyze(t, q, qd, qdd, params)
-    lever = arm.p_wc - obj.p_wo[:, None]
-    exact = best_of(5, lambda: exact_two_soft_contact_wrenches(arm.R_wc, lever, result.wrench)) / n
+    exact = best_of(5, lambda: contact_wrenches(arm, obj.p_wo, result.wrench, 'exact')) / n
     count = 2000
     sub = slice(0, count)
-    osqp = best_of(2, lambda: contact_wrenches(arm.R_wc[sub], lever[sub], result.wrench[sub], 'osqp')) / count
+    arm_sub = arm_motion(q[sub], qd[sub], qdd[sub], params.robot, params.gripper)
+    osqp = best_of(2, lambda: contact_wrenches(arm_sub, obj.p_wo[sub], result.wrench[sub], 'osqp')) / count
     print(f'exact solver    {exact * 1e6:8.2f} us/solve (batched over {n})')
     print(f'OSQP            {osqp * 1e6:8.2f} us/solve (warm-started, {count} samples)  '
           f'-> exact is {osqp / exact:.0f}x faster (target >= 20x)')

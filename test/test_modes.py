@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from slip_monitor.model import analyze
+from slip_monitor.model import analyze, vectors as vec
 from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot, GraspGram,
                                       grasp_apply, grasp_matrix_transpose, grasp_matrix_transpose_dot,
                                       grasp_transpose_apply, grasp_transpose_dot_apply, left_pseudo_inverse)
@@ -26,42 +26,57 @@ def test_arm_twists_equal_the_contact_jacobian_products():
     T_wc = contact_frames(frames, q[:, -1], THESIS.gripper.contact_offset)
     J, world = contact_jacobian(frames, T_wc, THESIS.robot)
     omega, v = frame_velocities(frames, qd, THESIS.robot)
-    J_dot, _ = contact_jacobian_dot(frames, omega, v, T_wc, world, qd, THESIS.robot)
-    np.testing.assert_allclose(arm.arm_twist, np.einsum('tij,tj->ti', J, qd), atol=1e-12)
-    np.testing.assert_allclose(arm.arm_accel, np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd),
-                               atol=1e-11)
+    J_dot, v_wc = contact_jacobian_dot(frames, omega, v, T_wc, world, qd, THESIS.robot)
+    omega_f, twist, accel = arm.arrays
+    np.testing.assert_allclose(arm.T_wc, T_wc, atol=1e-12)
+    np.testing.assert_allclose(arm.v_wc, v_wc, atol=1e-12)
+    np.testing.assert_allclose(omega_f, omega[:, -1], atol=1e-12)
+    np.testing.assert_allclose(twist, np.einsum('tij,tj->ti', J, qd), atol=1e-12)
+    np.testing.assert_allclose(accel, np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd), atol=1e-11)
+    # One sample takes the float path of the same code.
+    single = arm_motion(q[7:8], qd[7:8], qdd[7:8], THESIS.robot, THESIS.gripper)
+    np.testing.assert_allclose(single.arrays[2], accel[7:8], atol=1e-12)
+    np.testing.assert_allclose(single.T_wc, T_wc[7:8], atol=1e-12)
+
+
+def _random_object(arm, seed):
+    rng = np.random.default_rng(seed)
+    p_wo = arm.p_wc.mean(axis=1) + rng.normal(scale=0.002, size=(arm.samples, 3))
+    return p_wo, rng.normal(size=(arm.samples, 6)), rng
 
 
 def test_operator_forms_equal_the_matrices():
-    rng = np.random.default_rng(10)
     t, q, qd, qdd = moving_gap(*smooth_motion(duration=2.0, rate=20.0))
     arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
-    p_wo = arm.p_wc.mean(axis=1) + rng.normal(scale=0.002, size=(len(t), 3))
-    lever = arm.p_wc - p_wo[:, None]
-    nu, lam = rng.normal(size=(len(t), 6)), rng.normal(size=(len(t), 8))
+    p_wo, nu, rng = _random_object(arm, 10)
+    lam = rng.normal(size=(len(t), 8))
+    p, v, w = vec.from_array(p_wo), vec.from_array(nu[:, :3]), vec.from_array(nu[:, 3:])
+    omega_f = arm.arrays[0]
     G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
-    G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, arm.omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
-    np.testing.assert_allclose(grasp_transpose_apply(arm.R_wc, lever, nu), np.einsum('tij,tj->ti', G_T, nu),
-                               atol=1e-12)
-    np.testing.assert_allclose(grasp_transpose_dot_apply(arm.R_wc, arm.omega_f, lever, arm.v_wc, nu),
+    G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
+    n = len(t)
+    np.testing.assert_allclose(vec.scalars_to_array(grasp_transpose_apply(arm.contacts, p, v, w), n),
+                               np.einsum('tij,tj->ti', G_T, nu), atol=1e-12)
+    np.testing.assert_allclose(vec.scalars_to_array(grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, w), n),
                                np.einsum('tij,tj->ti', G_T_dot, nu), atol=1e-12)
-    np.testing.assert_allclose(grasp_apply(arm.R_wc, lever, lam), np.einsum('tji,tj->ti', G_T, lam), atol=1e-12)
+    wrench = grasp_apply(arm.contacts, p, list(lam.T))
+    np.testing.assert_allclose(vec.to_array(wrench, n).reshape(n, 6), np.einsum('tji,tj->ti', G_T, lam), atol=1e-12)
     gram_inverse_G = np.einsum('tij,tjk->tik', np.linalg.inv(np.swapaxes(G_T, 1, 2) @ G_T), np.swapaxes(G_T, 1, 2))
     np.testing.assert_allclose(left_pseudo_inverse(G_T), gram_inverse_G, atol=1e-9)
-    np.testing.assert_allclose(GraspGram(arm.R_wc, lever).solve(grasp_apply(arm.R_wc, lever, lam)),
+    solved = GraspGram(arm.contacts, p).solve(*wrench)
+    np.testing.assert_allclose(vec.to_array(solved, n).reshape(n, 6),
                                np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), lam), atol=1e-9)
 
 
 def test_scalar_stage_rates_equal_the_batched_equations():
-    rng = np.random.default_rng(11)
     t, q, qd, qdd = moving_gap(*smooth_motion(duration=2.0, rate=20.0))
     arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
-    p_wo = arm.p_wc.mean(axis=1) + rng.normal(scale=0.002, size=(len(t), 3))
-    nu = rng.normal(size=(len(t), 6))
+    p_wo, nu, rng = _random_object(arm, 11)
     eps = rng.normal(size=(len(t), 4))
     eps /= np.linalg.norm(eps, axis=1, keepdims=True)
     alpha = THESIS.simulation.baumgarte_alpha
-    expected = object_acceleration(arm, p_wo, nu, alpha)
+    expected = vec.to_array(object_acceleration(arm, vec.from_array(p_wo), vec.from_array(nu[:, :3]),
+                                                vec.from_array(nu[:, 3:]), alpha), len(t)).reshape(len(t), 6)
     for k, stage in enumerate(_stages(arm, alpha)):
         rates = _stage_rates(np.r_[p_wo[k], eps[k], nu[k]].tolist(), stage, alpha)
         np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)

@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+from slip_monitor.model import vectors as vec
 from slip_monitor.model.analysis import contact_wrenches
-from slip_monitor.model.grasp import contact_frames, grasp_matrix_transpose
+from slip_monitor.model.grasp import contact_frames, contacts_from_arrays, grasp_matrix_transpose
+from slip_monitor.model.motion import ArmMotion
 from slip_monitor.model.kinematics import forward_kinematics
 from slip_monitor.model.wrench import exact_contact_wrenches, exact_two_soft_contact_wrenches, OsqpContactWrenches
 
@@ -19,13 +21,22 @@ def random_grasps(n, seed):
     G = np.swapaxes(grasp_matrix_transpose(T_wc[:, :, :3, :3], T_wc[:, :, :3, 3], p_wo), -1, -2)
     # Wrenches of a 0.08 kg ball under up to a few g, and torques to match.
     w = np.column_stack([rng.normal(scale=2.0, size=(n, 3)), rng.normal(scale=0.02, size=(n, 3))])
-    return G, w, T_wc[:, :, :3, :3], T_wc[:, :, :3, 3] - p_wo[:, None]
+    return G, w, T_wc, p_wo
+
+
+def as_arm(T_wc):
+    """An ArmMotion holding just these contact frames (the wrench solvers need no more)."""
+    zero = np.zeros((len(T_wc), 3))
+    contacts = contacts_from_arrays(T_wc, np.zeros((len(T_wc), 2, 3)))
+    return ArmMotion(contacts=contacts, finger_axes=(), omega_f=vec.from_array(zero), twist=[], accel=[],
+                     samples=len(T_wc))
 
 
 def test_closed_form_solver_equals_the_matrix_one():
-    G, w, R_wc, lever = random_grasps(2000, seed=9)
-    np.testing.assert_allclose(exact_two_soft_contact_wrenches(R_wc, lever, w), exact_contact_wrenches(G, w),
-                               atol=1e-10)
+    G, w, T_wc, p_wo = random_grasps(2000, seed=9)
+    exact = exact_two_soft_contact_wrenches(contacts_from_arrays(T_wc, np.zeros((len(w), 2, 3))),
+                                            vec.from_array(p_wo), vec.from_array(w[:, :3]), vec.from_array(w[:, 3:]))
+    np.testing.assert_allclose(exact, exact_contact_wrenches(G, w), atol=1e-10)
 
 
 def test_exact_solver_agrees_with_osqp():
@@ -64,8 +75,9 @@ def test_lateral_push_is_taken_by_one_finger():
 
 
 def test_solver_choice():
-    _, w, R_wc, lever = random_grasps(5, seed=8)
-    np.testing.assert_allclose(contact_wrenches(R_wc, lever, w, 'osqp'), contact_wrenches(R_wc, lever, w, 'exact'),
+    _, w, T_wc, p_wo = random_grasps(5, seed=8)
+    arm = as_arm(T_wc)
+    np.testing.assert_allclose(contact_wrenches(arm, p_wo, w, 'osqp'), contact_wrenches(arm, p_wo, w, 'exact'),
                                atol=1e-8)
     with pytest.raises(ValueError, match="solver='qp'"):
-        contact_wrenches(R_wc, lever, w, 'qp')
+        contact_wrenches(arm, p_wo, w, 'qp')

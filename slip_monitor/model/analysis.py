@@ -4,6 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slip_monitor.model import vectors as vec
 from slip_monitor.model.dynamics import body_inertia, object_wrench, world_inertia
 from slip_monitor.model.friction import (friction_limits, friction_quality, grasp_quality,
                                          object_force)
@@ -66,16 +67,16 @@ def _check_motion(t, q, qd, qdd, n_joints):
     return (t, *arrays)
 
 
-def contact_wrenches(R_wc, lever, w, solver='exact'):
+def contact_wrenches(arm, p_wo, w, solver='exact'):
     """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP.
 
-    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p; w (T, 6).
+    arm: ArmMotion; p_wo (T, 3) object CoM; w (T, 6) total contact wrench.
     """
     if solver == 'exact':
-        return exact_two_soft_contact_wrenches(R_wc, lever, w)
+        return exact_two_soft_contact_wrenches(arm.contacts, vec.from_array(p_wo), vec.from_array(w[:, :3]),
+                                               vec.from_array(w[:, 3:]))
     if solver == 'osqp':
-        # G depends on the contacts only through r_i = c_i - p, so measure from p.
-        G = np.swapaxes(grasp_matrix_transpose(R_wc, lever, np.zeros((len(w), 3))), -1, -2)
+        G = np.swapaxes(grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo), -1, -2)
         return OsqpContactWrenches(G.shape[-1]).solve_all(G, w)
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
@@ -126,6 +127,6 @@ def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
     """
     inertia = world_inertia(motion.R_wo, body_inertia(gap, params.object.diameter, params.object.mass))
     w = object_wrench(motion.nu, motion.nu_dot, params.object.mass, inertia, params.robot.gravity)
-    lam = contact_wrenches(arm.R_wc, arm.p_wc - motion.p_wo[:, None], w, solver).reshape(len(t), 2, 4)
+    lam = contact_wrenches(arm, motion.p_wo, w, solver).reshape(len(t), 2, 4)
     return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))

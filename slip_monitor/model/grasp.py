@@ -10,9 +10,13 @@ forces and the torsion about the normal, so lambda_i = (f_x, f_y, f_z, tau_x)
 in contact frame i and J, G^T have 4 rows per contact.
 """
 
+from dataclasses import dataclass
+from typing import NamedTuple
+
 import numpy as np
 
-from slip_monitor.model.kinematics import cross, dot, point_jacobian, point_jacobian_dot
+from slip_monitor.model import vectors as vec
+from slip_monitor.model.kinematics import point_jacobian, point_jacobian_dot
 from slip_monitor.model.rotations import skew
 
 N_CONTACTS = 2
@@ -39,22 +43,7 @@ def finger_to_contact(gap, contact_offset):
 
 def contact_frames(frames, gap, contact_offset):
     """Contact frames T_wc = T_w7 H_ci^7 (3.8.2); frames (T, n + 1, 4, 4). Returns (T, 2, 4, 4)."""
-    return finger_contact_frames(frames[:, -1, :3, :3], frames[:, -1, :3, 3], gap, contact_offset)
-
-
-def finger_contact_frames(R_w7, p_w7, gap, contact_offset):
-    """T_wc = T_w7 H_ci^7 (3.8.2) from the finger frame R_w7 (T, 3, 3), p_w7 (T, 3). Returns (T, 2, 4, 4).
-
-    Multiplied out: the rotations are constant in frame 7 and the offsets
-    (0, -d_c, 0), (0, -d_c, -q_7) are its axes scaled.
-    """
-    T_wc = np.zeros((len(R_w7), N_CONTACTS, 4, 4))
-    T_wc[:, :, :3, :3] = np.moveaxis(np.tensordot(R_w7, R_FINGER_CONTACT, axes=([2], [1])), 2, 1)
-    shifted = p_w7 - contact_offset * R_w7[:, :, 1]
-    T_wc[:, 0, :3, 3] = shifted
-    T_wc[:, 1, :3, 3] = shifted - np.asarray(gap, dtype=float)[:, None] * R_w7[:, :, 2]
-    T_wc[:, :, 3, 3] = 1.0
-    return T_wc
+    return frames[:, -1, None] @ finger_to_contact(gap, contact_offset)
 
 
 def _select(twist_rows):
@@ -126,78 +115,125 @@ def grasp_matrix_transpose_dot(R_wc, omega_f, p_wc, v_wc, p_wo, v_wo):
     return _select(rows).reshape(R_wc.shape[0], 4 * N_CONTACTS, 6)
 
 
-def contact_point_motion(chain, omega, omega_dot, v, a, T_wc, qd, qdd, robot):
-    """Velocity and acceleration of each contact point, moving with its finger, world frame.
+class Contact(NamedTuple):
+    """One contact as the arm moves it, world frame, as component vectors (see vectors.py).
+
+    position c_i; frame axes x (the normal into the object), y, z (approach);
+    velocity c_dot_i of the contact point.
+    """
+
+    position: tuple
+    x: tuple
+    y: tuple
+    z: tuple
+    velocity: tuple
+
+
+@dataclass(frozen=True)
+class FingerContacts:
+    """The two contacts and the arm's contact twists, components (floats or (T,) arrays).
+
+    contacts: (Contact, Contact); arm_twist = J qd and arm_accel =
+    J qdd + J_dot qd as 8 components, per contact (v, omega_x) in frame c_i
+    (3.7-3.9).
+    """
+
+    contacts: tuple
+    arm_twist: list
+    arm_accel: list
+
+
+def finger_contacts(chain, motion, gap, gap_rate, gap_accel, robot, contact_offset):
+    """Contact frames (3.8.2) and the arm's contact twists J qd and d/dt (J qd), without forming J.
 
     Finger i rides the last (prismatic) joint with sign +1 / -1 (3.4):
     c_i = O_{n-1} + rho_i, rho_i turning with the finger and sliding along
-    z_{n-1} at +-1/2 q_7 rate. chain: Chain; omega, omega_dot, v, a: lists
-    from chain_motion; T_wc (T, 2, 4, 4); qd, qdd (T, n).
-    Returns v_wc, a_wc, each (T, 2, 3).
+    z_{n-1} at +-1/2 q_7 rate. In contact frame i, J qd = (R_c^T v_c,
+    x_c . omega_f) and d/dt (J qd) = (R_c^T (a_c - omega_f x v_c),
+    x_c . omega_dot_f), as (omega_f x x_c) . omega_f = 0.
+    chain: Chain; motion: chain_motion's (omega, omega_dot, v, a); gap,
+    gap_rate, gap_accel: q_7 and its derivatives as components (floats or
+    (T,) arrays); contact_offset: d_c [m].
     """
-    sign = np.asarray(FINGER_SIGN)[None, :, None]
-    scale = robot.joint_scale[-1]
-    axis = chain.z[-2][:, None]
-    slide, slide_rate = sign * scale * qd[:, -1, None, None] * axis, sign * scale * qdd[:, -1, None, None] * axis
-    w, w_dot = omega[-1][:, None], omega_dot[-1][:, None]
-    rho = T_wc[:, :, :3, 3] - chain.origin[-2][:, None]
-    v_wc = v[-2][:, None] + cross(w, rho) + slide
-    a_wc = a[-2][:, None] + cross(w_dot, rho) + cross(w, cross(w, rho)) + 2.0 * cross(w, slide) + slide_rate
-    return v_wc, a_wc
+    omega, omega_dot, v, a = motion
+    x7, y7, z7, o7 = chain.x[-1], chain.y[-1], chain.z[-1], chain.origin[-1]
+    w, w_dot = omega[-1], omega_dot[-1]
+    slide_axis = chain.z[-2]
+    first = vec.sub(o7, vec.scale(contact_offset, y7))
+    positions = (first, vec.sub(first, vec.scale(gap, z7)))
+    contacts, twist, accel = [], [], []
+    for i, (sign, c) in enumerate(zip(FINGER_SIGN, positions)):
+        x, y, z = (vec.combine(R_FINGER_CONTACT[i][:, j].tolist(), (x7, y7, z7)) for j in range(3))
+        rho = vec.sub(c, chain.origin[-2])
+        slide = vec.scale(sign * robot.joint_scale[-1] * gap_rate, slide_axis)
+        slide_rate = vec.scale(sign * robot.joint_scale[-1] * gap_accel, slide_axis)
+        w_rho = vec.cross(w, rho)
+        v_c = vec.add(vec.add(v[-2], w_rho), slide)
+        a_c = vec.add(vec.add(vec.add(a[-2], vec.cross(w_dot, rho)), vec.cross(w, w_rho)),
+                      vec.add(vec.scale(2.0, vec.cross(w, slide)), slide_rate))
+        relative = vec.sub(a_c, vec.cross(w, v_c))
+        contacts.append(Contact(c, x, y, z, v_c))
+        twist += [vec.dot(x, v_c), vec.dot(y, v_c), vec.dot(z, v_c), vec.dot(x, w)]
+        accel += [vec.dot(x, relative), vec.dot(y, relative), vec.dot(z, relative), vec.dot(x, w_dot)]
+    return FingerContacts(contacts=tuple(contacts), arm_twist=twist, arm_accel=accel)
 
 
-def to_contact(R_wc, x):
-    """World vectors x (T, 2, 3) seen in their contact frames, R_c^T x."""
-    return np.einsum('tcji,tcj->tci', R_wc, x)
+def contact_frame_array(contacts, samples):
+    """T_wc (T, 2, 4, 4) from component contacts."""
+    T_wc = np.zeros((samples, N_CONTACTS, 4, 4))
+    axes = [axis for contact in contacts for axis in (contact.x, contact.y, contact.z)]
+    T_wc[:, :, :3, :3] = np.swapaxes(vec.to_array(axes, samples).reshape(samples, N_CONTACTS, 3, 3), -1, -2)
+    T_wc[:, :, :3, 3] = vec.to_array([contact.position for contact in contacts], samples)
+    T_wc[:, :, 3, 3] = 1.0
+    return T_wc
 
 
-def arm_contact_twist(R_wc, v_wc, omega_f):
-    """J qd (3.7-3.9) without forming J: per contact (R_c^T v_c, x_c . omega_f), (T, 8)."""
-    return np.concatenate([to_contact(R_wc, v_wc), dot(R_wc[..., 0], omega_f[:, None])[..., None]],
-                          axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+def contacts_from_arrays(T_wc, v_wc):
+    """Component contacts from arrays T_wc (T, 2, 4, 4) and v_wc (T, 2, 3)."""
+    return tuple(Contact(*(vec.from_array(T_wc[:, i, :3, k]) for k in (3, 0, 1, 2)), vec.from_array(v_wc[:, i]))
+                 for i in range(N_CONTACTS))
 
 
-def arm_contact_acceleration(R_wc, v_wc, a_wc, omega_f, omega_dot_f):
-    """J qdd + J_dot qd = d/dt (J qd) without forming J or J_dot, (T, 8).
+def grasp_transpose_apply(contacts, p, v, w):
+    """G^T nu (3.4) without forming G: per contact (R_c^T (v + omega x r_i), x_c . omega), r_i = c_i - p.
 
-    d/dt (R_c^T v_c) = R_c^T (a_c - omega_f x v_c); d/dt (x_c . omega_f) =
-    x_c . omega_dot_f, as (omega_f x x_c) . omega_f = 0.
+    contacts: Contact pair; p, v, w (object CoM, its velocity and angular
+    velocity): vectors. Returns 8 components.
     """
-    linear = to_contact(R_wc, a_wc - cross(omega_f[:, None], v_wc))
-    torsion = dot(R_wc[..., 0], omega_dot_f[:, None])[..., None]
-    return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+    rows = []
+    for contact in contacts:
+        u = vec.add(v, vec.cross(w, vec.sub(contact.position, p)))
+        rows += [vec.dot(contact.x, u), vec.dot(contact.y, u), vec.dot(contact.z, u), vec.dot(contact.x, w)]
+    return rows
 
 
-def grasp_transpose_apply(R_wc, lever, nu):
-    """G^T nu (3.4) without forming G: per contact (R_c^T (v + omega x r_i), x_c . omega).
+def grasp_transpose_dot_apply(contacts, omega_f, p, v, w):
+    """G_dot^T nu without forming G_dot: R_c^T (omega x (c_dot - v) - omega_f x (v + omega x r)).
 
-    lever (T, 2, 3): r_i = c_i - p; nu (T, 6). Returns (T, 8).
+    The torsion row is (omega_f x x_c) . omega; omega_f is the finger's
+    angular velocity. Arguments as grasp_transpose_apply. Returns 8 components.
     """
-    omega = nu[:, None, 3:]
-    linear = to_contact(R_wc, nu[:, None, :3] + cross(omega, lever))
-    torsion = dot(R_wc[..., 0], omega)[..., None]
-    return np.concatenate([linear, torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
+    rows = []
+    for contact in contacts:
+        u = vec.add(v, vec.cross(w, vec.sub(contact.position, p)))
+        shift = vec.sub(vec.cross(w, vec.sub(contact.velocity, v)), vec.cross(omega_f, u))
+        rows += [vec.dot(contact.x, shift), vec.dot(contact.y, shift), vec.dot(contact.z, shift),
+                 vec.dot(vec.cross(omega_f, contact.x), w)]
+    return rows
 
 
-def grasp_transpose_dot_apply(R_wc, omega_f, lever, v_wc, nu):
-    """G_dot^T nu without forming G_dot: R_c^T (omega x (c_dot - v) - omega_f x (v + omega x r)), (T, 8).
+def grasp_apply(contacts, p, lam):
+    """G lambda (3.13) without forming G: sum of (R_c f_c, r_i x R_c f_c + x_c tau_c); lam: 8 components.
 
-    The torsion row is (omega_f x x_c) . omega. Arguments as grasp_transpose_apply,
-    with omega_f (T, 3) the finger's angular velocity and v_wc (T, 2, 3) c_dot.
+    Returns (force, torque) vectors at the CoM p.
     """
-    v, omega = nu[:, None, :3], nu[:, None, 3:]
-    turn = omega_f[:, None]
-    shift = cross(omega, v_wc - v) - cross(turn, v + cross(omega, lever))
-    torsion = dot(cross(turn, R_wc[..., 0]), omega)[..., None]
-    return np.concatenate([to_contact(R_wc, shift), torsion], axis=-1).reshape(len(R_wc), 4 * N_CONTACTS)
-
-
-def grasp_apply(R_wc, lever, lam):
-    """G lambda (3.13) without forming G: sum over contacts of (R_c f_c, r_i x R_c f_c + x_c tau_c), (T, 6)."""
-    lam = lam.reshape(len(R_wc), N_CONTACTS, 4)
-    force = np.einsum('tcij,tcj->tci', R_wc, lam[..., :3])
-    torque = cross(lever, force) + R_wc[..., 0] * lam[..., 3:]
-    return np.concatenate([force[:, 0] + force[:, 1], torque[:, 0] + torque[:, 1]], axis=-1)
+    force, torque = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    for i, contact in enumerate(contacts):
+        f_x, f_y, f_z, tau = lam[4 * i:4 * i + 4]
+        f = vec.add(vec.add(vec.scale(f_x, contact.x), vec.scale(f_y, contact.y)), vec.scale(f_z, contact.z))
+        force = vec.add(force, f)
+        torque = vec.add(torque, vec.add(vec.cross(vec.sub(contact.position, p), f), vec.scale(tau, contact.x)))
+    return force, torque
 
 
 class GraspGram:
@@ -207,36 +243,31 @@ class GraspGram:
     D = sum (|r_i|^2 I - r_i r_i^T + x_i x_i^T); eliminating the force block
     leaves M omega = tau - s x f / 2 with M = D + [s]^2 / 2, a symmetric 3 x 3
     inverted by its adjugate, and then v = (f + s x omega) / 2.
-    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p.
-    The six entries of M are kept as (T,) arrays: 3 x 3 stacks are slow in numpy.
+    contacts: Contact pair; p: the object CoM (vector).
     """
 
-    def __init__(self, R_wc, lever):
-        x = R_wc[..., 0]
-        x1, x2, r1, r2 = x[:, 0], x[:, 1], lever[:, 0], lever[:, 1]
-        s = r1 + r2
-        trace = dot(r1, r1) + dot(r2, r2) - 0.5 * dot(s, s)
+    def __init__(self, contacts, p):
+        (x1, x2), (r1, r2) = ((c.x for c in contacts), (vec.sub(c.position, p) for c in contacts))
+        s = vec.add(r1, r2)
+        trace = vec.dot(r1, r1) + vec.dot(r2, r2) - 0.5 * vec.dot(s, s)
 
         def entry(i, j):
-            value = (x1[:, i] * x1[:, j] + x2[:, i] * x2[:, j] - r1[:, i] * r1[:, j] - r2[:, i] * r2[:, j]
-                     + 0.5 * s[:, i] * s[:, j])
+            value = x1[i] * x1[j] + x2[i] * x2[j] - r1[i] * r1[j] - r2[i] * r2[j] + 0.5 * s[i] * s[j]
             return value + trace if i == j else value
 
         a, b, c, d, e, f = entry(0, 0), entry(0, 1), entry(0, 2), entry(1, 1), entry(1, 2), entry(2, 2)
         A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
         D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
         inv_det = 1.0 / (a * A + b * B + c * C)
-        self._inverse = [[A * inv_det, B * inv_det, C * inv_det], [B * inv_det, D * inv_det, E * inv_det],
-                         [C * inv_det, E * inv_det, F * inv_det]]
+        self._inverse = ((A * inv_det, B * inv_det, C * inv_det), (B * inv_det, D * inv_det, E * inv_det),
+                         (C * inv_det, E * inv_det, F * inv_det))
         self._s = s
 
-    def solve(self, y):
-        """(G G^T)^{-1} y for y (T, 6)."""
-        f = y[:, :3]
-        rhs = y[:, 3:] - 0.5 * cross(self._s, f)
-        omega = np.stack([row[0] * rhs[:, 0] + row[1] * rhs[:, 1] + row[2] * rhs[:, 2] for row in self._inverse],
-                         axis=-1)
-        return np.concatenate([0.5 * (f + cross(self._s, omega)), omega], axis=1)
+    def solve(self, force, torque):
+        """(G G^T)^{-1} (force, torque) as (v, omega) vectors."""
+        rhs = vec.sub(torque, vec.scale(0.5, vec.cross(self._s, force)))
+        omega = tuple(vec.dot(row, rhs) for row in self._inverse)
+        return vec.scale(0.5, vec.add(force, vec.cross(self._s, omega))), omega
 
 
 def left_pseudo_inverse(G_T):

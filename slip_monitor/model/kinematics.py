@@ -8,34 +8,11 @@ frame k sits on link k, and joint k moves frame k about/along z_{k-1}.
 """
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 
-
-LEVI_CIVITA = np.zeros((3, 3, 3))
-LEVI_CIVITA[[0, 1, 2], [1, 2, 0], [2, 0, 1]] = 1.0
-LEVI_CIVITA[[0, 1, 2], [2, 0, 1], [1, 2, 0]] = -1.0
-SMALL_BATCH = 64  # rows below which one einsum call beats the six-product formula
-
-
-def cross(a, b):
-    """Cross product a x b over the last axis (3,), for any broadcastable batch shapes.
-
-    numpy.cross checks and moves axes on every call. The online monitor runs
-    one sample at a time, where call overhead dominates and a single einsum
-    with the Levi-Civita symbol is fastest; long logs are faster with the
-    bare six-product formula.
-    """
-    if a.size < 3 * SMALL_BATCH and b.size < 3 * SMALL_BATCH:
-        return np.einsum('ijk,...j,...k->...i', LEVI_CIVITA, a, b)
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def dot(a, b):
-    """Dot product a . b over the last axis (3,), written out: short-axis reductions are slow in numpy."""
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1] + a[..., 2] * b[..., 2]
+from slip_monitor.model import vectors as vec
 
 
 def _check_joints(q, robot):
@@ -47,20 +24,21 @@ def _check_joints(q, robot):
 
 @dataclass(frozen=True)
 class Chain:
-    """Link frames 0..n as lists of (T, 3) arrays: axes x, y, z and origins, world frame.
+    """Link frames 0..n: axes x, y, z and origins, world frame, as lists of component vectors.
 
-    The pipeline works on these; stacking them into (T, n + 1, 4, 4)
-    matrices costs more than computing them on this machine's memory.
+    Each entry is a 3-tuple of floats (one sample) or of (T,) arrays (see
+    slip_monitor.model.vectors); samples is T.
     """
 
     x: list
     y: list
     z: list
     origin: list
+    samples: int
 
     def rotation(self, k):
         """R_0k (T, 3, 3) of link k."""
-        return np.stack([self.x[k], self.y[k], self.z[k]], axis=-1)
+        return np.swapaxes(vec.to_array([self.x[k], self.y[k], self.z[k]], self.samples), 1, 2)
 
 
 def link_chain(q, robot):
@@ -68,26 +46,27 @@ def link_chain(q, robot):
 
     Each A_k is applied as what it is, a turn theta about z_{k-1}, a shift d
     along it, a shift a along the new x and a twist alpha about it, on the
-    axis vectors of frame k-1: the same product as (2.20), without
-    4 x 4 matrix products per sample (slow in numpy for small stacks).
+    axis vectors of frame k-1: the same product as (2.20).
     """
     q = _check_joints(q, robot)
-    scale, prismatic = np.asarray(robot.joint_scale), robot.prismatic
-    variable = (scale * q).T
-    theta = np.asarray(robot.theta_offset)[:, None] + np.where(prismatic[:, None], 0.0, variable)
-    d = np.asarray(robot.d)[:, None] + np.where(prismatic[:, None], variable, 0.0)
-    cos_t, sin_t, d = np.cos(theta)[..., None], np.sin(theta)[..., None], d[..., None]
-    x, y, z = (np.broadcast_to(np.eye(3)[k], (q.shape[0], 3)) for k in range(3))
-    origin = np.zeros((q.shape[0], 3))
-    chain = Chain([x], [y], [z], [origin])
-    for k in range(robot.n_joints):
-        ca, sa = np.cos(robot.alpha[k]), np.sin(robot.alpha[k])
-        x_turned = cos_t[k] * x + sin_t[k] * y
-        y_turned = cos_t[k] * y - sin_t[k] * x
-        origin = origin + d[k] * z + robot.a[k] * x_turned
-        x, y, z = x_turned, ca * y_turned + sa * z, ca * z - sa * y_turned
-        for column, value in zip((chain.x, chain.y, chain.z, chain.origin), (x, y, z, origin)):
-            column.append(value)
+    joints = vec.columns(q)
+    x, y, z, origin = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
+    chain = Chain([x], [y], [z], [origin], q.shape[0])
+    for k, value in enumerate(joints):
+        variable = robot.joint_scale[k] * value
+        if robot.prismatic[k]:
+            theta, d = robot.theta_offset[k], robot.d[k] + variable
+        else:
+            theta, d = robot.theta_offset[k] + variable, robot.d[k]
+        c, s = vec.cos_sin(theta)
+        ca, sa = math.cos(robot.alpha[k]), math.sin(robot.alpha[k])
+        x_turned = vec.add(vec.scale(c, x), vec.scale(s, y))
+        y_turned = vec.sub(vec.scale(c, y), vec.scale(s, x))
+        origin = vec.add(vec.add(origin, vec.scale(d, z)), vec.scale(robot.a[k], x_turned))
+        x, y, z = x_turned, vec.add(vec.scale(ca, y_turned), vec.scale(sa, z)), \
+            vec.sub(vec.scale(ca, z), vec.scale(sa, y_turned))
+        for column, value_k in zip((chain.x, chain.y, chain.z, chain.origin), (x, y, z, origin)):
+            column.append(value_k)
     return chain
 
 
@@ -98,9 +77,9 @@ def forward_kinematics(q, robot):
     Returns T_0k (T, n + 1, 4, 4), T_00 = identity.
     """
     chain = link_chain(q, robot)
-    frames = np.zeros((len(chain.origin[0]), len(chain.origin), 4, 4))
+    frames = np.zeros((chain.samples, len(chain.origin), 4, 4))
     for k, axis in enumerate((chain.x, chain.y, chain.z, chain.origin)):
-        frames[:, :, :3, k] = np.stack(axis, axis=1)
+        frames[:, :, :3, k] = vec.to_array(axis, chain.samples)
     frames[:, :, 3, 3] = 1.0
     return frames
 
@@ -112,26 +91,28 @@ def chain_motion(chain, qd, qdd, robot):
     about (revolute) or along (prismatic) z_{k-1} to link k-1's motion.
     chain: Chain; qd, qdd: (T, n). Returns lists omega, omega_dot
     [rad/s, rad/s^2], v, a [m/s, m/s^2] of the frame origins, each of
-    (T, 3) arrays.
+    component vectors.
     """
     qd, qdd = _check_joints(qd, robot), _check_joints(qdd, robot)
-    scale = np.asarray(robot.joint_scale)
-    rate, accel = (scale * qd).T[..., None], (scale * qdd).T[..., None]
+    rates, accels = vec.columns(qd), vec.columns(qdd)
     z, origin = chain.z, chain.origin
-    zero = np.zeros(origin[0].shape)
+    zero = (0.0, 0.0, 0.0)
     omega, omega_dot, v, a = [zero], [zero], [zero], [zero]
     for k in range(1, robot.n_joints + 1):
-        lever = origin[k] - origin[k - 1]
-        spin, spin_rate = z[k - 1] * rate[k - 1], z[k - 1] * accel[k - 1]
+        lever = vec.sub(origin[k], origin[k - 1])
+        spin = vec.scale(robot.joint_scale[k - 1] * rates[k - 1], z[k - 1])
+        spin_rate = vec.scale(robot.joint_scale[k - 1] * accels[k - 1], z[k - 1])
         w_prev = omega[-1]
         if robot.prismatic[k - 1]:
             w, w_dot = w_prev, omega_dot[-1]
-            v.append(v[-1] + cross(w, lever) + spin)
-            a.append(a[-1] + cross(w_dot, lever) + cross(w, cross(w, lever)) + 2.0 * cross(w, spin) + spin_rate)
+            v.append(vec.add(vec.add(v[-1], vec.cross(w, lever)), spin))
+            coriolis = vec.add(vec.scale(2.0, vec.cross(w, spin)), spin_rate)
         else:
-            w, w_dot = w_prev + spin, omega_dot[-1] + spin_rate + cross(w_prev, spin)
-            v.append(v[-1] + cross(w, lever))
-            a.append(a[-1] + cross(w_dot, lever) + cross(w, cross(w, lever)))
+            w, w_dot = vec.add(w_prev, spin), vec.add(vec.add(omega_dot[-1], spin_rate), vec.cross(w_prev, spin))
+            v.append(vec.add(v[-1], vec.cross(w, lever)))
+            coriolis = zero
+        a.append(vec.add(vec.add(vec.add(a[-1], vec.cross(w_dot, lever)), vec.cross(w, vec.cross(w, lever))),
+                         coriolis))
         omega.append(w)
         omega_dot.append(w_dot)
     return omega, omega_dot, v, a
@@ -142,8 +123,10 @@ def frame_motion(frames, qd, qdd, robot):
 
     frames: (T, n + 1, 4, 4) from forward_kinematics; qd, qdd: (T, n).
     """
-    chain = Chain(*([frames[:, k, :3, column] for k in range(frames.shape[1])] for column in range(4)))
-    return tuple(np.stack(x, axis=1) for x in chain_motion(chain, qd, qdd, robot))
+    samples = frames.shape[0]
+    chain = Chain(*([vec.from_array(frames[:, k, :3, column]) for k in range(frames.shape[1])]
+                    for column in range(4)), samples)
+    return tuple(vec.to_array(x, samples) for x in chain_motion(chain, qd, qdd, robot))
 
 
 def frame_velocities(frames, qd, robot):

@@ -10,13 +10,14 @@
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
 import numpy as np
 from scipy.interpolate import BPoly
 
-from slip_monitor.model.grasp import (arm_contact_acceleration, arm_contact_twist, contact_point_motion,
-                                      finger_contact_frames, grasp_apply, GraspGram,
+from slip_monitor.model import vectors as vec
+from slip_monitor.model.grasp import (contact_frame_array, finger_contacts, grasp_apply, GraspGram,
                                       grasp_transpose_apply, grasp_transpose_dot_apply)
 from slip_monitor.model.kinematics import chain_motion, link_chain
 from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
@@ -30,18 +31,24 @@ R_FINGER_OBJECT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 class ArmMotion:
     """Arm-side quantities at T sample times, world frame unless named.
 
-    T_wc (T, 2, 4, 4) contact frames; v_wc (T, 2, 3) contact point
-    velocities; omega_f (T, 3) finger angular velocity; R_wf (T, 3, 3) finger
-    (frame n) orientation; arm_twist = J qd and arm_accel = J qdd + J_dot qd,
-    (T, 8), per contact (v, omega_x) in frame c_i (3.7-3.9).
+    Kept as component vectors (floats for one sample, (T,) arrays for many;
+    see vectors.py): contacts, the Contact pair; finger_axes, the finger
+    frame's (x, y, z); omega_f, its angular velocity; twist = J qd and
+    accel = J qdd + J_dot qd, 8 components, per contact (v, omega_x) in
+    frame c_i (3.7-3.9). The (T, ...) arrays below are built on first use.
     """
 
-    T_wc: np.ndarray
-    v_wc: np.ndarray
-    omega_f: np.ndarray
-    R_wf: np.ndarray
-    arm_twist: np.ndarray
-    arm_accel: np.ndarray
+    contacts: tuple
+    finger_axes: tuple
+    omega_f: tuple
+    twist: list
+    accel: list
+    samples: int
+
+    @cached_property
+    def T_wc(self):
+        """Contact frames (T, 2, 4, 4)."""
+        return contact_frame_array(self.contacts, self.samples)
 
     @property
     def p_wc(self):
@@ -50,6 +57,22 @@ class ArmMotion:
     @property
     def R_wc(self):
         return self.T_wc[:, :, :3, :3]
+
+    @cached_property
+    def v_wc(self):
+        """Contact point velocities (T, 2, 3)."""
+        return vec.to_array([contact.velocity for contact in self.contacts], self.samples)
+
+    @cached_property
+    def R_wf(self):
+        """Finger frame orientation (T, 3, 3)."""
+        return np.swapaxes(vec.to_array(self.finger_axes, self.samples), 1, 2)
+
+    @cached_property
+    def arrays(self):
+        """(omega_f (T, 3), arm_twist (T, 8), arm_accel (T, 8))."""
+        return (vec.to_array([self.omega_f], self.samples)[:, 0], vec.scalars_to_array(self.twist, self.samples),
+                vec.scalars_to_array(self.accel, self.samples))
 
 
 @dataclass(frozen=True)
@@ -76,49 +99,55 @@ def arm_motion(q, qd, qdd, robot, gripper):
     check them against contact_jacobian and contact_jacobian_dot).
     """
     chain = link_chain(q, robot)
-    omega, omega_dot, v, a = chain_motion(chain, qd, qdd, robot)
-    R_wf = chain.rotation(-1)
-    T_wc = finger_contact_frames(R_wf, chain.origin[-1], q[:, -1], gripper.contact_offset)
-    v_wc, a_wc = contact_point_motion(chain, omega, omega_dot, v, a, T_wc, qd, qdd, robot)
-    R_wc = T_wc[:, :, :3, :3]
-    return ArmMotion(T_wc=T_wc, v_wc=v_wc, omega_f=omega[-1], R_wf=R_wf,
-                     arm_twist=arm_contact_twist(R_wc, v_wc, omega[-1]),
-                     arm_accel=arm_contact_acceleration(R_wc, v_wc, a_wc, omega[-1], omega_dot[-1]))
+    motion = chain_motion(chain, qd, qdd, robot)
+    gap, gap_rate, gap_accel = (vec.columns(x[:, -1:])[0] for x in (q, qd, qdd))
+    found = finger_contacts(chain, motion, gap, gap_rate, gap_accel, robot, gripper.contact_offset)
+    return ArmMotion(contacts=found.contacts, finger_axes=(chain.x[-1], chain.y[-1], chain.z[-1]),
+                     omega_f=motion[0][-1], twist=found.arm_twist, accel=found.arm_accel, samples=chain.samples)
 
 
 def grasp_pose(arm):
-    """Where the fingers hold the object: midpoint of the contacts and body y along the closing axis."""
-    return arm.p_wc.mean(axis=1), arm.R_wf @ R_FINGER_OBJECT
+    """Where the fingers hold the object: midpoint of the contacts and body axes (vectors).
+
+    Body y is the closing axis, along which (3.25) squeezes the ball.
+    Returns p_wo and the body axes (x_o, y_o, z_o) as component vectors.
+    """
+    first, second = (contact.position for contact in arm.contacts)
+    axes = tuple(vec.combine(R_FINGER_OBJECT[:, j].tolist(), arm.finger_axes) for j in range(3))
+    return vec.scale(0.5, vec.add(first, second)), axes
 
 
 def _pose_drift(p_wo, R_wo, arm, radius):
-    p_grasp, R_grasp = grasp_pose(arm)
+    p_grasp, axes_grasp = grasp_pose(arm)
+    R_grasp = np.swapaxes(vec.to_array(axes_grasp, arm.samples), 1, 2)
     angle = rotation_angle(np.swapaxes(R_grasp, -1, -2) @ R_wo)
-    return np.linalg.norm(p_wo - p_grasp, axis=-1) + radius * angle
+    return np.linalg.norm(p_wo - vec.to_array([p_grasp], arm.samples)[:, 0], axis=-1) + radius * angle
 
 
-def object_acceleration(arm, p_wo, nu, alpha=0.0, gram=None):
+def object_acceleration(arm, p, v, w, alpha=0.0, gram=None):
     """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)), (3.12) and 3.8.3.
 
-    arm: ArmMotion (T samples); p_wo (T, 3); nu (T, 6); gram: their
-    GraspGram when the caller has it. Returns (T, 6).
+    arm: ArmMotion; p, v, w: object CoM, velocity and angular velocity
+    (vectors); gram: their GraspGram when the caller has it.
+    Returns (v_dot, omega_dot) vectors.
     """
-    lever = arm.p_wc - p_wo[:, None]
-    gram = GraspGram(arm.R_wc, lever) if gram is None else gram
-    rhs = arm.arm_accel - grasp_transpose_dot_apply(arm.R_wc, arm.omega_f, lever, arm.v_wc, nu)
+    gram = GraspGram(arm.contacts, p) if gram is None else gram
+    rhs = [a - b for a, b in zip(arm.accel, grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, w))]
     if alpha:
-        rhs = rhs + alpha * (arm.arm_twist - grasp_transpose_apply(arm.R_wc, lever, nu))
-    return gram.solve(grasp_apply(arm.R_wc, lever, rhs))
+        rhs = [r + alpha * (t - g) for r, t, g in zip(rhs, arm.twist, grasp_transpose_apply(arm.contacts, p, v, w))]
+    return gram.solve(*grasp_apply(arm.contacts, p, rhs))
 
 
 def direct_motion(arm):
     """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
-    p_wo, R_wo = grasp_pose(arm)
-    lever = arm.p_wc - p_wo[:, None]
-    gram = GraspGram(arm.R_wc, lever)
-    nu = gram.solve(grasp_apply(arm.R_wc, lever, arm.arm_twist))  # G^{+L} J qd
-    nu_dot = object_acceleration(arm, p_wo, nu, gram=gram)
-    return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(p_wo)))
+    p, axes = grasp_pose(arm)
+    gram = GraspGram(arm.contacts, p)
+    v, w = gram.solve(*grasp_apply(arm.contacts, p, arm.twist))  # G^{+L} J qd
+    v_dot, w_dot = object_acceleration(arm, p, v, w, gram=gram)
+    n = arm.samples
+    return ObjectMotion(p_wo=vec.to_array([p], n)[:, 0], R_wo=np.swapaxes(vec.to_array(axes, n), 1, 2),
+                        nu=vec.to_array([v, w], n).reshape(n, 6), nu_dot=vec.to_array([v_dot, w_dot], n).reshape(n, 6),
+                        pose_drift=np.zeros(n))
 
 
 # --- reference mode -------------------------------------------------------
@@ -195,8 +224,8 @@ def _stage_rates(y, stage, alpha):
 def _stages(arm, alpha):
     """Per-time stages for _stage_rates from an ArmMotion: lists of 41 floats (see _stage_rates)."""
     per_contact = np.concatenate([arm.p_wc, np.swapaxes(arm.R_wc, -1, -2).reshape(-1, 2, 9), arm.v_wc], axis=-1)
-    drive = arm.arm_accel + alpha * arm.arm_twist
-    return np.concatenate([per_contact.reshape(-1, 30), arm.omega_f, drive], axis=1).tolist()
+    omega_f, twist, accel = arm.arrays
+    return np.concatenate([per_contact.reshape(-1, 30), omega_f, accel + alpha * twist], axis=1).tolist()
 
 
 def _rk4_step(y, h, stage_start, stage_mid, stage_end, alpha):
@@ -258,8 +287,10 @@ class ReferenceMotion:
         stages = _stages(arm, self._alpha)
         states = []
         if self._y is None:
-            p0, R0 = grasp_pose(arm)
-            self._y = p0[0].tolist() + rot_to_quat(R0[0]).tolist() + [0.0] * 6  # floats, not numpy scalars: 10x faster
+            p0, axes0 = grasp_pose(arm)
+            R0 = np.swapaxes(vec.to_array(axes0, arm.samples), 1, 2)
+            # floats, not numpy scalars: 10x faster in _stage_rates
+            self._y = vec.to_array([p0], arm.samples)[0, 0].tolist() + rot_to_quat(R0[0]).tolist() + [0.0] * 6
             states.append(list(self._y))
             knot_t, knots, node_stages = t, (q, qd, qdd), stages
         else:
@@ -286,7 +317,9 @@ class ReferenceMotion:
         self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), stages[-1]
         y = np.array(states)
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
-        nu_dot = object_acceleration(arm, p_wo, nu, self._alpha)
+        v_dot, w_dot = object_acceleration(arm, vec.from_array(p_wo), vec.from_array(nu[:, :3]),
+                                           vec.from_array(nu[:, 3:]), self._alpha)
+        nu_dot = vec.to_array([v_dot, w_dot], len(t)).reshape(len(t), 6)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))
 

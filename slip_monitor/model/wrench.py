@@ -19,8 +19,8 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from slip_monitor.model import vectors as vec
 from slip_monitor.model.grasp import GraspGram, grasp_transpose_apply
-from slip_monitor.model.kinematics import cross
 
 NORMAL_ROWS = (0, 4)  # lambda_1,fx and lambda_2,fx in lambda (8,)
 FEASIBILITY_TOL = 1e-12  # N: how negative a bounded normal may be from round-off
@@ -81,23 +81,24 @@ def exact_contact_wrenches(G, w):
     return smallest_feasible_correction(lam_star, P_cols)
 
 
-def exact_two_soft_contact_wrenches(R_wc, lever, w):
+def exact_two_soft_contact_wrenches(contacts, p, force, torque):
     """QP (3.15) exactly for the gripper's two soft contacts, without forming G.
 
-    R_wc (T, 2, 3, 3) contact frames; lever (T, 2, 3) r_i = c_i - p; w (T, 6).
-    G e_b for a bounded normal is the unit wrench (x_b, r_b x x_b) of that
-    contact's normal force; (G G^T)^{-1} comes in closed form.
+    contacts: Contact pair; p: object CoM; force, torque: the total contact
+    wrench w at p; all component vectors (see vectors.py). G e_b for a
+    bounded normal is the unit wrench (x_b, r_b x x_b) of that contact's
+    normal force; (G G^T)^{-1} comes in closed form. Returns lambda (T, 8).
     """
-    gram = GraspGram(R_wc, lever)
-    lam_star = grasp_transpose_apply(R_wc, lever, gram.solve(w))
-    P_cols = []
-    for k, row in enumerate(NORMAL_ROWS):
-        normal = R_wc[:, k, :, 0]
-        unit = np.concatenate([normal, cross(lever[:, k], normal)], axis=-1)
-        column = -grasp_transpose_apply(R_wc, lever, gram.solve(unit))
-        column[:, row] += 1.0
-        P_cols.append(column)
-    return smallest_feasible_correction(lam_star, np.stack(P_cols, axis=-1))
+    gram = GraspGram(contacts, p)
+    samples = np.size(force[0])
+    lam_star = vec.scalars_to_array(grasp_transpose_apply(contacts, p, *gram.solve(force, torque)), samples)
+    P_cols = np.empty((samples, 8, len(NORMAL_ROWS)))
+    for k, (row, contact) in enumerate(zip(NORMAL_ROWS, contacts)):
+        unit_torque = vec.cross(vec.sub(contact.position, p), contact.x)
+        P_cols[:, :, k] = -vec.scalars_to_array(grasp_transpose_apply(contacts, p, *gram.solve(contact.x, unit_torque)),
+                                                samples)
+        P_cols[:, row, k] += 1.0
+    return smallest_feasible_correction(lam_star, P_cols)
 
 
 class OsqpContactWrenches:
