@@ -124,3 +124,24 @@ def test_bad_motion_arrays_are_refused():
         analyze(t, q, qd, qdd, THESIS)
     with pytest.raises(ValueError, match="mode='fast'"):
         analyze(t, q, qd, qdd, THESIS, mode='fast')
+
+
+def test_wrench_on_object_matches_the_matrix_form_2_18():
+    from slip_monitor.model import vectors as vec
+    from slip_monitor.model.dynamics import (body_inertia, contact_wrench_on_object, object_wrench,
+                                             principal_inertia, world_inertia)
+    from slip_monitor.model.rotations import quat_to_rot
+
+    rng = np.random.default_rng(12)
+    n = 50
+    eps = rng.normal(size=(n, 4))
+    R_wo = quat_to_rot(eps / np.linalg.norm(eps, axis=1, keepdims=True))
+    gap = rng.uniform(0.040, 0.052, n)
+    nu, nu_dot = rng.normal(size=(n, 6)), rng.normal(size=(n, 6))
+    inertia = world_inertia(R_wo, body_inertia(gap, THESIS.object.diameter, M))
+    expected = object_wrench(nu, nu_dot, M, inertia, THESIS.robot.gravity)
+    force, torque = contact_wrench_on_object(
+        vec.from_array(nu[:, 3:]), vec.from_array(nu_dot[:, :3]), vec.from_array(nu_dot[:, 3:]),
+        tuple(vec.from_array(R_wo[:, :, k]) for k in range(3)), principal_inertia(gap, THESIS.object.diameter, M),
+        M, THESIS.robot.gravity)
+    np.testing.assert_allclose(vec.to_array([force, torque], n).reshape(n, 6), expected, atol=1e-12)

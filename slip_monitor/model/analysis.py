@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slip_monitor.model import vectors as vec
-from slip_monitor.model.dynamics import body_inertia, object_wrench, world_inertia
+from slip_monitor.model.dynamics import contact_wrench_on_object, principal_inertia
 from slip_monitor.model.friction import (friction_limits, friction_quality, grasp_quality,
                                          object_force)
 from slip_monitor.model.grasp import grasp_matrix_transpose
@@ -125,8 +125,13 @@ def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
 
     gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion.
     """
-    inertia = world_inertia(motion.R_wo, body_inertia(gap, params.object.diameter, params.object.mass))
-    w = object_wrench(motion.nu, motion.nu_dot, params.object.mass, inertia, params.robot.gravity)
-    lam = contact_wrenches(arm, motion.p_wo, w, solver).reshape(len(t), 2, 4)
+    n = len(t)
+    body_axes = tuple(vec.from_array(motion.R_wo[:, :, k]) for k in range(3))
+    force, torque = contact_wrench_on_object(
+        vec.from_array(motion.nu[:, 3:]), vec.from_array(motion.nu_dot[:, :3]), vec.from_array(motion.nu_dot[:, 3:]),
+        body_axes, principal_inertia(vec.columns(gap[:, None])[0], params.object.diameter, params.object.mass),
+        params.object.mass, params.robot.gravity)
+    w = vec.to_array([force, torque], n).reshape(n, 6)
+    lam = contact_wrenches(arm, motion.p_wo, w, solver).reshape(n, 2, 4)
     return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))

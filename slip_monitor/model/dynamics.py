@@ -6,7 +6,19 @@ world-aligned body frame B_N at the CoM.
 
 import numpy as np
 
+from slip_monitor.model import vectors as vec
 from slip_monitor.model.rotations import skew
+
+
+def principal_inertia(gap, diameter, mass):
+    """Diagonal of the body inertia I_b(q_7), eq. (3.25): (I_xx, I_yy, I_zz) [kg m^2].
+
+    gap: q_7 [m], a float or (T,) array; the squeezed semi-axis q_7 / 2 lies
+    along body y, the other two stay x_e = d_e / 2.
+    """
+    x_e = 0.5 * diameter
+    across = 0.2 * mass * (0.25 * gap * gap + x_e**2)
+    return across, 0.4 * mass * x_e**2, across
 
 
 def body_inertia(gap, diameter, mass):
@@ -17,12 +29,9 @@ def body_inertia(gap, diameter, mass):
     Returns (T, 3, 3) [kg m^2].
     """
     gap = np.asarray(gap, dtype=float)
-    x_e = 0.5 * diameter
-    across = 0.2 * mass * (0.25 * gap**2 + x_e**2)
     inertia = np.zeros(gap.shape + (3, 3))
-    inertia[..., 0, 0] = across
-    inertia[..., 1, 1] = 0.4 * mass * x_e**2
-    inertia[..., 2, 2] = across
+    for k, value in enumerate(principal_inertia(gap, diameter, mass)):
+        inertia[..., k, k] = value
     return inertia
 
 
@@ -44,6 +53,26 @@ def coriolis_matrix(omega, inertia_world):
     C = np.zeros(inertia_world.shape[:-2] + (6, 6))
     C[..., 3:, 3:] = skew(omega) @ inertia_world
     return C
+
+
+def contact_wrench_on_object(w, v_dot, w_dot, body_axes, principal, mass, gravity):
+    """Total contact wrench w = M_b nu_dot + C_b nu - w_app (3.11) written out, in component vectors.
+
+    w, v_dot, w_dot: angular velocity, CoM acceleration and angular
+    acceleration; body_axes: the object's (x_o, y_o, z_o) in the world;
+    principal: (I_xx, I_yy, I_zz) from principal_inertia; gravity (3,).
+    With I = R I_b R^T (2.17), I u = sum_k I_k (b_k . u) b_k.
+    Returns (force [N], torque [N m]) at the CoM.
+    """
+    def inertia_times(u):
+        total = (0.0, 0.0, 0.0)
+        for axis, moment in zip(body_axes, principal):
+            total = vec.add(total, vec.scale(moment * vec.dot(axis, u), axis))
+        return total
+
+    force = vec.scale(mass, vec.sub(v_dot, tuple(gravity)))
+    torque = vec.add(inertia_times(w_dot), vec.cross(w, inertia_times(w)))
+    return force, torque
 
 
 def object_wrench(nu, nu_dot, mass, inertia_world, gravity):
