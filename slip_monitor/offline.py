@@ -31,6 +31,8 @@ PLOT_SIZE_PX = (1200, 500)
 # every predicted span at least this wide.
 MIN_SPAN_PX = 3
 PLOT_DPI = 100
+# Float rounding of (t_end - t_start) / step [steps]: a grid point this close to t_end is kept.
+GRID_SLACK = 1e-9
 
 
 def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, joint_names=BAG_JOINT_NAMES,
@@ -113,15 +115,33 @@ def tolerance_for(motion, params, override=None):
     return THESIS_TOLERANCE_PCT.get(motion, params.estimation.tolerance_pct)
 
 
+def fit_motion_log(t, q, motion, params, tolerance_pct=None, path=''):
+    """The offline splines (3.8.1) of a log at the tolerance for its motion kind: (JointSplines, tolerance_pct).
+
+    t (T,) [s], q (T, J); motion, tolerance_pct: as :func:`tolerance_for`.
+    Raises ValueError naming ``path`` when the samples cannot be fitted.
+    """
+    tolerance = tolerance_for(motion, params, tolerance_pct)
+    try:
+        return fit_joint_splines(t, q, tolerance), tolerance
+    except ValueError as err:
+        raise ValueError(f'{path}: {err}') from None
+
+
+def uniform_grid(t_start, t_end, step):
+    """Times t_start + k step [s] up to t_end (inclusive, to rounding): (N,)."""
+    n = int(math.floor((t_end - t_start) / step + GRID_SLACK)) + 1
+    return t_start + step * np.arange(n)
+
+
 def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experiment=None, motion=None,
                 motion_start=None):
     """Fit the splines, run the model on a grid of ``step`` [s] (default simulation.step), return LogAnalysis.
 
     experiment, motion ('linear' / 'throw'), motion_start [s]: override the
-    log's ``experiment``, ``motion`` and ``motion_start_s`` metadata (a bag has none).
+    log's ``experiment``, ``motion`` and ``motion_start_s`` metadata.
     """
     motion = motion or log.meta.get('motion')
-    tolerance = tolerance_for(motion, params, tolerance_pct)
     step = params.simulation.step if step is None else float(step)
     if not (math.isfinite(step) and step > 0):
         raise ValueError(f'step={step!r}; expected a finite step > 0 [s]')
@@ -130,12 +150,8 @@ def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experimen
             motion_start = float(log.meta.get('motion_start_s', 0.0))
         except ValueError:
             raise ValueError(f'{log.path}:1: motion_start_s={log.meta["motion_start_s"]!r} is not a number') from None
-    try:
-        fit = fit_joint_splines(log.t, log.q, tolerance)
-    except ValueError as err:
-        raise ValueError(f'{log.path}: {err}') from None
-    n = int(math.floor((fit.t_end - fit.t_start) / step + 1e-9)) + 1
-    t = fit.t_start + step * np.arange(n)
+    fit, tolerance = fit_motion_log(log.t, log.q, motion, params, tolerance_pct, log.path)
+    t = uniform_grid(fit.t_start, fit.t_end, step)
     q, qd, qdd = fit(t)
     result = analyze(t, q, qd, qdd, params, mode=mode)
     return LogAnalysis(log=log, fit=fit, result=result, tolerance_pct=tolerance, motion_start=float(motion_start),
