@@ -24,6 +24,7 @@
     replay:
       log: ''
       rate: 1.0
+      resample_rate: 0.0                # [Hz]; 0 publishes the logged samples as they are
       loop: false
       publish_clock: false
       joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]

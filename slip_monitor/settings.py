@@ -101,6 +101,9 @@ class ReplaySettings:
                        "folder)")
     rate: float = setting('playback speed: 1 = real time, 2 = twice as fast; 0 = as fast as the monitor keeps up '
                           '(see ack_topic)', 0.0, 100.0)
+    resample_rate: float = setting('[Hz] replay the log as a live stream (EGM) would arrive: positions of its offline '
+                                   'smoothing spline (the tolerance for its motion kind, as slip-monitor analyze) '
+                                   'on a uniform grid at this rate; 0 = the logged samples as they are', 0.0, 1000.0)
     loop: bool = setting('start again at the end (stamps jump back, as ros2 bag play --loop)')
     publish_clock: bool = setting('publish /clock from the log time and stamp with it (for use_sim_time); '
                                   'otherwise stamps are wall time from the start')

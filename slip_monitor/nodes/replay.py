@@ -6,7 +6,9 @@ r"""The ``slip_replay_node``: a logged experiment played as JointState on the RO
 Plays a CSV joint log (data/README.md) or a rosbag2 bag (.mcap or .db3, via
 rosbags) on ``joint_states`` (reliable), optionally with ``/clock``, at a rate
 factor: 1 real time, 0 as fast as the monitor keeps up (see
-slip_monitor.replay_schedule). Exits 0 at the end unless looping; 2 for a bad
+slip_monitor.replay_schedule). With ``replay.resample_rate`` it plays the
+log as a live stream would arrive, uniform samples of its offline spline
+(slip_monitor.resample). Exits 0 at the end unless looping; 2 for a bad
 parameter or an unreadable log.
 """
 
@@ -25,6 +27,7 @@ from msg_bridge.joint_state import joint_state_from_arrays, stamp_to_ns
 from msg_bridge.parameters import declare_section
 from slip_monitor.nodes.run import run_node
 from slip_monitor.replay_schedule import load_replay_source, ReplaySchedule
+from slip_monitor.resample import resample_source
 from slip_monitor.settings import node_defaults, ReplaySettings
 
 NODE_NAME = 'slip_replay'
@@ -47,6 +50,10 @@ class ReplayNode(Node):
             raise ValueError(f'parameter {err}') from None
         self._source = load_replay_source(settings.log, settings.joint_names, settings.gripper_joint,
                                           settings.bag_topic)
+        sampling = 'as logged'
+        if settings.resample_rate > 0.0:
+            resampled = resample_source(self._source, settings.resample_rate)
+            self._source, sampling = resampled.source, resampled.describe()
         self._schedule = ReplaySchedule(self._source.stamps_ns, settings.rate, settings.loop, settings.publish_clock,
                                         settings.ack_lag, settings.ack_timeout)
         self._positions = self._source.positions
@@ -61,8 +68,8 @@ class ReplayNode(Node):
         self._done_at = None
         self.done = False
         self.create_timer(settings.tick, self._on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'{self._source.path}: {len(self._source.stamps_ns)} samples of {list(self._names)}, '
-                               f'rate {settings.rate:g}{", looping" if settings.loop else ""}'
+        self.get_logger().info(f'{self._source.path}: {len(self._source.stamps_ns)} samples of {list(self._names)} '
+                               f'({sampling}), rate {settings.rate:g}{", looping" if settings.loop else ""}'
                                f'{", publishing /clock" if settings.publish_clock else ""}')
 
     def _started(self, now):
