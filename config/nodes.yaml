@@ -1,8 +1,8 @@
-# Default settings of slip_monitor_node (monitor) and slip_replay_node
-# (replay); the model's parameters are in irb140_pg70_ball.yaml. Each node
-# reads these first, then the files given with --ros-args --params-file, then
-# -p overrides. Descriptions and allowed ranges: slip_monitor/settings.py and
-# the README's "ROS interface".
+# Default settings of slip_monitor_node (monitor), slip_replay_node (replay)
+# and slip-monitor demo (demo); the model's parameters are in
+# irb140_pg70_ball.yaml. Each node reads these first, then the files given
+# with --ros-args --params-file, then -p overrides. Descriptions and allowed
+# ranges: slip_monitor/settings.py and the README's "ROS interface".
 /**:
   ros__parameters:
     monitor:
@@ -38,3 +38,9 @@
       wait_timeout: 10.0
       linger: 1.0
       tick: 0.001                       # 1 ms timing jitter
+    demo:
+      # The IRC5 streams at 250 Hz, but at ~4 ms per sample the monitor would
+      # take a whole core; at 100 Hz it takes under half of one.
+      resample_rate: 100.0
+      delay_intervals: 3.0              # 30 ms at 100 Hz (> 0.7 / online_cutoff = 14 ms)
+      window_span: 0.3                  # [s]: 32 samples (the parameter file's window) cover 0.32 s

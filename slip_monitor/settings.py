@@ -4,8 +4,9 @@ Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
 declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
 The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
-``replay``), installed beside the model's parameter file; a user's
-parameter file may override any of them in the same sections.
+``replay``, and ``demo`` for ``slip-monitor demo``), installed beside the
+model's parameter file; a user's parameter file may override any of the
+nodes' settings in the same sections.
 """
 
 from dataclasses import dataclass, field, fields
@@ -129,13 +130,28 @@ class ReplaySettings:
         _validate(self, 'replay')
 
 
+@dataclass(frozen=True)
+class DemoSettings:
+    """The ``demo`` section: how ``slip-monitor demo`` streams the log and sizes the estimator for it."""
+
+    resample_rate: float = setting('[Hz] replay.resample_rate of the demo: kept low enough that the monitor has '
+                                   'CPU to spare on a shared machine; 0 = the logged samples', 0.0, 1000.0)
+    delay_intervals: float = setting('estimation.delay at least this many resampled intervals (the online '
+                                     'spline\'s end effect, README "Joint derivatives")', 0.0, 100.0, lo_open=True)
+    window_span: float = setting('[s] estimation.window at least this much time of resampled samples',
+                                 0.0, 10.0, lo_open=True)
+
+    def __post_init__(self):
+        _validate(self, 'demo')
+
+
 def nodes_config_path():
     """config/nodes.yaml, the nodes' default settings, beside the model's parameter file."""
     return Path(default_params_path()).with_name('nodes.yaml')
 
 
 def node_defaults(section):
-    """The default values of one section (``monitor``, ``replay``) from :func:`nodes_config_path`."""
+    """The default values of one section (``monitor``, ``replay``, ``demo``) from :func:`nodes_config_path`."""
     path = nodes_config_path()
     try:
         raw = ros_parameters(yaml.safe_load(path.read_text()), path)

@@ -26,6 +26,10 @@ from slip_monitor.joint_log import read_joint_log, write_joint_log
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
+from slip_monitor.offline import analyze_log
+from slip_monitor.replay_schedule import load_replay_source
+from slip_monitor.resample import estimation_for_rate, resample_source
+from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.synthetic import UpDownMotion, write_updown_log
 
 BIN = Path(sys.executable).parent
@@ -37,6 +41,7 @@ LEVEL = np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.radians(-26.0)])
 NS = 1_000_000_000
 RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 STARTUP_S = 20.0
+UD_LOG = Path(__file__).resolve().parents[1] / 'data' / 'experiments' / 'UD-7.csv'
 
 
 @pytest.fixture
@@ -124,6 +129,47 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     assert_regions_match(tracker.regions, offline_regions(log, PARAMS, 'direct'), step + PARAMS.estimation.delay)
     assert wrenches and wrenches[0].header.frame_id == 'contact_1'
     assert stamp_to_ns(wrenches[-1].header.stamp) == stamps[-1]
+
+
+def live_regions(states):
+    tracker = SlipEdgeTracker()
+    for msg in states:
+        stamp_ns, values = read_state(msg)
+        tracker.update(stamp_ns / NS, (values['slip_1'], values['slip_2']),
+                       (values['quality_1'], values['quality_2']))
+    tracker.close()
+    return tracker.regions
+
+
+@pytest.mark.ros
+def test_resampled_ud_replay_gives_the_regions_of_analyze(ros, processes, tmp_path):
+    # As tools/demo runs it, but paced by the monitor's answers (rate 0), so a loaded machine cannot drop samples.
+    demo = DemoSettings(**node_defaults('demo'))
+    rate = demo.resample_rate
+    estimation = estimation_for_rate(PARAMS.estimation, rate, demo.delay_intervals, demo.window_span)
+    states = collect(ros, JointState, '/slip_monitor/state')
+    monitor = processes('slip_monitor_node', '--params-file', str(PARAMS_FILE), '-p', 'use_sim_time:=true',
+                        '-p', 'monitor.qos_reliability:=reliable', '-p', f'estimation.delay:={estimation.delay!r}',
+                        '-p', f'estimation.window:={estimation.window}')
+    spin_until(ros, lambda: ros.count_publishers('/slip_monitor/state') > 0, STARTUP_S, 'the monitor')
+    replay = processes('slip_replay_node', '-p', f'replay.log:={UD_LOG}', '-p', f'replay.resample_rate:={rate!r}',
+                       '-p', 'replay.rate:=0.0', '-p', f'replay.ack_lag:={estimation.delay!r}',
+                       '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
+                       '-p', 'replay.linger:=0.5')
+    spin_until(ros, lambda: replay.poll() is not None, 60.0, 'the replay to finish')
+    assert replay.returncode == 0, log_text(tmp_path)
+    source = load_replay_source(UD_LOG, ARM, GAP_JOINT)
+    published = resample_source(source, rate, PARAMS).source.stamps_ns.size
+    expected = published - estimation.window + 1
+    spin_until(ros, lambda: len(states) >= expected, 10.0, f'{expected} outputs (have {len(states)})')
+    assert monitor.poll() is None
+    assert 'resampled at 100 Hz' in log_text(tmp_path) and '0.002 %' in log_text(tmp_path)
+
+    live = live_regions(states)
+    offline = analyze_log(read_joint_log(UD_LOG), PARAMS, mode='direct').result.regions
+    # A live region starts on the resampled grid, estimation.delay behind the newest sample.
+    assert_regions_match(live, offline, 1.0 / rate + estimation.delay)
+    assert len(live) == len(offline) == 10
 
 
 @pytest.mark.ros

@@ -3,16 +3,20 @@
 Starts ``slip_monitor_node`` and ``slip_replay_node`` as two processes that
 talk over DDS (namespace /slip_demo, localhost discovery unless
 ROS_AUTOMATIC_DISCOVERY_RANGE is set), the replay driving /clock and the
-monitor on sim time. This process listens to the monitor's ``~/state``,
-prints each slip region's start and end as it happens, then a summary
-(with the offline model's answer on the same log for comparison), and
-writes a Figure 6.1-style plot: combined tangential force, friction limit
-and predicted slip regions.
+monitor on sim time. The replay streams the log as the IRC5 would on line
+(slip_monitor.resample: positions of its offline spline every
+1 / ``--resample-rate`` s), the monitor's estimator sized for that rate.
+This process listens to the monitor's ``~/state``, prints each slip
+region's start and end as it happens, then a summary (with the answer of
+``slip-monitor analyze`` on the same log for comparison), and writes a
+Figure 6.1-style plot: combined tangential force, friction limit and
+predicted slip regions.
 
 The default log is the reconstructed experiment UD-7 (data/experiments/)
 when it exists, else the SYNTHETIC up-down log (slip_monitor.synthetic).
 """
 
+import math
 import os
 from pathlib import Path
 import signal
@@ -28,11 +32,14 @@ from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
-from slip_monitor.model import analyze, load_params
+from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.model.smoothing import fit_joint_splines
 from slip_monitor.joint_log import read_joint_log
+from slip_monitor.offline import analyze_log
+from slip_monitor.replay_schedule import load_replay_source
+from slip_monitor.resample import estimation_for_rate, resample_source
+from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.synthetic import DEFAULT_LOG as SYNTHETIC_LOG, write_updown_log
 
 PROJECT = Path(__file__).resolve().parents[2]
@@ -68,6 +75,10 @@ def register(subparsers):
     parser.add_argument('--params', type=Path, default=None, help='parameter file (default the thesis set-up)')
     parser.add_argument('--rate', type=float, default=1.0,
                         help='replay speed: 1 real time (default), 0 as fast as the monitor keeps up')
+    resample_rate = DemoSettings(**node_defaults('demo')).resample_rate
+    parser.add_argument('--resample-rate', type=float, default=resample_rate, metavar='HZ',
+                        help='stream the log as the robot would, positions of its offline spline at this rate; 0 '
+                             f'replays the logged samples as they are (default {resample_rate:g}, config/nodes.yaml)')
     parser.add_argument('--mode', choices=('direct', 'reference'), help='model mode (default: the parameter file)')
     parser.add_argument('--plot', type=Path, help='PNG to write (default ./<log name>_live_slip.png)')
     parser.set_defaults(func=run)
@@ -140,10 +151,26 @@ def _describe(event):
 
 
 def offline_regions(log, params, mode):
-    """The model over the whole log with the offline spline (3.8.1): its slip regions."""
-    splines = fit_joint_splines(log.t, log.q, params.estimation.tolerance_pct)
-    t = splines.spline.x
-    return analyze(t, *splines(t), params, mode=mode).regions
+    """The slip regions ``slip-monitor analyze`` finds in the log (3.8.1 splines, the model on its grid)."""
+    return analyze_log(log, params, mode=mode).result.regions
+
+
+def _starts(regions, contact):
+    return ' '.join(f'{r.start:.3f}' for r in regions if r.contact == contact) or 'none'
+
+
+def _stream(log_path, resample_rate, params):
+    """(samples the replay publishes, how, the monitor's EstimationParams) for the demo's resample_rate."""
+    if not (math.isfinite(resample_rate) and resample_rate >= 0.0):
+        raise ValueError(f'--resample-rate={resample_rate!r}; expected >= 0 [Hz] (0 = the logged samples)')
+    if resample_rate == 0.0:
+        return read_joint_log(log_path).t.size, 'the logged samples as they are', params.estimation
+    defaults = node_defaults('replay')
+    source = load_replay_source(log_path, defaults['joint_names'], defaults['gripper_joint'])
+    resampled = resample_source(source, resample_rate, params)
+    demo = DemoSettings(**node_defaults('demo'))
+    estimation = estimation_for_rate(params.estimation, resample_rate, demo.delay_intervals, demo.window_span)
+    return resampled.source.stamps_ns.size, resampled.describe(), estimation
 
 
 def plot_run(path, rows, title):
@@ -188,6 +215,14 @@ def run(args):
     duration = float(log.t[-1] - log.t[0])
     print(f'slip-monitor demo: {log_path}{" (SYNTHETIC)" if synthetic else ""}, {log.t.size} samples, '
           f'{duration:.1f} s, {mode} mode, rate {args.rate:g}')
+    published, stream, estimation = _stream(log_path, args.resample_rate, params)
+    print(f'replay: {stream}')
+    print(f'monitor: estimator delay {estimation.delay:g} s, window {estimation.window} samples'
+          f'{" (the parameter file)" if estimation == params.estimation else " (for the resampled rate)"}')
+    monitor_overrides = ['-p', f'estimation.delay:={estimation.delay!r}',
+                         '-p', f'estimation.window:={estimation.window}']
+    replay_overrides = ['-p', f'replay.resample_rate:={float(args.resample_rate)!r}',
+                        '-p', f'replay.ack_lag:={estimation.delay!r}']
 
     env = _ros_env()
     os.environ.update(env)
@@ -197,7 +232,8 @@ def run(args):
         listener = _Listener()
         ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
         monitor = _start(['slip_monitor_node', *ros, '--params-file', str(params_path), '-p', 'use_sim_time:=true',
-                          '-p', f'simulation.mode:={mode}', '-p', 'monitor.qos_reliability:=reliable'], env)
+                          '-p', f'simulation.mode:={mode}', '-p', 'monitor.qos_reliability:=reliable',
+                          *monitor_overrides], env)
         deadline = time.monotonic() + STARTUP_TIMEOUT
         while listener.publishers() == 0:
             if monitor.poll() is not None or time.monotonic() > deadline:
@@ -205,7 +241,8 @@ def run(args):
             listener.spin(SPIN_STEP)
         print(f'monitor up (namespace {NAMESPACE}); replaying; slip regions as the monitor reports them:')
         replay = _start(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}', '-p', f'replay.rate:={args.rate}',
-                         '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1'], env)
+                         '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
+                         *replay_overrides], env)
         deadline = time.monotonic() + STARTUP_TIMEOUT + REPLAY_MARGIN + duration / max(args.rate, 1.0)
         while replay.poll() is None:
             if time.monotonic() > deadline:
@@ -232,15 +269,19 @@ def run(args):
     first = min((r.start for r in regions), default=None)
     offline = offline_regions(log, params, mode)
     print('\nsummary')
-    print(f'  monitor outputs      {len(listener.rows)} of {log.t.size} samples '
-          f'(the estimator needs {params.estimation.window} to start)')
+    print(f'  monitor outputs      {len(listener.rows)} of {published} samples '
+          f'(the estimator needs {estimation.window} to start)')
     print(f'  slip regions (live)  {sum(r.contact == 1 for r in regions)} at contact 1, '
           f'{sum(r.contact == 2 for r in regions)} at contact 2; '
           f'first slip {"none" if first is None else f"at {first:.3f} s"}; '
           f'{sum(r.end - r.start for r in regions if r.contact == 1):.3f} s slipping at contact 1')
     first_offline = min((r.start for r in offline), default=None)
-    print(f'  offline model        {sum(r.contact == 1 for r in offline)} regions at contact 1; first slip '
-          f'{"none" if first_offline is None else f"at {first_offline:.3f} s"}')
+    print(f'  offline (analyze)    {sum(r.contact == 1 for r in offline)} at contact 1, '
+          f'{sum(r.contact == 2 for r in offline)} at contact 2; first slip '
+          f'{"none" if first_offline is None else f"at {first_offline:.3f} s"}; '
+          f'{sum(r.end - r.start for r in offline if r.contact == 1):.3f} s slipping at contact 1')
+    print(f'  starts at contact 1  live {_starts(regions, 1)} s')
+    print(f'                       offline {_starts(offline, 1)} s')
     status = listener.input_status
     if status:
         latency = ', '.join(f'{key[8:-3]} {float(status[key]):.2f} ms' for key in status if key.startswith('latency_'))
