@@ -80,7 +80,7 @@ def register(subparsers):
                         help='stream the log as the robot would, positions of its offline spline at this rate; 0 '
                              f'replays the logged samples as they are (default {resample_rate:g}, config/nodes.yaml)')
     parser.add_argument('--mode', choices=('direct', 'reference'), help='model mode (default: the parameter file)')
-    parser.add_argument('--plot', type=Path, help='PNG to write (default ./<log name>_live_slip.png)')
+    parser.add_argument('--plot', type=Path, help='PNG to write (default ./out/<log name>_live_slip.png)')
     parser.set_defaults(func=run)
 
 
@@ -211,7 +211,8 @@ def run(args):
     mode = args.mode or params.simulation.mode
     log = read_joint_log(log_path)
     synthetic = 'SYNTHETIC' in ' '.join(log.meta.values())
-    plot_path = args.plot or Path.cwd() / f'{Path(log_path).stem}_live_slip.png'
+    plot_path = args.plot or Path.cwd() / 'out' / f'{Path(log_path).stem}_live_slip.png'
+    plot_path.parent.mkdir(parents=True, exist_ok=True)
     duration = float(log.t[-1] - log.t[0])
     print(f'slip-monitor demo: {log_path}{" (SYNTHETIC)" if synthetic else ""}, {log.t.size} samples, '
           f'{duration:.1f} s, {mode} mode, rate {args.rate:g}')
