@@ -23,9 +23,13 @@ OBJECT_LOSS_WINDOW_S = 0.5
 NEAR_LIMIT_QUALITY = ((0.9, 'Very close to limit'), (0.75, 'Close to limit'))
 
 
+DATA_DIR = Path(__file__).resolve().parents[1] / 'data'
+EXPERIMENTS_DIR = DATA_DIR / 'experiments'  # the SYNTHETIC reconstructions, NAME.csv
+
+
 def default_observations_path():
     """data/observations.yaml of the source tree."""
-    return Path(__file__).resolve().parents[1] / 'data' / 'observations.yaml'
+    return DATA_DIR / 'observations.yaml'
 
 
 @dataclass(frozen=True)

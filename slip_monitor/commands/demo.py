@@ -36,16 +36,16 @@ from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
 from slip_monitor.joint_log import read_joint_log
+from slip_monitor.observations import EXPERIMENTS_DIR
 from slip_monitor.offline import analyze_log
 from slip_monitor.replay_schedule import load_replay_source
 from slip_monitor.resample import estimation_for_rate, resample_source
 from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.synthetic import DEFAULT_LOG as SYNTHETIC_LOG, write_updown_log
 
-PROJECT = Path(__file__).resolve().parents[2]
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
 # predicts no slip, UD-7 (47.65 mm) predicts it inside its observed slide (Table 5.1).
-RECONSTRUCTED_LOG = PROJECT / 'data' / 'experiments' / 'UD-7.csv'
+RECONSTRUCTED_LOG = EXPERIMENTS_DIR / 'UD-7.csv'
 NAMESPACE = '/slip_demo'
 # Wall-time limits [s]: node start-up and DDS discovery; the replay beyond the log's own duration.
 STARTUP_TIMEOUT = 20.0

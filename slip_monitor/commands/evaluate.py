@@ -7,18 +7,16 @@ from tqdm import tqdm
 
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.observations import default_observations_path, linear_table, load_observations, throw_table
+from slip_monitor.observations import (default_observations_path, EXPERIMENTS_DIR, linear_table, load_observations,
+                                       throw_table)
 from slip_monitor.offline import analyze_log, comparison_for, plot_analysis, read_motion_log
-
-DEFAULT_EXPERIMENTS = Path(__file__).resolve().parents[2] / 'data' / 'experiments'
-
 
 def register(subparsers):
     parser = subparsers.add_parser(
         'evaluate', help='run every experiment and compare with the thesis (Tables 6.1, 6.2)',
         description='Analyse the log of every experiment in the observations file and print our predictions '
                     'next to the thesis\'s observations (Tables 5.1, 5.2) and predictions (Tables 6.1, 6.2).')
-    parser.add_argument('--experiments', type=Path, default=DEFAULT_EXPERIMENTS,
+    parser.add_argument('--experiments', type=Path, default=EXPERIMENTS_DIR,
                         help='folder of NAME.csv logs (default data/experiments)')
     parser.add_argument('--observations', type=Path, default=None, help='default data/observations.yaml')
     parser.add_argument('--params', type=Path, default=None, help='default config/irb140_pg70_ball.yaml')

@@ -5,17 +5,14 @@ from pathlib import Path
 from slip_monitor.experiments import write_experiments
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.observations import default_observations_path, load_observations
-
-DEFAULT_OUT = Path(__file__).resolve().parents[2] / 'data' / 'experiments'
-
+from slip_monitor.observations import default_observations_path, EXPERIMENTS_DIR, load_observations
 
 def register(subparsers):
     parser = subparsers.add_parser(
         'make-experiments', help='write the SYNTHETIC reconstructions of the thesis\'s experiments',
         description='Rebuild the joint logs of UD-1..12 and T-1..8 (thesis Ch. 5) from their motion programs, '
                     'deterministically: the same command writes the same bytes.')
-    parser.add_argument('--out', type=Path, default=DEFAULT_OUT, help='output folder (default data/experiments)')
+    parser.add_argument('--out', type=Path, default=EXPERIMENTS_DIR, help='output folder (default data/experiments)')
     parser.add_argument('--only', nargs='+', metavar='NAME', help='just these experiments, e.g. UD-5 T-3')
     parser.add_argument('--observations', type=Path, default=None,
                         help='finger gaps and start offsets (default data/observations.yaml)')
