@@ -13,18 +13,18 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
-from scipy.optimize import brentq
 
 from slip_monitor.model.friction import friction_limits, friction_quality, object_force
 
-# Gaps tried across (0, d_e) before root finding. F_ob of a fitted
-# polynomial need not be monotone over the whole range; the grid finds the
-# widest feasible stretch, brentq then refines its upper edge. 64 points put
-# them < 1 mm apart for the thesis's 52.7 mm ball.
+# Gaps tried across (0, d_e), then across each refined bracket. F_ob of a
+# fitted polynomial need not be monotone over the whole range; the first
+# grid finds the widest feasible stretch, and every further grid narrows its
+# upper edge 63-fold. Grids rather than brentq: one vectorised evaluation a
+# level costs the monitor far less than a dozen scalar ones (it runs online).
 GRID_POINTS = 64
-# brentq's absolute tolerance on the gap [m]: 0.1 um, below what a gripper
-# resolves (the PG 70 positions to 10 um); a finer one costs iterations online.
-GAP_XTOL = 1e-7
+# Upper edge to within 0.2 um (52.7 mm / 65 / 63^2), below what a gripper
+# resolves (the PG 70 positions to 10 um); the feasible end is returned.
+REFINEMENTS = 2
 
 
 @dataclass(frozen=True)
@@ -86,22 +86,23 @@ def grip_advice(lam, params, target):
         raise ValueError(f'lam.shape={lam.shape}; expected (2, 4) finite local wrenches')
     diameter = params.object.diameter
 
-    def excess(gap):
-        # Q / (1 + Q) maps Q = inf (no normal force) to 1, so brentq sees finite values.
-        worst = float(np.max(quality_at_gaps([gap], lam, params)))
-        return (1.0 if math.isinf(worst) else worst / (1.0 + worst)) - target / (1.0 + target)
+    def worst(gaps):
+        return np.max(quality_at_gaps(gaps, lam, params), axis=1)
 
-    if excess(diameter) <= 0.0:
+    if worst([diameter])[0] <= target:
         return _advice(diameter, lam, params, 'no squeeze needed: the normal wrench alone meets the target')
     gaps = diameter * np.arange(1, GRID_POINTS + 1) / (GRID_POINTS + 1)
-    worst = np.max(quality_at_gaps(gaps, lam, params), axis=1)
-    ok = np.flatnonzero(worst <= target)
+    quality = worst(gaps)
+    ok = np.flatnonzero(quality <= target)
     if ok.size == 0:
-        tightest = float(worst[0])
         return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan, quality_contacts=(math.nan, math.nan),
                           reason=f'no gap in (0, d_e={diameter:g} m) brings both Q_i to <= {target:g}; '
-                                 f'the tightest tried, {gaps[0]:.4g} m, leaves max Q_i = {tightest:.3g}')
+                                 f'the tightest tried, {gaps[0]:.4g} m, leaves max Q_i = {float(quality[0]):.3g}')
     lo = float(gaps[ok[-1]])
     hi = float(gaps[ok[-1] + 1]) if ok[-1] + 1 < gaps.size else diameter
-    gap = brentq(excess, lo, hi, xtol=GAP_XTOL) if excess(lo) < 0.0 else lo
-    return _advice(gap, lam, params, f'widest gap with max Q_i <= {target:g}')
+    for _ in range(REFINEMENTS):
+        # Inside the bracket Q_i grows with the gap (less squeeze), so the feasible points come first.
+        grid = np.linspace(lo, hi, GRID_POINTS)
+        last = int(np.flatnonzero(worst(grid) <= target)[-1])
+        lo, hi = float(grid[last]), float(grid[min(last + 1, GRID_POINTS - 1)])
+    return _advice(lo, lam, params, f'widest gap with max Q_i <= {target:g}')

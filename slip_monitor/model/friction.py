@@ -12,7 +12,9 @@ def object_force(gap, diameter, force_poly):
     nothing: 0 N. Returns (T,) [N].
     """
     squeeze = diameter - np.asarray(gap, dtype=float)
-    force = np.polyval(np.append(np.asarray(force_poly, dtype=float), 0.0), squeeze)
+    force = 0.0
+    for coefficient in force_poly:  # Horner; the missing constant term is the last multiplication
+        force = (force + coefficient) * squeeze
     return np.where(squeeze > 0.0, force, 0.0)
 
 
