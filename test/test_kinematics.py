@@ -6,7 +6,7 @@ import pytest
 from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot,
                                       grasp_matrix_transpose, grasp_matrix_transpose_dot)
 from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
-from slip_monitor.model.rotations import quat_multiply, quat_to_rot, rot_to_quat, skew
+from slip_monitor.model.rotations import quat_derivative, quat_multiply, quat_to_rot, rot_to_quat, skew
 
 from model_cases import GAP, LEVEL_Q6, smooth_motion, THESIS
 
@@ -155,6 +155,21 @@ def test_quaternions():
     # (2.1) composes like the matrices do.
     np.testing.assert_allclose(quat_to_rot(quat_multiply(eps[:-1], eps[1:])), R[:-1] @ R[1:], atol=1e-12)
     np.testing.assert_allclose(skew([1.0, 2.0, 3.0]) @ [4.0, 5.0, 6.0], np.cross([1, 2, 3], [4, 5, 6]))
+
+
+def test_quaternion_rate_2_4_matches_finite_differences():
+    # A body turning at constant omega: eps(t) = [cos(|w| t / 2), sin(|w| t / 2) w / |w|] (x) eps_0.
+    omega = np.array([0.3, -1.2, 0.7])
+    speed = np.linalg.norm(omega)
+    eps0 = rot_to_quat(quat_to_rot(np.array([0.9, 0.1, -0.3, 0.2]) / np.linalg.norm([0.9, 0.1, -0.3, 0.2])))
+
+    def eps(t):
+        turn = np.r_[np.cos(speed * t / 2), np.sin(speed * t / 2) * omega / speed]
+        return quat_multiply(turn, eps0)
+
+    step, t = 1e-6, 0.4
+    np.testing.assert_allclose(quat_derivative(eps(t), omega), (eps(t + step) - eps(t - step)) / (2 * step),
+                               atol=1e-9)
 
 
 def test_bad_joint_shape_is_refused():

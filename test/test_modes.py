@@ -8,6 +8,7 @@ from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_
                                       grasp_transpose_apply, grasp_transpose_dot_apply, left_pseudo_inverse)
 from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
 from slip_monitor.model.motion import _stage_rates, _stages, arm_motion, object_acceleration
+from slip_monitor.model.rotations import quat_derivative
 
 from model_cases import GAP, smooth_motion, THESIS, with_section
 
@@ -81,10 +82,7 @@ def test_scalar_stage_rates_equal_the_batched_equations():
         rates = _stage_rates(np.r_[p_wo[k], eps[k], nu[k]].tolist(), stage, alpha)
         np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)
         np.testing.assert_allclose(rates[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))
-        omega = np.r_[0.0, nu[k, 3:]]  # (2.4) by hand: 1/2 [0; w] (x) eps
-        e0, ev = eps[k, 0], eps[k, 1:]
-        np.testing.assert_allclose(rates[3:7], 0.5 * np.r_[-omega[1:] @ ev, e0 * omega[1:] + np.cross(omega[1:], ev)],
-                                   atol=1e-15)
+        np.testing.assert_allclose(rates[3:7], quat_derivative(eps[k], nu[k, 3:]), atol=1e-15)  # (2.4)
 
 
 def test_reference_and_direct_agree_on_a_multi_joint_motion():

@@ -322,8 +322,3 @@ class ReferenceMotion:
         nu_dot = vec.to_array([v_dot, w_dot], len(t)).reshape(len(t), 6)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))
-
-
-def reference_motion(t, q, qd, qdd, params):
-    """Whole-log reference simulation: :class:`ReferenceMotion` run once over all samples."""
-    return ReferenceMotion(params).run(t, q, qd, qdd)
