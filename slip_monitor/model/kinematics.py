@@ -15,6 +15,9 @@ import numpy as np
 from slip_monitor.model import vectors as vec
 
 
+TRIG_ZERO = 1e-15  # |cos|, |sin| of a DH twist below this is a right angle's rounding error
+
+
 def _check_joints(q, robot):
     q = np.asarray(q, dtype=float)
     if q.ndim != 2 or q.shape[1] != robot.n_joints:
@@ -50,7 +53,7 @@ def link_chain(q, robot):
     """
     q = _check_joints(q, robot)
     joints = vec.columns(q)
-    x, y, z, origin = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
+    x, y, z, origin = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0), vec.ZERO
     chain = Chain([x], [y], [z], [origin], q.shape[0])
     for k, value in enumerate(joints):
         variable = robot.joint_scale[k] * value
@@ -59,12 +62,12 @@ def link_chain(q, robot):
         else:
             theta, d = robot.theta_offset[k] + variable, robot.d[k]
         c, s = vec.cos_sin(theta)
-        ca, sa = math.cos(robot.alpha[k]), math.sin(robot.alpha[k])
+        # Exact zeros for alpha = 0, +-90 deg, so combine() skips those products.
+        ca, sa = (0.0 if abs(v) < TRIG_ZERO else v for v in (math.cos(robot.alpha[k]), math.sin(robot.alpha[k])))
         x_turned = vec.add(vec.scale(c, x), vec.scale(s, y))
         y_turned = vec.sub(vec.scale(c, y), vec.scale(s, x))
-        origin = vec.add(vec.add(origin, vec.scale(d, z)), vec.scale(robot.a[k], x_turned))
-        x, y, z = x_turned, vec.add(vec.scale(ca, y_turned), vec.scale(sa, z)), \
-            vec.sub(vec.scale(ca, z), vec.scale(sa, y_turned))
+        origin = vec.combine([1.0, d, robot.a[k]], (origin, z, x_turned))
+        x, y, z = x_turned, vec.combine([ca, sa], (y_turned, z)), vec.combine([ca, -sa], (z, y_turned))
         for column, value_k in zip((chain.x, chain.y, chain.z, chain.origin), (x, y, z, origin)):
             column.append(value_k)
     return chain
@@ -96,7 +99,7 @@ def chain_motion(chain, qd, qdd, robot):
     qd, qdd = _check_joints(qd, robot), _check_joints(qdd, robot)
     rates, accels = vec.columns(qd), vec.columns(qdd)
     z, origin = chain.z, chain.origin
-    zero = (0.0, 0.0, 0.0)
+    zero = vec.ZERO
     omega, omega_dot, v, a = [zero], [zero], [zero], [zero]
     for k in range(1, robot.n_joints + 1):
         lever = vec.sub(origin[k], origin[k - 1])
@@ -106,13 +109,13 @@ def chain_motion(chain, qd, qdd, robot):
         if robot.prismatic[k - 1]:
             w, w_dot = w_prev, omega_dot[-1]
             v.append(vec.add(vec.add(v[-1], vec.cross(w, lever)), spin))
-            coriolis = vec.add(vec.scale(2.0, vec.cross(w, spin)), spin_rate)
+            slide = vec.add(vec.scale(2.0, vec.cross(w, spin)), spin_rate)
         else:
             w, w_dot = vec.add(w_prev, spin), vec.add(vec.add(omega_dot[-1], spin_rate), vec.cross(w_prev, spin))
             v.append(vec.add(v[-1], vec.cross(w, lever)))
-            coriolis = zero
+            slide = zero
         a.append(vec.add(vec.add(vec.add(a[-1], vec.cross(w_dot, lever)), vec.cross(w, vec.cross(w, lever))),
-                         coriolis))
+                         slide))
         omega.append(w)
         omega_dot.append(w_dot)
     return omega, omega_dot, v, a

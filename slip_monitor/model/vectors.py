@@ -11,23 +11,38 @@ import math
 import numpy as np
 
 
+# The zero vector as a sentinel: the operations below pass it through without
+# array work, so a robot base at rest or an unused term costs nothing.
+ZERO = (0.0, 0.0, 0.0)
+
+
 def add(a, b):
     """Sum a + b."""
+    if a is ZERO:
+        return b
+    if b is ZERO:
+        return a
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 def sub(a, b):
     """Difference a - b."""
+    if b is ZERO:
+        return a
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def scale(s, a):
     """Product s a with a scalar (or (T,) array) s."""
+    if a is ZERO:
+        return ZERO
     return (s * a[0], s * a[1], s * a[2])
 
 
 def cross(a, b):
     """Cross product a x b."""
+    if a is ZERO or b is ZERO:
+        return ZERO
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
@@ -37,12 +52,17 @@ def dot(a, b):
 
 
 def combine(coefficients, vectors):
-    """Sum of c_k v_k for constant coefficients, skipping the zero ones (frame axis permutations)."""
-    terms = [scale(c, v) if c != 1.0 else v for c, v in zip(coefficients, vectors) if c != 0.0]
-    total = terms[0]
-    for term in terms[1:]:
-        total = add(total, term)
-    return total
+    """Sum of c_k v_k, skipping float coefficients that are exactly 0 and not scaling by 1.
+
+    Frame axis permutations and DH twists of 0 or 90 deg then cost no array work.
+    """
+    total = None
+    for c, v in zip(coefficients, vectors):
+        if isinstance(c, float) and c == 0.0 or v is ZERO:
+            continue
+        term = v if isinstance(c, float) and c == 1.0 else scale(c, v)
+        total = term if total is None else add(total, term)
+    return ZERO if total is None else total
 
 
 def columns(x):
