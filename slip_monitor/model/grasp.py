@@ -171,18 +171,24 @@ def finger_contacts(chain, motion, gap, gap_rate, gap_accel, robot, contact_offs
         v_c = vec.add(vec.add(v[-2], w_rho), slide)
         a_c = vec.add(vec.add(vec.add(a[-2], vec.cross(w_dot, rho)), vec.cross(w, w_rho)),
                       vec.add(vec.scale(2.0, vec.cross(w, slide)), slide_rate))
-        relative = vec.sub(a_c, vec.cross(w, v_c))
-        contacts.append(Contact(c, x, y, z, v_c))
-        twist += [vec.dot(x, v_c), vec.dot(y, v_c), vec.dot(z, v_c), vec.dot(x, w)]
-        accel += [vec.dot(x, relative), vec.dot(y, relative), vec.dot(z, relative), vec.dot(x, w_dot)]
+        contact = Contact(c, x, y, z, v_c)
+        contacts.append(contact)
+        twist += in_contact_frame(contact, v_c, w)
+        accel += in_contact_frame(contact, vec.sub(a_c, vec.cross(w, v_c)), w_dot)
     return FingerContacts(contacts=tuple(contacts), arm_twist=twist, arm_accel=accel)
+
+
+def in_contact_frame(contact, linear, angular):
+    """S_i of 3.2.2 applied to a world twist (or wrench) at the contact: (R_c^T linear, x_c . angular)."""
+    return [vec.dot(contact.x, linear), vec.dot(contact.y, linear), vec.dot(contact.z, linear),
+            vec.dot(contact.x, angular)]
 
 
 def contact_frame_array(contacts, samples):
     """T_wc (T, 2, 4, 4) from component contacts."""
     T_wc = np.zeros((samples, N_CONTACTS, 4, 4))
-    axes = [axis for contact in contacts for axis in (contact.x, contact.y, contact.z)]
-    T_wc[:, :, :3, :3] = np.swapaxes(vec.to_array(axes, samples).reshape(samples, N_CONTACTS, 3, 3), -1, -2)
+    for i, contact in enumerate(contacts):
+        T_wc[:, i, :3, :3] = vec.rotation_to_array((contact.x, contact.y, contact.z), samples)
     T_wc[:, :, :3, 3] = vec.to_array([contact.position for contact in contacts], samples)
     T_wc[:, :, 3, 3] = 1.0
     return T_wc
@@ -202,23 +208,23 @@ def grasp_transpose_apply(contacts, p, v, w):
     """
     rows = []
     for contact in contacts:
-        u = vec.add(v, vec.cross(w, vec.sub(contact.position, p)))
-        rows += [vec.dot(contact.x, u), vec.dot(contact.y, u), vec.dot(contact.z, u), vec.dot(contact.x, w)]
+        rows += in_contact_frame(contact, vec.add(v, vec.cross(w, vec.sub(contact.position, p))), w)
     return rows
 
 
 def grasp_transpose_dot_apply(contacts, omega_f, p, v, w):
     """G_dot^T nu without forming G_dot: R_c^T (omega x (c_dot - v) - omega_f x (v + omega x r)).
 
-    The torsion row is (omega_f x x_c) . omega; omega_f is the finger's
-    angular velocity. Arguments as grasp_transpose_apply. Returns 8 components.
+    The torsion row is (omega_f x x_c) . omega = x_c . (omega x omega_f); omega_f
+    is the finger's angular velocity. Arguments as grasp_transpose_apply.
+    Returns 8 components.
     """
     rows = []
+    spin = vec.cross(w, omega_f)
     for contact in contacts:
         u = vec.add(v, vec.cross(w, vec.sub(contact.position, p)))
         shift = vec.sub(vec.cross(w, vec.sub(contact.velocity, v)), vec.cross(omega_f, u))
-        rows += [vec.dot(contact.x, shift), vec.dot(contact.y, shift), vec.dot(contact.z, shift),
-                 vec.dot(vec.cross(omega_f, contact.x), w)]
+        rows += in_contact_frame(contact, shift, spin)
     return rows
 
 

@@ -41,7 +41,7 @@ class Chain:
 
     def rotation(self, k):
         """R_0k (T, 3, 3) of link k."""
-        return np.swapaxes(vec.to_array([self.x[k], self.y[k], self.z[k]], self.samples), 1, 2)
+        return vec.rotation_to_array((self.x[k], self.y[k], self.z[k]), self.samples)
 
 
 def link_chain(q, robot):

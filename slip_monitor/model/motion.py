@@ -66,12 +66,12 @@ class ArmMotion:
     @cached_property
     def R_wf(self):
         """Finger frame orientation (T, 3, 3)."""
-        return np.swapaxes(vec.to_array(self.finger_axes, self.samples), 1, 2)
+        return vec.rotation_to_array(self.finger_axes, self.samples)
 
     @cached_property
     def arrays(self):
         """(omega_f (T, 3), arm_twist (T, 8), arm_accel (T, 8))."""
-        return (vec.to_array([self.omega_f], self.samples)[:, 0], vec.scalars_to_array(self.twist, self.samples),
+        return (vec.vector_to_array(self.omega_f, self.samples), vec.scalars_to_array(self.twist, self.samples),
                 vec.scalars_to_array(self.accel, self.samples))
 
 
@@ -119,9 +119,9 @@ def grasp_pose(arm):
 
 def _pose_drift(p_wo, R_wo, arm, radius):
     p_grasp, axes_grasp = grasp_pose(arm)
-    R_grasp = np.swapaxes(vec.to_array(axes_grasp, arm.samples), 1, 2)
+    R_grasp = vec.rotation_to_array(axes_grasp, arm.samples)
     angle = rotation_angle(np.swapaxes(R_grasp, -1, -2) @ R_wo)
-    return np.linalg.norm(p_wo - vec.to_array([p_grasp], arm.samples)[:, 0], axis=-1) + radius * angle
+    return np.linalg.norm(p_wo - vec.vector_to_array(p_grasp, arm.samples), axis=-1) + radius * angle
 
 
 def object_acceleration(arm, p, v, w, alpha=0.0, gram=None):
@@ -145,7 +145,7 @@ def direct_motion(arm):
     v, w = gram.solve(*grasp_apply(arm.contacts, p, arm.twist))  # G^{+L} J qd
     v_dot, w_dot = object_acceleration(arm, p, v, w, gram=gram)
     n = arm.samples
-    return ObjectMotion(p_wo=vec.to_array([p], n)[:, 0], R_wo=np.swapaxes(vec.to_array(axes, n), 1, 2),
+    return ObjectMotion(p_wo=vec.vector_to_array(p, n), R_wo=vec.rotation_to_array(axes, n),
                         nu=vec.to_array([v, w], n).reshape(n, 6), nu_dot=vec.to_array([v_dot, w_dot], n).reshape(n, 6),
                         pose_drift=np.zeros(n))
 
@@ -188,7 +188,7 @@ def _stage_rates(y, stage, alpha):
         b2 = drive[j + 2] - (z0 * hx + z1 * hy + z2 * hz)
         b3 = drive[j + 3] - ((oy * x2 - oz * x1 + alpha * x0) * wx + (oz * x0 - ox * x2 + alpha * x1) * wy
                              + (ox * x1 - oy * x0 + alpha * x2) * wz)
-    # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
+        # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
         gx, gy, gz = b0 * x0 + b1 * y0 + b2 * z0, b0 * x1 + b1 * y1 + b2 * z1, b0 * x2 + b1 * y2 + b2 * z2
         fx, fy, fz = fx + gx, fy + gy, fz + gz
         tx, ty, tz = (tx + ry * gz - rz * gy + x0 * b3, ty + rz * gx - rx * gz + x1 * b3,
@@ -288,9 +288,9 @@ class ReferenceMotion:
         states = []
         if self._y is None:
             p0, axes0 = grasp_pose(arm)
-            R0 = np.swapaxes(vec.to_array(axes0, arm.samples), 1, 2)
+            R0 = vec.rotation_to_array(axes0, arm.samples)[0]
             # floats, not numpy scalars: 10x faster in _stage_rates
-            self._y = vec.to_array([p0], arm.samples)[0, 0].tolist() + rot_to_quat(R0[0]).tolist() + [0.0] * 6
+            self._y = vec.vector_to_array(p0, arm.samples)[0].tolist() + rot_to_quat(R0).tolist() + [0.0] * 6
             states.append(list(self._y))
             knot_t, knots, node_stages = t, (q, qd, qdd), stages
         else:
@@ -300,12 +300,12 @@ class ReferenceMotion:
         dt = np.diff(knot_t)
         n_steps = np.maximum(1, np.ceil(dt / self._h - 1e-9).astype(int))
         h = dt / n_steps
-        # Per interval h/2, h, 3h/2, ...: RK4 midpoints at even offsets, inner step nodes at odd ones.
-        times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)]
-                               or [np.empty(0)])
-        trajectory = joint_trajectory(knot_t, *knots) if len(knot_t) > 1 else None
-        inner = (_stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)), self._alpha)
-                 if len(times) else [])
+        inner = []
+        if dt.size:
+            # Per interval h/2, h, 3h/2, ...: RK4 midpoints at even offsets, inner step nodes at odd ones.
+            times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)])
+            trajectory = joint_trajectory(knot_t, *knots)
+            inner = _stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)), self._alpha)
         offset = 0
         for k, (hk, n) in enumerate(zip(h.tolist(), n_steps.tolist())):
             segment = inner[offset:offset + 2 * n - 1]

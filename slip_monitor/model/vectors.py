@@ -85,6 +85,16 @@ def to_array(vectors, samples):
     return scalars_to_array([c for vector in vectors for c in vector], samples).reshape(samples, len(vectors), 3)
 
 
+def vector_to_array(vector, samples):
+    """One vector as a (T, 3) array."""
+    return to_array([vector], samples)[:, 0]
+
+
+def rotation_to_array(axes, samples):
+    """Rotation matrices (T, 3, 3) whose columns are the axis vectors (x, y, z)."""
+    return np.swapaxes(to_array(axes, samples), 1, 2)
+
+
 def scalars_to_array(values, samples):
     """Stack floats or (T,) arrays into a (T, len(values)) array, broadcasting constants."""
     out = np.empty((samples, len(values)))
