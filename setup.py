@@ -22,8 +22,8 @@ setup(
     entry_points={
         'console_scripts': [
             'slip-monitor = slip_monitor.cli:main',
-            'irc5_egm_bridge = msg_bridge.egm_bridge_node:main',
-            'irc5_egm_simulator = msg_bridge.egm_simulator:main',
+            'irc5_egm_bridge = slip_monitor.nodes.egm_bridge:main',
+            'irc5_egm_simulator = slip_monitor.commands.egm_simulator:main',
             'slip_monitor_node = slip_monitor.nodes.monitor:main',
             'slip_replay_node = slip_monitor.nodes.replay:main',
         ],

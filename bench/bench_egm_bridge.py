@@ -15,13 +15,13 @@ so every arrival is matched to its send time. Reports, p50/p90/p99/max:
 
 import argparse
 import os
-from pathlib import Path
 import socket
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -29,8 +29,8 @@ os.environ.setdefault('ROS_DOMAIN_ID', str(101 + os.getpid() % 100))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='bench_egm_roslog_'))
 
-from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 import rclpy  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
@@ -65,7 +65,7 @@ def main():
 
     port = free_udp_port()
     bridge = subprocess.Popen(
-        [sys.executable, '-m', 'msg_bridge.egm_bridge_node', '--ros-args', '-p', f'port:={port}',
+        [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', f'port:={port}',
          '-p', 'stamping:=receive_time', '-p', 'diagnostics_period:=1.0'],
         cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init()

@@ -28,7 +28,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-from msg_bridge.joint_state import joint_state_from_arrays, stamp_to_ns  # noqa: E402
+from msg_bridge.joint_state import joint_state_from_arrays  # noqa: E402
+from slip_monitor.joints import stamp_to_ns  # noqa: E402
 from slip_monitor.model import load_params  # noqa: E402
 from slip_monitor.model.params import default_params_path  # noqa: E402
 

@@ -1,8 +1,8 @@
 """ABB IRC5 Externally Guided Motion (EGM): protobuf messages and stream bookkeeping.
 
 No ROS here: this module turns UDP datagrams into plain records and keeps the
-counts a bridge reports; :mod:`msg_bridge.egm_bridge_node` does the sockets
-and publishing, :mod:`msg_bridge.egm_simulator` the sending side.
+counts a bridge reports; :mod:`slip_monitor.nodes.egm_bridge` does the sockets
+and publishing, :mod:`slip_monitor.commands.egm_simulator` the sending side.
 
 The message classes are built at import time from a ``FileDescriptorProto``
 assembled below, so no ``protoc`` is needed. Names, types and field numbers
@@ -17,14 +17,14 @@ The bridge is passive: it only reads ``EgmRobot``. ``EgmSensor`` is built
 so that tests and tools can encode it, never to command a robot.
 """
 
-from collections import deque
-from dataclasses import dataclass
 import ipaddress
 import math
+from collections import deque
+from dataclasses import dataclass
 
+import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 from google.protobuf.message import DecodeError
-import numpy as np
 
 PACKAGE = 'abb.egm'
 SEQNO_MODULUS = 2 ** 32

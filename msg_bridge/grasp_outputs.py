@@ -19,16 +19,17 @@ One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 Units SI; stamps are integer ns of ROS time.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
-from geometry_msgs.msg import Point, WrenchStamped
 import numpy as np
+from geometry_msgs.msg import Point, WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
-from msg_bridge.joint_state import ns_to_stamp, stamp_to_ns
+from msg_bridge.joint_state import ns_to_stamp
+from slip_monitor.joints import stamp_to_ns
 from slip_monitor.model.rotations import rot_to_quat
 
 CONTACT_FRAMES = ('contact_1', 'contact_2')

@@ -10,8 +10,8 @@ refusal (wrong type, out of range) into a ValueError that names the
 parameter and what it accepts.
 """
 
-from dataclasses import fields
 import math
+from dataclasses import fields
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, ParameterException

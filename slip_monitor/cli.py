@@ -1,25 +1,52 @@
-"""The ``slip-monitor`` command line: offline analysis, calibration, demo."""
+"""The ``slip-monitor`` command line: offline analysis, calibration, demo.
+
+Each subcommand's module is imported only when that subcommand runs, so the
+offline commands work without rclpy and start quickly; ``--help`` lists them
+all from the table below without importing any.
+"""
 
 import argparse
+import importlib
 import sys
 
-from slip_monitor.commands import analyze, animate, calibrate, demo, evaluate, log_to_bag, make_experiments
+# name -> (module under slip_monitor.commands, one-line help)
+COMMANDS = {
+    'demo': ('demo', 'replay a logged experiment through the live monitor (ROS)'),
+    'calibrate': ('calibrate', 'fit model parameters from measurements (thesis Ch. 4)'),
+    'log-to-bag': ('log_to_bag', 'write a CSV joint log as a rosbag2 bag (JointState)'),
+    'make-experiments': ('make_experiments', "write the SYNTHETIC reconstructions of the thesis's experiments"),
+    'analyze': ('analyze', 'predict slip over a whole joint log (thesis Ch. 6)'),
+    'evaluate': ('evaluate', 'run every experiment and compare with the thesis (Tables 6.1, 6.2)'),
+    'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
+}
 
-COMMANDS = (demo, calibrate, log_to_bag, make_experiments, analyze, evaluate, animate)
+
+def _chosen(argv):
+    """The subcommand named in argv (the first word that is not an option), or None."""
+    for word in argv:
+        if not word.startswith('-'):
+            return word if word in COMMANDS else None
+    return None
 
 
-def build_parser():
+def build_parser(argv=()):
+    """The parser; only the subcommand named in argv is imported and gets its full arguments."""
     parser = argparse.ArgumentParser(
         prog='slip-monitor',
         description='Slip prediction for two-finger grasps from manipulator joint motion.')
     subparsers = parser.add_subparsers(dest='command', required=True)
-    for command in COMMANDS:
-        command.register(subparsers)
+    chosen = _chosen(argv)
+    for name, (module, summary) in COMMANDS.items():
+        if name == chosen:
+            importlib.import_module(f'slip_monitor.commands.{module}').register(subparsers)
+        else:
+            subparsers.add_parser(name, help=summary)
     return parser
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(argv).parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, OSError) as err:

@@ -9,8 +9,8 @@ model's parameter file; a user's parameter file may override any of the
 nodes' settings in the same sections.
 """
 
-from dataclasses import dataclass, field, fields
 import math
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import yaml

@@ -5,7 +5,7 @@ import dataclasses
 import numpy as np
 
 from slip_monitor.model import load_params
-from slip_monitor.model.params import default_params_path, RobotParams
+from slip_monitor.model.params import RobotParams, default_params_path
 
 THESIS = load_params(default_params_path())
 LEVEL_Q6 = np.deg2rad(-26.0)  # the IRC5 reads -26 deg on joint 6 at the gripper's true zero

@@ -5,13 +5,14 @@ import argparse
 import numpy as np
 import pytest
 
-from msg_bridge.bag import BagFormatError, read_custom_data, read_joint_bag, write_joint_bag
 from slip_monitor.commands import log_to_bag
-from slip_monitor.joint_log import read_joint_log, write_joint_log
+from slip_monitor.logs.bag import BagFormatError, read_custom_data, read_joint_bag, write_joint_bag
+from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
+from slip_monitor.logs.motion_log import read_motion_log
+from slip_monitor.logs.replay_schedule import load_replay_source
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.offline import analyze_log, read_motion_log
-from slip_monitor.replay_schedule import load_replay_source
+from slip_monitor.report.offline import analyze_log
 
 ARM = [f'joint_{i}' for i in range(1, 7)]
 # As the reconstructed experiments carry them (data/README.md); motion_start_s keeps its CSV spelling.

@@ -6,15 +6,15 @@ in the comments. The command is driven through its own argparse registration, as
 
 import argparse
 import math
-from pathlib import Path
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from scipy import stats
 import yaml
+from scipy import stats
 
 from slip_monitor.commands import calibrate
 from slip_monitor.model import calibration as cal

@@ -6,21 +6,27 @@ egm.proto, so they do not trust the descriptor built in msg_bridge.egm.
 
 import contextlib
 import math
-from pathlib import Path
 import socket
 import struct
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from msg_bridge.egm import (
-    ClockOffsetTracker, EgmDecodeError, EgmInput, EgmInputParams, SequenceTracker, decode_egm_robot,
-    encode_egm_robot)
-from msg_bridge.egm_simulator import egm_datagrams, resample_to_egm_grid
-from slip_monitor.joint_log import read_joint_log, write_joint_log
+    ClockOffsetTracker,
+    EgmDecodeError,
+    EgmInput,
+    EgmInputParams,
+    SequenceTracker,
+    decode_egm_robot,
+    encode_egm_robot,
+)
+from slip_monitor.commands.egm_simulator import egm_datagrams, resample_to_egm_grid
+from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM = [f'joint_{i}' for i in range(1, 7)]
@@ -296,7 +302,7 @@ def bridge(node, tmp_path, *params):
     node.joint_states.clear()
     node.diagnostics.clear()
     log = open(tmp_path / 'bridge.log', 'w')
-    args = [sys.executable, '-m', 'msg_bridge.egm_bridge_node', '--ros-args', '-p', 'diagnostics_period:=0.2']
+    args = [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', 'diagnostics_period:=0.2']
     for param in params:
         args += ['-p', param]
     process = subprocess.Popen(args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
@@ -337,7 +343,7 @@ def test_simulator_through_bridge_reproduces_the_log(ros_node, tmp_path):
     log = synthetic_log(tmp_path / 'log.csv')
     port = free_udp_port()
     with bridge(ros_node, tmp_path, f'port:={port}'):
-        sim = subprocess.Popen([sys.executable, '-m', 'msg_bridge.egm_simulator', str(tmp_path / 'log.csv'),
+        sim = subprocess.Popen([sys.executable, '-m', 'slip_monitor.commands.egm_simulator', str(tmp_path / 'log.csv'),
                                 '--port', str(port)], cwd=ROOT, stderr=subprocess.PIPE, text=True)
         n = log.t.size
         try:
@@ -419,7 +425,7 @@ def test_sequence_gaps_and_reorders_are_counted(ros_node, tmp_path):
     ('bind_address:=localhost6', ['bind_address', 'IP address']),
 ])
 def test_bad_parameter_refuses_to_start(param, words):
-    result = subprocess.run([sys.executable, '-m', 'msg_bridge.egm_bridge_node', '--ros-args', '-p', param],
+    result = subprocess.run([sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', param],
                             cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert result.returncode == 2, result.stderr
     for word in words:

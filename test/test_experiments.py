@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from slip_monitor.commands import make_experiments
-from slip_monitor.joint_log import read_joint_log
+from slip_monitor.experiments.observations import Observation, compare, load_observations
+from slip_monitor.logs.joint_log import read_joint_log
 from slip_monitor.model import load_params
 from slip_monitor.model.kinematics import forward_kinematics
-from slip_monitor.observations import compare, load_observations, Observation
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / 'data' / 'experiments'

@@ -2,16 +2,15 @@
 
 import math
 
-from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
-from msg_bridge.joint_state import (
-    JointNameMap, JointStateError, joint_state_from_arrays, ns_to_stamp, read_joint_state, read_joint_velocities,
-    stamp_to_ns)
+from msg_bridge.joint_state import joint_state_from_arrays, ns_to_stamp
+from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, read_joint_velocities, stamp_to_ns
 
 ARM = [f'joint_{i}' for i in range(1, 7)]
 

@@ -2,13 +2,17 @@
 
 import numpy as np
 import pytest
+from model_cases import GAP, LEVEL_Q6, THESIS, smooth_motion
 
-from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot,
-                                      grasp_matrix_transpose, grasp_matrix_transpose_dot)
+from slip_monitor.model.grasp import (
+    contact_frames,
+    contact_jacobian,
+    contact_jacobian_dot,
+    grasp_matrix_transpose,
+    grasp_matrix_transpose_dot,
+)
 from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
 from slip_monitor.model.rotations import quat_derivative, quat_multiply, quat_to_rot, rot_to_quat, skew
-
-from model_cases import GAP, LEVEL_Q6, smooth_motion, THESIS
 
 ROBOT = THESIS.robot
 DEG = np.pi / 180

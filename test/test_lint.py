@@ -1,8 +1,8 @@
 """Static checks: ruff over the package, tests and benchmarks."""
 
-from pathlib import Path
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from model_cases import GAP, LEVEL_Q6, LIFT, THESIS
 from scipy.integrate import quad
 
 from slip_monitor.model import analyze
 from slip_monitor.model.friction import object_force, pressure_coefficient, torsion_coefficient
-
-from model_cases import GAP, LEVEL_Q6, LIFT, THESIS
 
 M, MU, G = THESIS.object.mass, THESIS.friction.mu, 9.81
 F_OB = object_force(GAP, THESIS.object.diameter, THESIS.object.force_poly)
@@ -128,8 +127,13 @@ def test_bad_motion_arrays_are_refused():
 
 def test_wrench_on_object_matches_the_matrix_form_2_18():
     from slip_monitor.model import vectors as vec
-    from slip_monitor.model.dynamics import (body_inertia, contact_wrench_on_object, object_wrench,
-                                             principal_inertia, world_inertia)
+    from slip_monitor.model.dynamics import (
+        body_inertia,
+        contact_wrench_on_object,
+        object_wrench,
+        principal_inertia,
+        world_inertia,
+    )
     from slip_monitor.model.rotations import quat_to_rot
 
     rng = np.random.default_rng(12)

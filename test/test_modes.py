@@ -1,16 +1,25 @@
 """Direct and reference object motion must agree; the pieces they share must match their definitions."""
 
 import numpy as np
+from model_cases import GAP, THESIS, smooth_motion, with_section
 
-from slip_monitor.model import analyze, vectors as vec
-from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot, GraspGram,
-                                      grasp_apply, grasp_matrix_transpose, grasp_matrix_transpose_dot,
-                                      grasp_transpose_apply, grasp_transpose_dot_apply, left_pseudo_inverse)
+from slip_monitor.model import analyze
+from slip_monitor.model import vectors as vec
+from slip_monitor.model.grasp import (
+    GraspGram,
+    contact_frames,
+    contact_jacobian,
+    contact_jacobian_dot,
+    grasp_apply,
+    grasp_matrix_transpose,
+    grasp_matrix_transpose_dot,
+    grasp_transpose_apply,
+    grasp_transpose_dot_apply,
+    left_pseudo_inverse,
+)
 from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
 from slip_monitor.model.motion import _stage_rates, _stages, arm_motion, object_acceleration
 from slip_monitor.model.rotations import quat_derivative
-
-from model_cases import GAP, smooth_motion, THESIS, with_section
 
 
 def moving_gap(t, q, qd, qdd):

@@ -1,36 +1,37 @@
 """The monitor and replay nodes as separate processes over real DDS (isolated domain, see conftest)."""
 
-from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from region_match import assert_regions_match
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
-from msg_bridge.joint_state import joint_state_from_arrays, stamp_to_ns
-from region_match import assert_regions_match
+from msg_bridge.joint_state import joint_state_from_arrays
 from slip_monitor.commands.demo import offline_regions
-from slip_monitor.joint_log import read_joint_log, write_joint_log
+from slip_monitor.experiments.synthetic import UpDownMotion, write_updown_log
+from slip_monitor.joints import stamp_to_ns
+from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
+from slip_monitor.logs.replay_schedule import load_replay_source
+from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.offline import analyze_log
-from slip_monitor.replay_schedule import load_replay_source
-from slip_monitor.resample import estimation_for_rate, resample_source
+from slip_monitor.report.offline import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
-from slip_monitor.synthetic import UpDownMotion, write_updown_log
 
 BIN = Path(sys.executable).parent
 PARAMS_FILE = default_params_path()

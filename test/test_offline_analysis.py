@@ -9,16 +9,16 @@ The commands are driven through their own argparse registration, errors handled 
 import argparse
 import json
 import math
-from pathlib import Path
 import sys
+from pathlib import Path
 
 import numpy as np
-from PIL import Image
 import pytest
+from PIL import Image
 from scipy.optimize import least_squares
 
 from slip_monitor.commands import analyze, animate, evaluate
-from slip_monitor.joint_log import write_joint_log
+from slip_monitor.logs.joint_log import write_joint_log
 from slip_monitor.model import load_params
 from slip_monitor.model.kinematics import forward_kinematics
 
@@ -190,8 +190,8 @@ def test_missing_log_is_an_error_not_a_traceback(tmp_path, capsys):
 
 
 def csv_as_bag(csv, bag, storage, with_gripper=True):
-    from msg_bridge.bag import write_joint_bag
-    from slip_monitor.joint_log import read_joint_log
+    from slip_monitor.logs.bag import write_joint_bag
+    from slip_monitor.logs.joint_log import read_joint_log
     log = read_joint_log(csv)
     names = [f'joint_{i}' for i in range(1, 7)] + (['gripper_finger_gap'] if with_gripper else [])
     write_joint_bag(bag, np.round(log.t * 1e9).astype(np.int64) + 5_000_000_000, names, log.q[:, :len(names)],

@@ -4,15 +4,15 @@ import dataclasses
 
 import numpy as np
 import pytest
+from region_match import assert_regions_match
 
+from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.logs.replay_schedule import ReplaySchedule
 from slip_monitor.model import analyze, load_params
 from slip_monitor.model.online import OnlineGrasp, SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
 from slip_monitor.model.slip import slip_regions
 from slip_monitor.model.smoothing import fit_joint_splines
-from slip_monitor.replay_schedule import ReplaySchedule
-from slip_monitor.synthetic import updown_chirp, UpDownMotion
-from region_match import assert_regions_match
 
 PARAMS = load_params(default_params_path())
 NS = 1_000_000_000

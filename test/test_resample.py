@@ -5,11 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
+from slip_monitor.logs.replay_schedule import ReplaySource
+from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
-from slip_monitor.model.params import default_params_path, EstimationParams
+from slip_monitor.model.params import EstimationParams, default_params_path
 from slip_monitor.model.smoothing import fit_joint_splines
-from slip_monitor.replay_schedule import ReplaySource
-from slip_monitor.resample import estimation_for_rate, resample_source
 
 PARAMS = load_params(default_params_path())
 NS = 1_000_000_000

@@ -2,15 +2,14 @@
 
 import numpy as np
 import pytest
+from model_cases import THESIS
 
 from slip_monitor.model import vectors as vec
 from slip_monitor.model.analysis import contact_wrenches
 from slip_monitor.model.grasp import contact_frames, contacts_from_arrays, grasp_matrix_transpose
-from slip_monitor.model.motion import ArmMotion
 from slip_monitor.model.kinematics import forward_kinematics
-from slip_monitor.model.wrench import exact_contact_wrenches, exact_two_soft_contact_wrenches, OsqpContactWrenches
-
-from model_cases import THESIS
+from slip_monitor.model.motion import ArmMotion
+from slip_monitor.model.wrench import OsqpContactWrenches, exact_contact_wrenches, exact_two_soft_contact_wrenches
 
 
 def random_grasps(n, seed):

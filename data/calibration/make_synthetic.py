@@ -11,8 +11,8 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from slip_monitor.calibration.files import write_measurements
 
-from slip_monitor.calibration_io import write_measurements
 from slip_monitor.model.calibration import polynomial_force
 
 # The thesis's results, (4.4)-(4.9) in SI units, and its g.

@@ -3,12 +3,18 @@
 import json
 from pathlib import Path
 
+from slip_monitor.experiments.observations import default_observations_path, load_observations
+from slip_monitor.logs.motion_log import (
+    BAG_GRIPPER_JOINT,
+    BAG_JOINT_NAMES,
+    BAG_TOPIC,
+    THESIS_TOLERANCE_PCT,
+    read_motion_log,
+)
 from slip_monitor.model import load_params
 from slip_monitor.model.analysis import MODES
 from slip_monitor.model.params import default_params_path
-from slip_monitor.observations import default_observations_path, load_observations
-from slip_monitor.offline import (analyze_log, BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, BAG_TOPIC, comparison_for,
-                                  plot_analysis, read_motion_log, report_lines, result_json, THESIS_TOLERANCE_PCT)
+from slip_monitor.report.offline import analyze_log, comparison_for, plot_analysis, report_lines, result_json
 
 
 def add_log_arguments(parser):

@@ -2,8 +2,8 @@
 
 from pathlib import Path
 
-from slip_monitor.animation import animate_analysis
 from slip_monitor.commands.analyze import add_log_arguments, load_analysis
+from slip_monitor.report.animation import animate_analysis
 
 
 def _size(text):

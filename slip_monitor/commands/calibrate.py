@@ -8,16 +8,23 @@ One step per parameter, each updating only its own keys:
     contact-radius  friction.contact_radius_c/gamma 4.2.2, (3.18)
 """
 
+import sys
 from contextlib import contextmanager
 from datetime import date
 from pathlib import Path
-import sys
 
 import numpy as np
 from tqdm import tqdm
 
-from slip_monitor.calibration_io import (PROVENANCE, plot_force_poly, plot_friction, plot_power_law,
-                                         read_measurements, read_parameter_file, update_parameters)
+from slip_monitor.calibration.files import (
+    PROVENANCE,
+    plot_force_poly,
+    plot_friction,
+    plot_power_law,
+    read_measurements,
+    read_parameter_file,
+    update_parameters,
+)
 from slip_monitor.model import calibration as cal
 
 NORMAL_ROUTES = ('auto', 'load-cell', 'diameter')

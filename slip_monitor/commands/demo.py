@@ -4,7 +4,7 @@ Starts ``slip_monitor_node`` and ``slip_replay_node`` as two processes that
 talk over DDS (namespace /slip_demo, localhost discovery unless
 ROS_AUTOMATIC_DISCOVERY_RANGE is set), the replay driving /clock and the
 monitor on sim time. The replay streams the log as the IRC5 would on line
-(slip_monitor.resample: positions of its offline spline every
+(slip_monitor.logs.resample: positions of its offline spline every
 1 / ``--resample-rate`` s), the monitor's estimator sized for that rate.
 This process listens to the monitor's ``~/state``, prints each slip
 region's start and end as it happens, then a summary (with the answer of
@@ -13,35 +13,37 @@ Figure 6.1-style plot: combined tangential force, friction limit and
 predicted slip regions.
 
 The default log is the reconstructed experiment UD-7 (data/experiments/)
-when it exists, else the SYNTHETIC up-down log (slip_monitor.synthetic).
+when it exists, else the SYNTHETIC up-down log (slip_monitor.experiments.synthetic).
 """
 
 import math
 import os
-from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
-from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
+from slip_monitor.experiments.observations import EXPERIMENTS_DIR
+from slip_monitor.experiments.synthetic import DEFAULT_LOG as SYNTHETIC_LOG
+from slip_monitor.experiments.synthetic import write_updown_log
+from slip_monitor.logs.joint_log import read_joint_log
+from slip_monitor.logs.replay_schedule import load_replay_source
+from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.joint_log import read_joint_log
-from slip_monitor.observations import EXPERIMENTS_DIR
-from slip_monitor.offline import analyze_log
-from slip_monitor.replay_schedule import load_replay_source
-from slip_monitor.resample import estimation_for_rate, resample_source
+from slip_monitor.report.offline import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
-from slip_monitor.synthetic import DEFAULT_LOG as SYNTHETIC_LOG, write_updown_log
+from slip_monitor.units import NS_PER_S
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
 # predicts no slip, UD-7 (47.65 mm) predicts it inside its observed slide (Table 5.1).
@@ -57,7 +59,6 @@ SPIN_STEP = 0.05
 # Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
 STATE_DEPTH = 1000
 INPUT_STATUS = 'slip_monitor: input'
-NS_PER_S = 1_000_000_000
 
 
 def default_log():

@@ -1,15 +1,22 @@
 """``slip-monitor evaluate``: every experiment through the model, compared as Tables 6.1 and 6.2."""
 
-from pathlib import Path
 import sys
+from pathlib import Path
 
 from tqdm import tqdm
 
+from slip_monitor.experiments.observations import (
+    EXPERIMENTS_DIR,
+    default_observations_path,
+    linear_table,
+    load_observations,
+    throw_table,
+)
+from slip_monitor.logs.motion_log import read_motion_log
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.observations import (default_observations_path, EXPERIMENTS_DIR, linear_table, load_observations,
-                                       throw_table)
-from slip_monitor.offline import analyze_log, comparison_for, plot_analysis, read_motion_log
+from slip_monitor.report.offline import analyze_log, comparison_for, plot_analysis
+
 
 def register(subparsers):
     parser = subparsers.add_parser(

@@ -13,11 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from msg_bridge.bag import STORAGES, write_joint_bag
-from slip_monitor.joint_log import read_joint_log
+from slip_monitor.logs.bag import STORAGES, write_joint_bag
+from slip_monitor.logs.joint_log import read_joint_log
 from slip_monitor.settings import node_defaults
-
-NS_PER_S = 1_000_000_000
+from slip_monitor.units import NS_PER_S
 
 
 def register(subparsers):

@@ -2,10 +2,11 @@
 
 from pathlib import Path
 
-from slip_monitor.experiments import write_experiments
+from slip_monitor.experiments.observations import EXPERIMENTS_DIR, default_observations_path, load_observations
+from slip_monitor.experiments.reconstruct import write_experiments
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.observations import default_observations_path, EXPERIMENTS_DIR, load_observations
+
 
 def register(subparsers):
     parser = subparsers.add_parser(

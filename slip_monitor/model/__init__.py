@@ -16,8 +16,8 @@ Public API: load_params(path) -> Params;
 analyze(t, q, qd, qdd, params, mode='direct' | 'reference') -> GraspResult.
 """
 
-from slip_monitor.model.analysis import analyze, GraspResult
-from slip_monitor.model.params import load_params, Params, params_from_dict
+from slip_monitor.model.analysis import GraspResult, analyze
+from slip_monitor.model.params import Params, load_params, params_from_dict
 from slip_monitor.model.slip import SlipRegion
 
 __all__ = ['analyze', 'GraspResult', 'load_params', 'Params', 'params_from_dict', 'SlipRegion']

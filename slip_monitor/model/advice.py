@@ -9,8 +9,8 @@ f_t,max = mu N_i (3.16) and m_n,max (3.20). The advice is the *widest* gap,
 i.e. the gentlest grip, whose Q_i (3.22) are all at or below the target.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 

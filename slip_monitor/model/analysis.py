@@ -6,12 +6,11 @@ import numpy as np
 
 from slip_monitor.model import vectors as vec
 from slip_monitor.model.dynamics import contact_wrench_on_object, principal_inertia
-from slip_monitor.model.friction import (friction_limits, friction_quality, grasp_quality,
-                                         object_force)
+from slip_monitor.model.friction import friction_limits, friction_quality, grasp_quality, object_force
 from slip_monitor.model.grasp import grasp_matrix_transpose
-from slip_monitor.model.motion import arm_motion, direct_motion, ReferenceMotion
+from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
 from slip_monitor.model.slip import slip_regions
-from slip_monitor.model.wrench import exact_two_soft_contact_wrenches, OsqpContactWrenches
+from slip_monitor.model.wrench import OsqpContactWrenches, exact_two_soft_contact_wrenches
 
 MODES = ('direct', 'reference')
 

@@ -10,9 +10,9 @@ naming the argument, the offending index and value.
     0.080224
 """
 
-from dataclasses import dataclass
 import math
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats

@@ -7,13 +7,12 @@ Frames are numbered as the thesis's: frame 0 is the base (the N-frame),
 frame k sits on link k, and joint k moves frame k about/along z_{k-1}.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from slip_monitor.model import vectors as vec
-
 
 TRIG_ZERO = 1e-15  # |cos|, |sin| of a DH twist below this is a right angle's rounding error
 

@@ -9,16 +9,22 @@
   Baumgarte-stabilised, from the grasp pose with zero twist.
 """
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
-import math
 
 import numpy as np
 from scipy.interpolate import BPoly
 
 from slip_monitor.model import vectors as vec
-from slip_monitor.model.grasp import (contact_frame_array, finger_contacts, grasp_apply, GraspGram,
-                                      grasp_transpose_apply, grasp_transpose_dot_apply)
+from slip_monitor.model.grasp import (
+    GraspGram,
+    contact_frame_array,
+    finger_contacts,
+    grasp_apply,
+    grasp_transpose_apply,
+    grasp_transpose_dot_apply,
+)
 from slip_monitor.model.kinematics import chain_motion, link_chain
 from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
 

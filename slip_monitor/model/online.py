@@ -13,17 +13,16 @@ seconds since the first sample of the current window, so a stamp near 1.7e9 s
 of wall time loses no precision in the spline fit.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.analysis import analyze, MODES, result_from_motion
-from slip_monitor.model.motion import arm_motion, ReferenceMotion
+from slip_monitor.model.analysis import MODES, analyze, result_from_motion
+from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.slip import SlipRegion
 from slip_monitor.model.smoothing import JointStateWindow
-
-NS_PER_S = 1_000_000_000
+from slip_monitor.units import NS_PER_S
 
 
 @dataclass(frozen=True)

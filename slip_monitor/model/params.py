@@ -6,8 +6,8 @@ reads the same file for offline use. Every bad value raises ``ValueError``
 naming the dotted key, the value and the allowed range.
 """
 
-from dataclasses import MISSING, dataclass, field, fields
 import math
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np

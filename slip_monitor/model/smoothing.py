@@ -42,8 +42,8 @@ q_dd per s^2. Arrays put time first: q is (T, J), J = 7 for the thesis's arm
 and gripper.
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np

@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 
-
 # The zero vector as a sentinel: the operations below pass it through without
 # array work, so a robot base at rest or an unused term costs nothing.
 ZERO = (0.0, 0.0, 0.0)

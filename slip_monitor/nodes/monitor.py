@@ -9,9 +9,9 @@ each output is stamped with the time it describes (newest sample minus
 ``estimation.delay``). Topics, parameters and QoS: README "ROS interface".
 """
 
-from dataclasses import replace
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import yaml
@@ -27,9 +27,9 @@ from visualization_msgs.msg import MarkerArray
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.grasp_outputs import CONTACT_FRAMES, friction_markers, grasp_messages, grip_advice_message
-from msg_bridge.joint_state import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
 from msg_bridge.parameters import declare_section, declare_tree
-from slip_monitor.input_stats import ContactReport, InputStats, SampleThrottle
+from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
+from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
 from slip_monitor.model import params_from_dict
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.online import OnlineGrasp

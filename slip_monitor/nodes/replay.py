@@ -6,9 +6,9 @@ r"""The ``slip_replay_node``: a logged experiment played as JointState on the RO
 Plays a CSV joint log (data/README.md) or a rosbag2 bag (.mcap or .db3, via
 rosbags) on ``joint_states`` (reliable), optionally with ``/clock``, at a rate
 factor: 1 real time, 0 as fast as the monitor keeps up (see
-slip_monitor.replay_schedule). With ``replay.resample_rate`` it plays the
+slip_monitor.logs.replay_schedule). With ``replay.resample_rate`` it plays the
 log as a live stream would arrive, uniform samples of its offline spline
-(slip_monitor.resample). Exits 0 at the end unless looping; 2 for a bad
+(slip_monitor.logs.resample). Exits 0 at the end unless looping; 2 for a bad
 parameter or an unreadable log.
 """
 
@@ -16,19 +16,20 @@ import sys
 import time
 
 from rclpy.clock import Clock, ClockType
-from rosgraph_msgs.msg import Clock as ClockMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 
 from msg_bridge.clock import clock_message
-from msg_bridge.joint_state import joint_state_from_arrays, stamp_to_ns
+from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section
+from slip_monitor.joints import stamp_to_ns
+from slip_monitor.logs.replay_schedule import ReplaySchedule, load_replay_source
+from slip_monitor.logs.resample import resample_source
 from slip_monitor.nodes.run import run_node
-from slip_monitor.replay_schedule import load_replay_source, ReplaySchedule
-from slip_monitor.resample import resample_source
-from slip_monitor.settings import node_defaults, ReplaySettings
+from slip_monitor.settings import ReplaySettings, node_defaults
 
 NODE_NAME = 'slip_replay'
 # How long one spin waits for work before the main loop checks whether the replay is over [s].

@@ -17,11 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
-from rosbags.typesys import get_typestore, Stores
 import yaml
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
 
-from msg_bridge.joint_state import JointNameMap, JointStateError, NS_PER_S, read_joint_state
+from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state
+from slip_monitor.units import NS_PER_S
 
 STORAGES = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
 BAG_SUFFIXES = ('.mcap', '.db3')

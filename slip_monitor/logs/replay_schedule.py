@@ -23,10 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from msg_bridge.bag import is_bag, read_joint_bag
-from slip_monitor.joint_log import read_joint_log
+from slip_monitor.logs.bag import is_bag, read_joint_bag
+from slip_monitor.logs.joint_log import read_joint_log
+from slip_monitor.units import NS_PER_S
 
-NS_PER_S = 1_000_000_000
 # Slack on the monitor's answer stamp: it is rebuilt from float seconds, exact to well under 1 us.
 ACK_SLACK_NS = 1_000
 
@@ -46,7 +46,7 @@ def load_replay_source(path, joint_names, gripper_joint='', bag_topic='/joint_st
     """Read a CSV log (q1..q6 as joint_names, q7 as gripper_joint unless '') or a bag.
 
     A bag gives joint_names and, when its messages carry it, gripper_joint;
-    its metadata is its custom_data (msg_bridge.bag).
+    its metadata is its custom_data (slip_monitor.logs.bag).
     Raises ValueError (LogFormatError, BagFormatError) naming the file.
     """
     path = Path(path)

@@ -12,8 +12,8 @@ GIF through matplotlib's Pillow writer; MP4 when ffmpeg is installed.
 """
 
 import math
-from pathlib import Path
 import sys
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -67,7 +67,8 @@ def animate_analysis(analysis, path, params, fps=20.0, speed=1.0, start=None, du
     """
     import matplotlib
     matplotlib.use('Agg')
-    from matplotlib import animation, pyplot as plt
+    from matplotlib import animation
+    from matplotlib import pyplot as plt
 
     path = Path(path)
     if path.suffix not in SUFFIXES:

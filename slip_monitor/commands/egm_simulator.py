@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 from msg_bridge.egm import encode_egm_robot
-from slip_monitor.joint_log import N_ARM_JOINTS, LogFormatError, read_joint_log
+from slip_monitor.logs.joint_log import N_ARM_JOINTS, LogFormatError, read_joint_log
 
 EGM_PERIOD_S = 0.004
 # Past this much lateness the sender starts its schedule afresh instead of

@@ -20,16 +20,16 @@ are not tuned to make predictions match the observations. Finger gaps and
 the "Start" offsets come from Tables 5.1 and 5.2 (data/observations.yaml).
 """
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
-from slip_monitor.joint_log import write_joint_log
+from slip_monitor.experiments.observations import load_observations
+from slip_monitor.logs.joint_log import write_joint_log
 from slip_monitor.model.kinematics import forward_kinematics, point_jacobian
-from slip_monitor.observations import load_observations
 
 SOURCE = 'SYNTHETIC reconstruction of the motion program, not the thesis\'s measurement'
 

@@ -25,8 +25,8 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from msg_bridge.diagnostics import diagnostic_status, diagnostic_array
-from msg_bridge.egm import EgmInput, EgmInputParams, STAMPING_MODES, parse_address
+from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
+from msg_bridge.egm import STAMPING_MODES, EgmInput, EgmInputParams, parse_address
 from msg_bridge.joint_state import joint_state_from_arrays
 from slip_monitor.nodes.run import run_node
 

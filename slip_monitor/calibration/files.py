@@ -15,20 +15,20 @@ A parameter file is updated by a ruamel.yaml round trip, so comments, order
 and every other key survive, and written atomically after validation.
 """
 
-from dataclasses import dataclass, field
 import io
 import os
-from pathlib import Path
 import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
 
-from matplotlib.figure import Figure
 import numpy as np
+import yaml
+from matplotlib.figure import Figure
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
-import yaml
 
-from slip_monitor.joint_log import LENGTH_UNITS
+from slip_monitor.logs.joint_log import LENGTH_UNITS
 from slip_monitor.model.calibration import polynomial_force
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 

@@ -6,8 +6,8 @@ since the start of the motion (the tables' convention); a log's
 ``motion_start_s`` metadata maps them onto its own clock.
 """
 
-from dataclasses import dataclass, field
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
@@ -23,7 +23,7 @@ OBJECT_LOSS_WINDOW_S = 0.5
 NEAR_LIMIT_QUALITY = ((0.9, 'Very close to limit'), (0.75, 'Close to limit'))
 
 
-DATA_DIR = Path(__file__).resolve().parents[1] / 'data'
+DATA_DIR = Path(__file__).resolve().parents[2] / 'data'
 EXPERIMENTS_DIR = DATA_DIR / 'experiments'  # the SYNTHETIC reconstructions, NAME.csv
 
 

@@ -6,21 +6,21 @@ logged samples as they are makes the online estimator (3.8.1) evaluate its
 spline inside gaps of up to 160 ms, which no live stream has.
 :func:`resample_source` fits the log with the offline smoothing spline at the
 thesis's tolerance for its kind of motion (the fit ``slip-monitor analyze``
-makes, :func:`slip_monitor.offline.fit_motion_log`) and samples the spline's
+makes, :func:`slip_monitor.report.offline.fit_motion_log`) and samples the spline's
 positions on a uniform grid: positions only, as EGM sends them.
 :func:`estimation_for_rate` sizes the online estimator for such a grid.
 """
 
-from dataclasses import dataclass, replace
 import math
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from slip_monitor.logs.motion_log import fit_motion_log, uniform_grid
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.offline import fit_motion_log, uniform_grid
+from slip_monitor.units import NS_PER_S
 
-NS_PER_S = 1_000_000_000
 # Float rounding of window_span * rate [samples]: 0.3 s at 100 Hz is 30 samples, not 31.
 SAMPLES_SLACK = 1e-9
 
@@ -29,7 +29,7 @@ SAMPLES_SLACK = 1e-9
 class ResampledSource:
     """A log resampled by :func:`resample_source`.
 
-    source: the uniform stream (a slip_monitor.replay_schedule.ReplaySource
+    source: the uniform stream (a slip_monitor.logs.replay_schedule.ReplaySource
     with the log's names, path and meta);
     rate [Hz]; tolerance_pct: the offline spline's tolerance [% of each
     joint's range]; motion: the log's kind of motion that chose it, or None;
@@ -54,7 +54,7 @@ class ResampledSource:
 def resample_source(source, rate, params=None):
     """The positions of the log's offline spline every 1 / rate s from its first sample to its last.
 
-    :param source: the log as a slip_monitor.replay_schedule.ReplaySource
+    :param source: the log as a slip_monitor.logs.replay_schedule.ReplaySource
         (stamps_ns (T,), positions (T, n), meta); its ``motion`` metadata picks the
         tolerance (0.002 % linear, 5e-4 % throw; else
         params.estimation.tolerance_pct).
@@ -63,7 +63,7 @@ def resample_source(source, rate, params=None):
     :return: :class:`ResampledSource`; stamps are the first logged stamp plus
         k / rate, rounded to the nanosecond.
 
-    >>> from slip_monitor.replay_schedule import ReplaySource
+    >>> from slip_monitor.logs.replay_schedule import ReplaySource
     >>> ramp = ReplaySource(np.array([0, 13, 50, 160, 200]) * 1_000_000, ('j',),
     ...                     np.array([[1.0], [1.026], [1.1], [1.32], [1.4]]), 'ramp.csv')
     >>> out = resample_source(ramp, 50.0).source

@@ -9,10 +9,11 @@ shows as ERROR. Both hand out plain ``{key: value}`` dicts that
 
 import numpy as np
 
+from slip_monitor.units import NS_PER_S
+
 # Latency percentiles reported on /diagnostics.
 LATENCY_PERCENTILES = (50, 99)
 MS_PER_S = 1e3
-NS_PER_S = 1_000_000_000
 
 
 class InputStats:

@@ -1,0 +1,1 @@
+"""The live monitor's ROS-free bookkeeping: input counts, throttles, per-contact reports."""

@@ -1,0 +1,1 @@
+"""Offline reports of logs: analysis, comparison with observations, plots, animation."""
