@@ -16,7 +16,6 @@ never makes the problem infeasible. Two solvers that must agree:
 """
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 
 from slip_monitor.model import vectors as vec
@@ -124,6 +123,10 @@ class OsqpContactWrenches:
         self._A = sp.csc_matrix((values, (rows, cols)), shape=(6 + len(self._bounded), n_wrench))
         self._A.sort_indices()
         self._g_slots = np.array([k for k in range(len(self._A.data)) if self._A.indices[k] < 6])
+        try:  # optional: only simulation.wrench_solver osqp needs it, and rosdep has no key for it
+            import osqp
+        except ImportError:
+            raise ImportError('simulation.wrench_solver: osqp needs the osqp package: pip install osqp') from None
         self._solver = osqp.OSQP()
         self._solver.setup(P=sp.identity(n_wrench, format='csc'), q=np.zeros(n_wrench), A=self._A,
                            l=np.r_[np.zeros(6), np.zeros(len(self._bounded))],
