@@ -32,6 +32,7 @@ from msg_bridge.joint_state import joint_state_from_arrays  # noqa: E402
 from slip_monitor.joints import stamp_to_ns  # noqa: E402
 from slip_monitor.model import load_params  # noqa: E402
 from slip_monitor.model.params import default_params_path  # noqa: E402
+from slip_monitor.share import executable  # noqa: E402
 
 ARM = [f'joint_{i}' for i in range(1, 7)]
 PARAMS = load_params(default_params_path())
@@ -128,7 +129,7 @@ def main():
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
     os.environ.update(env)
-    monitor = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), 'slip_monitor_node'), '--ros-args',
+    monitor = subprocess.Popen([executable('slip_monitor_node'), '--ros-args',
                                 '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
                                 '-p', f'simulation.mode:={args.mode}'], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

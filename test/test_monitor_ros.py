@@ -2,7 +2,6 @@
 
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -32,8 +31,8 @@ from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.offline import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
+from slip_monitor.share import executable
 
-BIN = Path(sys.executable).parent
 PARAMS_FILE = default_params_path()
 PARAMS = load_params(PARAMS_FILE)
 ARM = [f'joint_{i}' for i in range(1, 7)]
@@ -62,7 +61,7 @@ def processes(tmp_path):
 
     def start(name, *ros_args):
         out = open(tmp_path / f'{name}_{len(started)}.log', 'w+')
-        process = subprocess.Popen([str(BIN / name), '--ros-args', *ros_args], stdout=out, stderr=subprocess.STDOUT,
+        process = subprocess.Popen([executable(name), '--ros-args', *ros_args], stdout=out, stderr=subprocess.STDOUT,
                                    text=True)
         started.append((process, out))
         return process
@@ -181,7 +180,7 @@ def test_csv_and_bags_replay_the_same_joint_states(ros, processes, tmp_path):
     sources = [tmp_path / 'log.csv']
     for storage in ('mcap', 'sqlite3'):
         bag = tmp_path / f'bag_{storage}'
-        subprocess.run([str(BIN / 'slip-monitor'), 'log-to-bag', str(tmp_path / 'log.csv'), str(bag), '--storage',
+        subprocess.run([executable('slip-monitor'), 'log-to-bag', str(tmp_path / 'log.csv'), str(bag), '--storage',
                         storage], check=True, capture_output=True, timeout=60)
         sources.append(bag)
     received = collect(ros, JointState, '/joint_states')
@@ -282,7 +281,7 @@ def test_bad_input_is_skipped_counted_and_survived(ros, processes, tmp_path):
     ("monitor.qos_reliability:=sometimes", 'monitor.qos_reliability'),
 ])
 def test_parameter_out_of_range_refuses_to_start(override, named):
-    result = subprocess.run([str(BIN / 'slip_monitor_node'), '--ros-args', '-p', override], capture_output=True,
+    result = subprocess.run([executable('slip_monitor_node'), '--ros-args', '-p', override], capture_output=True,
                             text=True, timeout=60)
     assert result.returncode == 2, result.stdout + result.stderr
     assert named in result.stderr
@@ -290,6 +289,6 @@ def test_parameter_out_of_range_refuses_to_start(override, named):
 
 @pytest.mark.ros
 def test_replay_of_a_missing_log_exits_naming_it(tmp_path):
-    result = subprocess.run([str(BIN / 'slip_replay_node'), '--ros-args', '-p', f'replay.log:={tmp_path}/none.csv'],
+    result = subprocess.run([executable('slip_replay_node'), '--ros-args', '-p', f'replay.log:={tmp_path}/none.csv'],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and 'none.csv' in result.stderr

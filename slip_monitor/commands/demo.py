@@ -43,6 +43,7 @@ from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.offline import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
+from slip_monitor.share import executable
 from slip_monitor.units import NS_PER_S
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
@@ -62,10 +63,10 @@ INPUT_STATUS = 'slip_monitor: input'
 
 
 def default_log():
-    """UD-7 when the reconstructed experiments exist, else the SYNTHETIC log (written if missing)."""
+    """UD-7 when the reconstructed experiments exist, else the SYNTHETIC log (written to ./out/ if missing)."""
     if RECONSTRUCTED_LOG.exists():
         return RECONSTRUCTED_LOG
-    return SYNTHETIC_LOG if SYNTHETIC_LOG.exists() else write_updown_log(SYNTHETIC_LOG)
+    return SYNTHETIC_LOG if SYNTHETIC_LOG.exists() else write_updown_log(Path.cwd() / 'out' / SYNTHETIC_LOG.name)
 
 
 def register(subparsers):
@@ -92,8 +93,9 @@ def _ros_env():
 
 
 def _start(command, env):
-    return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    """One of the package's executables (lib/slip_monitor when installed, else PATH) as its own process."""
+    return subprocess.Popen([executable(command[0]), *command[1:]], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
 def _stop(process):

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import yaml
 
+from slip_monitor.share import share_path
+
 MOTIONS = ('linear', 'throw')
 # The loss is noted at the first video frame that shows it, at a sighting of
 # the ball at the lowest point; the slip that caused it happened since the
@@ -23,12 +25,12 @@ OBJECT_LOSS_WINDOW_S = 0.5
 NEAR_LIMIT_QUALITY = ((0.9, 'Very close to limit'), (0.75, 'Close to limit'))
 
 
-DATA_DIR = Path(__file__).resolve().parents[2] / 'data'
+DATA_DIR = share_path('data')
 EXPERIMENTS_DIR = DATA_DIR / 'experiments'  # the SYNTHETIC reconstructions, NAME.csv
 
 
 def default_observations_path():
-    """data/observations.yaml of the source tree."""
+    """data/observations.yaml, installed or in the source tree."""
     return DATA_DIR / 'observations.yaml'
 
 

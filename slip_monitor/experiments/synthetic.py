@@ -30,8 +30,9 @@ import numpy as np
 from slip_monitor.logs.joint_log import write_joint_log
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
+from slip_monitor.share import share_path
 
-DEFAULT_LOG = Path(__file__).resolve().parents[2] / 'data' / 'synthetic' / 'updown_chirp_SYNTHETIC.csv'
+DEFAULT_LOG = share_path('data', 'synthetic', 'updown_chirp_SYNTHETIC.csv')
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from slip_monitor.share import share_path
+
 JOINT_TYPES = ('revolute', 'prismatic')
 
 
@@ -280,8 +282,4 @@ def load_params(path):
 
 def default_params_path():
     """The thesis's set-up, config/irb140_pg70_ball.yaml, as installed or in the source tree."""
-    here = Path(__file__).resolve().parents[2] / 'config' / 'irb140_pg70_ball.yaml'
-    if here.exists():
-        return here
-    from importlib.resources import files  # installed layout: share/slip_monitor/config
-    return Path(str(files('slip_monitor'))).parents[3] / 'share' / 'slip_monitor' / 'config' / here.name
+    return share_path('config', 'irb140_pg70_ball.yaml')
