@@ -232,10 +232,11 @@ def test_online_estimate_is_the_smoothing_spline_of_the_window():
     for k in (19, 40, 59):
         estimate = estimates[k - 19]
         window_t, window_q = t[k - 19:k + 1], q[k - 19:k + 1]
-        ref = make_smoothing_spline(window_t, window_q, trapezoid(window_t), lam=lam)
+        # One joint at a time: scipy < 1.12 (Ubuntu 24.04 has 1.11) takes a 1-D y only.
+        refs = [make_smoothing_spline(window_t, window_q[:, j], trapezoid(window_t), lam=lam) for j in range(3)]
         assert estimate.t == pytest.approx(t[k] - 0.03, abs=1e-15)
         for nu, value in enumerate(estimate[1:]):
-            np.testing.assert_allclose(value, ref(estimate.t, nu), rtol=1e-8, atol=1e-10)
+            np.testing.assert_allclose(value, [ref(estimate.t, nu) for ref in refs], rtol=1e-8, atol=1e-10)
 
 
 def test_online_agrees_with_offline_when_delayed_half_a_window():
