@@ -11,7 +11,14 @@
   <maintainer email="slip-monitor@example.com">slip_monitor developers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key below resolves with rosdep on Jazzy / Ubuntu 24.04 (ROS packages of the
+       Jazzy distribution, or keys of rosdep's base.yaml / python.yaml). Keys ending in
+       -pip install with pip. Libraries without a key are optional and imported only by
+       the feature that needs them (README, "Optional packages"): osqp (simulation.wrench_solver:
+       osqp), ruckig (slip-monitor make-experiments). -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -19,20 +26,24 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-protobuf</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- Not in rosdep: installed from PyPI by requirements.txt. -->
-  <exec_depend>python3-osqp-pip</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>python3-ruckig-pip</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-toppra-pip</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>ament_flake8</test_depend>
+  <test_depend>python3-ruff-pip</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

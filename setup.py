@@ -1,8 +1,19 @@
 from glob import glob
+from pathlib import Path
 
 from setuptools import find_packages, setup
 
 package_name = 'slip_monitor'
+
+
+def share_tree(folder):
+    """data_files entries that install folder/ with its sub-folders under share/slip_monitor/."""
+    entries = {}
+    for path in sorted(Path(folder).rglob('*')):
+        if path.is_file() and '__pycache__' not in path.parts:
+            entries.setdefault(str(Path('share', package_name, path.parent)), []).append(str(path))
+    return list(entries.items())
+
 
 setup(
     name=package_name,
@@ -12,8 +23,17 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
+        *share_tree('data'),
     ],
+    # The run-time dependencies are package.xml's (rosdep); pip users get them from requirements.txt.
     install_requires=['setuptools'],
+    # Optional: none has a rosdep key, and each is imported only by the feature that needs it.
+    extras_require={
+        'test': ['pytest', 'ruff'],
+        'osqp': ['osqp'],                # simulation.wrench_solver: osqp
+        'experiments': ['ruckig'],       # slip-monitor make-experiments
+    },
     zip_safe=True,
     maintainer='slip_monitor developers',
     maintainer_email='slip-monitor@example.com',

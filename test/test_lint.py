@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.lint
 def test_ruff_clean():
     result = subprocess.run(
-        [sys.executable, '-m', 'ruff', 'check', '--no-cache', 'slip_monitor', 'msg_bridge', 'test', 'bench'],
+        [sys.executable, '-m', 'ruff', 'check', '--no-cache', 'slip_monitor', 'msg_bridge', 'test', 'bench', 'launch'],
         cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 
