@@ -1,13 +1,21 @@
-# Sourced by tools/demo and tools/test: make sure the project's venv exists
-# and matches requirements.txt, then put it first on PATH.
-# The venv lives in .venv under the project; it is rebuilt when
-# requirements.txt changes, and the package is reinstalled (editable, for
-# new console scripts) when setup.py changes. Hashes are kept in the venv.
+# Sourced by tools/demo, tools/test and tools/colcon-test: make sure a venv of
+# the project exists and matches its requirements file, then put it first on PATH.
+# Always give the three arguments (a sourced script without any sees its caller's):
+#
+#   source tools/venv.sh .venv requirements.txt package    # the package installed editable
+#   source tools/venv.sh .venv-noble requirements-noble.txt no-package
+#                                                           # Ubuntu 24.04's versions and colcon
+#
+# A venv is rebuilt when its requirements file changes, and the package is
+# reinstalled (editable, for new console scripts) when setup.py changes.
+# Hashes are kept in the venv.
 set -euo pipefail
 project_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-venv_dir="$project_dir/.venv"
+venv_dir="$project_dir/$1"
+requirements="$project_dir/$2"
+install_package=$3
 stamp="$venv_dir/.requirements.sha256"
-want=$(sha256sum < "$project_dir/requirements.txt" | cut -d' ' -f1)
+want=$(sha256sum < "$requirements" | cut -d' ' -f1)
 setup_stamp="$venv_dir/.setup.sha256"
 setup_want=$(cat "$project_dir/setup.py" "$project_dir/setup.cfg" | sha256sum | cut -d' ' -f1)
 
@@ -32,14 +40,15 @@ pick_python() {
 
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
     python=$(pick_python)
-    echo "Setting up $venv_dir with $python (first run only; takes a few minutes)" >&2
+    echo "Setting up $venv_dir from $(basename "$requirements") with $python (first run only; takes a few minutes)" >&2
     rm -rf "$venv_dir"
     "$python" -m venv "$venv_dir"
     quiet_pip --upgrade pip
-    quiet_pip -r "$project_dir/requirements.txt"
+    quiet_pip -r "$requirements"
     echo "$want" > "$stamp"
 fi
-if [ ! -f "$setup_stamp" ] || [ "$(cat "$setup_stamp")" != "$setup_want" ]; then
+if [ "$install_package" = package ] \
+    && { [ ! -f "$setup_stamp" ] || [ "$(cat "$setup_stamp")" != "$setup_want" ]; }; then
     quiet_pip --no-deps -e "$project_dir"
     echo "$setup_want" > "$setup_stamp"
 fi
