@@ -46,7 +46,12 @@ def build_parser(argv=()):
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(argv).parse_args(argv)
+    try:
+        parser = build_parser(argv)
+    except ModuleNotFoundError as err:  # an optional package (README, "Optional packages")
+        print(f'slip-monitor {_chosen(argv)}: needs the {err.name} package: pip install {err.name}', file=sys.stderr)
+        return 2
+    args = parser.parse_args(argv)
     try:
         return args.func(args)
     except (ValueError, OSError) as err:

@@ -162,6 +162,15 @@ def test_osqp_is_needed_only_for_the_osqp_solver():
     assert result.stdout.strip() == 'simulation.wrench_solver: osqp needs the osqp package: pip install osqp'
 
 
+def test_make_experiments_without_ruckig_says_how_to_install_it():
+    code = ('import sys; sys.modules["ruckig"] = None\n'
+            'from slip_monitor.cli import main\n'
+            'sys.exit(main(["make-experiments", "--help"]))\n')
+    result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, cwd=ROOT)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert result.stderr.strip() == 'slip-monitor make-experiments: needs the ruckig package: pip install ruckig'
+
+
 def _tree(folder):
     return {path: (path.stat().st_size, path.stat().st_mtime_ns) for path in folder.rglob('*') if path.is_file()}
 
