@@ -28,9 +28,9 @@ setup(
     ],
     # The run-time dependencies are package.xml's (rosdep); pip users get them from requirements.txt.
     install_requires=['setuptools'],
-    # Optional: none has a rosdep key, and each is imported only by the feature that needs it.
     extras_require={
-        'test': ['pytest', 'ruff'],
+        'test': ['pytest', 'ruff'],      # colcon test runs pytest only when it is named here
+        # Optional, without a rosdep key; each is imported only by the feature that needs it.
         'osqp': ['osqp'],                # simulation.wrench_solver: osqp
         'experiments': ['ruckig'],       # slip-monitor make-experiments
     },
