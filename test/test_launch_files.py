@@ -2,9 +2,11 @@
 
 Every Node must name an executable setup.py installs, every parameter it
 sets must be one that executable declares (the model's parameter file and
-the settings tables of slip_monitor.settings and the EGM bridge), every
-file it points into share/slip_monitor must exist and be installed, and
-every LaunchConfiguration must be a declared launch argument.
+the settings tables of slip_monitor.settings and the EGM bridge), with the
+declared type (ROS refuses an int for a double; a substituted launch
+argument needs ParameterValue's value_type, or it is guessed from its text),
+every file it points into share/slip_monitor must exist and be installed,
+and every LaunchConfiguration must be a declared launch argument.
 """
 
 import ast
@@ -22,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILES = sorted((ROOT / 'launch').glob('*.launch.py'))
 EXPECTED = {'monitor.launch.py', 'replay.launch.py'}
 # Every rclpy node declares these.
-NODE_PARAMETERS = {'use_sim_time'}
+NODE_PARAMETERS = {'use_sim_time': bool}
+VALUE_TYPES = {'bool': bool, 'int': int, 'float': float, 'str': str}
 
 
 def _flatten(tree, prefix=''):
@@ -30,19 +33,28 @@ def _flatten(tree, prefix=''):
         if isinstance(value, dict):
             yield from _flatten(value, f'{prefix}{key}.')
         else:
-            yield prefix + key
+            yield prefix + key, type(value)
 
 
 def declared_parameters():
-    """executable -> the parameter names it declares, from the tables the nodes declare them from."""
+    """executable -> {parameter name: Python type}, from the tables the nodes declare them from."""
     from slip_monitor.nodes.egm_bridge import PARAMETERS as EGM_PARAMETERS
     path = default_params_path()
-    model = set(_flatten(ros_parameters(yaml.safe_load(path.read_text()), path)))
+    model = dict(_flatten(ros_parameters(yaml.safe_load(path.read_text()), path)))
     return {
-        'slip_monitor_node': NODE_PARAMETERS | model | {f'monitor.{f.name}' for f in fields(MonitorSettings)},
-        'slip_replay_node': NODE_PARAMETERS | {f'replay.{f.name}' for f in fields(ReplaySettings)},
-        'irc5_egm_bridge': NODE_PARAMETERS | set(EGM_PARAMETERS),
+        'slip_monitor_node': NODE_PARAMETERS | model | {f'monitor.{f.name}': f.type for f in fields(MonitorSettings)},
+        'slip_replay_node': NODE_PARAMETERS | {f'replay.{f.name}': f.type for f in fields(ReplaySettings)},
+        'irc5_egm_bridge': NODE_PARAMETERS | {name: type(spec[0]) for name, spec in EGM_PARAMETERS.items()},
     }
+
+
+def _value_type(value):
+    """The type a launch parameter value arrives as: a literal's, or ParameterValue's value_type."""
+    if isinstance(value, ast.Call) and getattr(value.func, 'id', None) == 'ParameterValue':
+        return VALUE_TYPES[_keyword(value, 'value_type').id]
+    if isinstance(value, ast.Name):  # a variable of the launch file holding a ParameterValue
+        return None
+    return type(ast.literal_eval(value))
 
 
 def _calls(tree, name):
@@ -52,6 +64,12 @@ def _calls(tree, name):
 
 def _keyword(call, name):
     return next((k.value for k in call.keywords if k.arg == name), None)
+
+
+def _assignment(tree, name):
+    """The value assigned to a variable of the launch file."""
+    return next(node.value for node in ast.walk(tree) if isinstance(node, ast.Assign)
+                and any(getattr(target, 'id', None) == name for target in node.targets))
 
 
 def _share_paths(tree):
@@ -79,9 +97,13 @@ def test_nodes_are_installed_executables_with_declared_parameters(path):
         parameters = _keyword(node, 'parameters')
         for entry in parameters.elts if parameters is not None else ():
             if isinstance(entry, ast.Dict):
-                names = {ast.literal_eval(key) for key in entry.keys}
-                assert names <= declared[executable], \
-                    f'{path.name}: {executable} declares no {sorted(names - declared[executable])}'
+                for key, value in zip(entry.keys, entry.values):
+                    name = ast.literal_eval(key)
+                    assert name in declared[executable], f'{path.name}: {executable} declares no {name}'
+                    arrives = _value_type(value) or _value_type(_assignment(tree, value.id))
+                    wanted = declared[executable][name]
+                    assert arrives is wanted, \
+                        f'{path.name}: {name} is {arrives.__name__}; {executable} declares {wanted.__name__}'
 
 
 @pytest.mark.parametrize('path', LAUNCH_FILES, ids=lambda p: p.name)
