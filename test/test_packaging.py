@@ -11,6 +11,7 @@ the install tree: modules, executables, data and launch files.
 import ast
 import os
 import runpy
+import shutil
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -145,6 +146,42 @@ def test_files_are_found_where_this_package_runs_from():
         assert share_dir().resolve() == prefix / 'share' / 'slip_monitor'
         assert prefix in Path(slip_monitor.__file__).resolve().parents, 'the suite must test the installed modules'
         assert Path(executable('slip_monitor_node')) == prefix / 'lib' / 'slip_monitor' / 'slip_monitor_node'
+
+
+def _fake_install(prefix):
+    """An install prefix holding a copy of slip_monitor/share.py, the ament index marker and package.xml."""
+    package = prefix / 'lib' / 'python3.12' / 'site-packages' / 'slip_monitor'
+    package.mkdir(parents=True)
+    (package / '__init__.py').write_text('')
+    (package / 'share.py').write_text((ROOT / 'slip_monitor' / 'share.py').read_text())
+    (prefix / 'share' / 'slip_monitor').mkdir(parents=True)
+    (prefix / 'share' / 'slip_monitor' / 'package.xml').write_text('<package/>')
+    (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages').mkdir(parents=True)
+    (prefix / 'share' / 'ament_index' / 'resource_index' / 'packages' / 'slip_monitor').write_text('')
+    (prefix / 'lib' / 'slip_monitor').mkdir()
+    (prefix / 'lib' / 'slip_monitor' / 'slip_monitor_node').write_text('')
+    return package.parent
+
+
+@pytest.mark.parametrize('sourced', [True, False], ids=['ament index', 'beside the modules'])
+def test_an_install_tree_finds_its_share_folder_and_executables(tmp_path, sourced):
+    # Sourced, the index's prefix wins over the one the modules were loaded from (two distinct prefixes here).
+    site = _fake_install(tmp_path / 'modules' if sourced else tmp_path / 'install')
+    env = {key: value for key, value in os.environ.items() if key not in ('AMENT_PREFIX_PATH', 'PYTHONPATH')}
+    if sourced:
+        _fake_install(tmp_path / 'install')
+        env['AMENT_PREFIX_PATH'] = str(tmp_path / 'install')
+    code = ('from slip_monitor.share import share_path, executable\n'
+            'print(share_path("data"))\n'
+            'try:\n    print(executable("slip_monitor_node"))\nexcept FileNotFoundError:\n    print("none")\n')
+    result = subprocess.run([sys.executable, '-P', '-c', code], capture_output=True, text=True, cwd=site,
+                            env=dict(env, PYTHONPATH=str(site)))
+    assert result.returncode == 0, result.stderr
+    found_share, found_node = result.stdout.split()
+    assert found_share == str(tmp_path / 'install' / 'share' / 'slip_monitor' / 'data')
+    # Without a sourced install, executables come from PATH only.
+    assert found_node == (str(tmp_path / 'install' / 'lib' / 'slip_monitor' / 'slip_monitor_node') if sourced
+                          else shutil.which('slip_monitor_node', path=env['PATH']) or 'none')
 
 
 def test_an_unknown_executable_is_named():
