@@ -15,6 +15,7 @@ the current directory or a path the user gives.
 
 import functools
 import shutil
+import sysconfig
 from pathlib import Path
 
 PACKAGE = 'slip_monitor'
@@ -47,11 +48,17 @@ def share_path(*parts):
 
 
 def executable(name):
-    """Path of one of the package's executables: lib/slip_monitor of its install prefix, else on PATH (a venv's bin)."""
+    """Path of one of the package's executables.
+
+    lib/slip_monitor of a sourced install (AMENT_PREFIX_PATH), else the name
+    on PATH, else in the running Python's scripts folder (a venv's bin, where
+    pip puts them, for ``.venv/bin/python`` run without the venv on PATH).
+    """
     prefix = _ament_prefix()
     if prefix is not None and (prefix / 'lib' / PACKAGE / name).is_file():
         return str(prefix / 'lib' / PACKAGE / name)
-    found = shutil.which(name)
+    found = shutil.which(name) or shutil.which(name, path=sysconfig.get_path('scripts'))
     if found is None:
-        raise FileNotFoundError(f'{name}: not in lib/{PACKAGE} of a sourced install (AMENT_PREFIX_PATH) nor on PATH')
+        raise FileNotFoundError(f'{name}: not in lib/{PACKAGE} of a sourced install (AMENT_PREFIX_PATH), '
+                                f'on PATH or in {sysconfig.get_path("scripts")}')
     return found

@@ -14,6 +14,7 @@ import runpy
 import shutil
 import subprocess
 import sys
+import sysconfig
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from unittest import mock
@@ -179,9 +180,11 @@ def test_an_install_tree_finds_its_share_folder_and_executables(tmp_path, source
     assert result.returncode == 0, result.stderr
     found_share, found_node = result.stdout.split()
     assert found_share == str(tmp_path / 'install' / 'share' / 'slip_monitor' / 'data')
-    # Without a sourced install, executables come from PATH only.
+    # Without a sourced install, from PATH, else the running Python's scripts folder (this venv's bin).
+    unsourced = (shutil.which('slip_monitor_node', path=env['PATH'])
+                 or shutil.which('slip_monitor_node', path=sysconfig.get_path('scripts')) or 'none')
     assert found_node == (str(tmp_path / 'install' / 'lib' / 'slip_monitor' / 'slip_monitor_node') if sourced
-                          else shutil.which('slip_monitor_node', path=env['PATH']) or 'none')
+                          else unsourced)
 
 
 def test_an_unknown_executable_is_named():
