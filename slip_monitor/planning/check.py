@@ -1,0 +1,220 @@
+"""Check a plan before it runs: Q_i over time, the first predicted slip, and the grip it needs.
+
+The model (:func:`slip_monitor.model.analyze`) needs q, q_d, q_dd; a plan
+gives them exactly, ahead of time (:mod:`slip_monitor.planning.plan`).
+:func:`check_plan` runs the model on a grid no coarser than ``step``
+(1 ms) that also holds every point of the plan, where the controller's
+accelerations may jump. :func:`grip_needed` finds the widest finger gap,
+the gentlest grip F_ob (4.3), that keeps every Q_i (3.22) at or below a
+target over the whole plan, by bisection on the full model: the contact
+geometry and the object's inertia change with the gap, so each trial gap
+reruns the model rather than holding the contact wrenches fixed.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
+from slip_monitor.model import analyze
+from slip_monitor.planning.plan import evaluate_plan, interpolation_name, JointMap, plan_grid, PlanError
+
+# The monitor's joint names (config/nodes.yaml), the default mapping of a plan's joints.
+DEFAULT_JOINTS = JointMap(BAG_JOINT_NAMES, BAG_GRIPPER_JOINT)
+# Model grid [s]: the thesis's 1 kHz (simulation.step), fine enough for every acceleration peak of a
+# quintic segment; the plan's own points are added to it.
+DEFAULT_STEP = 1e-3
+# Bisection on the finger gap stops when the bracket is this narrow [m], far below what a gripper
+# resolves (the PG 70 positions to 10 um); Q_i moves by about 1e-5 over it.
+GAP_TOLERANCE = 1e-8
+VERDICT_OK, VERDICT_OVER, VERDICT_SLIP = 'ok', 'over target', 'slip'
+
+
+@dataclass(frozen=True)
+class PlanMotion:
+    """Model joints of a plan on its grid: t (T,) [s from the plan's start]; q, qd, qdd (T, 7).
+
+    interpolation: how the plan was evaluated (plan.interpolation_name);
+    gap_in_plan: the finger gap came from the plan's gripper joint.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    interpolation: str
+    gap_in_plan: bool
+
+    def with_gap(self, gap):
+        """The same arm motion with a constant finger gap (scalar or (T,)) [m]."""
+        q = self.q.copy()
+        q[:, -1] = gap
+        qd, qdd = self.qd.copy(), self.qdd.copy()
+        qd[:, -1] = qdd[:, -1] = 0.0
+        return PlanMotion(self.t, q, qd, qdd, self.interpolation, False)
+
+    def subset(self, index):
+        return PlanMotion(self.t[index], self.q[index], self.qd[index], self.qdd[index], self.interpolation,
+                          self.gap_in_plan)
+
+
+def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP, tolerance_pct=0.0):
+    """Sample a plan for the model: :class:`PlanMotion` on plan_grid(plan, step).
+
+    joints: JointMap; gap: finger gap [m] used when the plan has no gripper
+    joint (PlanError if needed and missing); hold: {name: value} of arm
+    joints the plan leaves out; tolerance_pct: smoothing of a positions-only
+    plan (% of each joint's range).
+    """
+    in_plan = joints.has_gap(plan)
+    if not in_plan and gap is None:
+        raise PlanError(f'joint_names lacks the gripper joint {joints.gripper_joint!r} and no finger gap is given')
+    if gap is not None and not (math.isfinite(gap) and gap > 0):
+        raise ValueError(f'gap={gap!r}; expected a finger gap > 0 [m]')
+    t = plan_grid(plan, step)
+    values = evaluate_plan(plan, t, tolerance_pct)
+    q, qd, qdd = (joints.model_joints(plan, v, gap, hold, derivative=k) for k, v in enumerate(values))
+    return PlanMotion(t, q, qd, qdd, interpolation_name(plan), in_plan)
+
+
+def analyze_motion(motion, params, mode=None):
+    """GraspResult of the model over a PlanMotion."""
+    return analyze(motion.t, motion.q, motion.qd, motion.qdd, params, mode=mode)
+
+
+@dataclass(frozen=True)
+class PlanCheck:
+    """The answer of :func:`check_plan`.
+
+    t (T,) [s from the plan's start]; quality_contacts (T, 2) Q_i;
+    quality (T,) Q (7.1); result: the GraspResult; interpolation: how the
+    plan was evaluated; first_slip: time of the first Q_i >= 1 [s] or None;
+    peak_quality, peak_time [s], peak_contact (1 or 2): the largest Q_i;
+    target; margin = target - peak_quality; verdict: 'ok' (peak <= target),
+    'over target' (target < peak < 1) or 'slip'; motion: the PlanMotion.
+    """
+
+    t: np.ndarray
+    quality_contacts: np.ndarray
+    quality: np.ndarray
+    result: object
+    interpolation: str
+    first_slip: object
+    peak_quality: float
+    peak_time: float
+    peak_contact: int
+    target: float
+    margin: float
+    verdict: str
+    motion: PlanMotion
+
+
+def check_target(target):
+    if isinstance(target, bool) or not isinstance(target, (int, float)) or not 0.0 < target < 1.0:
+        raise ValueError(f'target={target!r}; expected 0 < target < 1 (Q_i = 1 is slip)')
+    return float(target)
+
+
+def check_motion(motion, params, target, mode=None):
+    """:class:`PlanCheck` of a PlanMotion already sampled."""
+    target = check_target(target)
+    result = analyze_motion(motion, params, mode)
+    quality = result.quality_contacts
+    k, i = np.unravel_index(int(np.argmax(quality)), quality.shape)
+    slipping = np.flatnonzero(result.slip.any(axis=1))
+    peak = float(quality[k, i])
+    verdict = VERDICT_SLIP if slipping.size else VERDICT_OVER if peak > target else VERDICT_OK
+    return PlanCheck(t=motion.t, quality_contacts=quality, quality=result.quality, result=result,
+                     interpolation=motion.interpolation,
+                     first_slip=float(motion.t[slipping[0]]) if slipping.size else None,
+                     peak_quality=peak, peak_time=float(motion.t[k]), peak_contact=int(i) + 1, target=target,
+                     margin=target - peak, verdict=verdict, motion=motion)
+
+
+def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=None, step=DEFAULT_STEP, mode=None,
+               tolerance_pct=0.0):
+    """Predict slip over a plan: Q_i and Q over time, first slip, peak Q_i and when, margin, verdict.
+
+    :param plan: JointPlan (times from its start).
+    :param params: model Params.
+    :param gap: finger gap [m] when the plan has no gripper joint.
+    :param target: Q_i margin, 0 < target < 1.
+    :param joints: JointMap of the plan's names to the model's q1..q7.
+    :param hold: {name: value} of arm joints the plan leaves out.
+    :param step: model grid [s]; every plan point is on it too.
+    :param mode: object motion, default params.simulation.mode.
+    :param tolerance_pct: smoothing of a positions-only plan.
+    :return: :class:`PlanCheck`.
+    """
+    motion = plan_motion(plan, joints, gap, hold, step, tolerance_pct)
+    return check_motion(motion, params, target, mode)
+
+
+@dataclass(frozen=True)
+class GripNeeded:
+    """The answer of :func:`grip_needed`.
+
+    feasible: some gap in [min_gap, d_e) meets the target; gap [m] the
+    widest such gap (nan if none); grip_force: F_ob there [N];
+    max_quality: the largest Q_i over the plan there; reason: one line;
+    evaluations: model samples evaluated (the cost).
+    """
+
+    feasible: bool
+    gap: float
+    grip_force: float
+    max_quality: float
+    reason: str
+    evaluations: int
+
+
+def _worst(motion, gaps, params):
+    result = analyze_motion(motion.with_gap(gaps), params, mode='direct')
+    return np.max(result.quality_contacts, axis=1), result
+
+
+def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANCE):
+    """Widest constant finger gap with max Q_i <= target over the whole motion, by bisection.
+
+    :param motion: PlanMotion (its own gap, if any, is replaced).
+    :param params: Params; the object's d_e bounds the gap from above.
+    :param target: 0 < target < 1.
+    :param min_gap: tightest gap the gripper allows [m] (default d_e / 2).
+    :param tolerance: bracket width that ends the bisection [m].
+    :return: :class:`GripNeeded`.
+
+    Each sample t has its own widest gap g*(t) (Q_i rises as the gap opens
+    and F_ob falls); the answer is min_t g*(t). All samples are bisected at
+    once, each with its own bracket; a sample whose feasible end already
+    lies above the narrowest infeasible end of any other cannot be the
+    minimum and drops out, so after a few steps only the demanding samples
+    are evaluated. Object motion 'direct' (per sample).
+    """
+    target = check_target(target)
+    diameter = params.object.diameter
+    min_gap = diameter / 2.0 if min_gap is None else float(min_gap)
+    if not 0.0 < min_gap < diameter:
+        raise ValueError(f'min_gap={min_gap!r}; expected 0 < min_gap < d_e = {diameter:g} m')
+    worst, _ = _worst(motion, min_gap, params)
+    evaluations = worst.size
+    if np.max(worst) > target:
+        k = int(np.argmax(worst))
+        return GripNeeded(False, math.nan, math.nan, float(np.max(worst)),
+                          f'not reachable: even the tightest allowed gap {min_gap:g} m leaves Q_i = '
+                          f'{float(worst[k]):.3g} > {target:g} at t = {motion.t[k]:.3f} s', evaluations)
+    lo = np.full(worst.size, min_gap)
+    hi = np.full(worst.size, diameter)
+    while hi.min() - lo.min() > tolerance:
+        active = np.flatnonzero(lo < hi.min())
+        mid = 0.5 * (lo[active] + hi[active])
+        worst, _ = _worst(motion.subset(active), mid, params)
+        evaluations += active.size
+        ok = worst <= target
+        lo[active[ok]] = mid[ok]
+        hi[active[~ok]] = mid[~ok]
+    gap = float(lo.min())
+    worst, result = _worst(motion, gap, params)
+    evaluations += worst.size
+    return GripNeeded(True, gap, float(result.grip_force[0]), float(np.max(worst)),
+                      f'widest gap with max Q_i <= {target:g} over the plan', evaluations)

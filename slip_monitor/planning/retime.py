@@ -1,0 +1,407 @@
+"""Slip-safe retiming of a plan: uniform time scaling, and time-optimal retiming of the same path (toppra).
+
+Uniform scaling runs the plan k times slower: q_d / k, q_dd / k^2. Gravity
+does not scale, so no k helps when the plan's own poses at rest already
+exceed the target.
+
+Time-optimal retiming keeps the path and changes only the speed along it:
+toppra (reachability analysis, Pham & Pham 2018) under the joint velocity
+and acceleration limits and the grasp (:mod:`.grasp_constraint`). The plan
+is cut at its stops (every joint at rest); each moving piece is
+re-parameterised by its joint-space arc length and retimed from rest to
+rest, the stops keep their durations.
+
+The written plan is what the controller executes, so it is verified as
+such: its points (positions, velocities, accelerations) are interpolated
+per segment with the controller's quintic and the model is run on that
+(:func:`slip_monitor.planning.check.check_plan`). toppra's path
+acceleration jumps between grid intervals and a quintic overshoots at a
+jump; every segment where Q_i exceeds the target or a limit is broken is
+split (more points there), down to ``min_step``. If that is not enough the
+retiming is repeated with the target and limits tightened.
+"""
+
+from dataclasses import dataclass
+import logging
+import math
+
+import numpy as np
+
+from slip_monitor.planning.check import (check_motion, check_target, DEFAULT_JOINTS, DEFAULT_STEP, plan_motion,
+                                         PlanMotion)
+from slip_monitor.planning.plan import evaluate_plan, make_plan, PlanError
+
+# Speeds below this fraction of the plan's peak joint speed count as a stop (a smoothing spline
+# through stopped samples still wiggles by about this much).
+REST_FRACTION = 1e-3
+# Each retried retiming tightens the target and the limits by this factor.
+TIGHTEN = 0.99
+RETRIES = 8
+# Joint limits are checked on the written plan with this relative slack: toppra enforces them at its
+# grid points, the quintic between them may exceed by a hair.
+LIMIT_TOLERANCE = 0.01
+# Split rounds of the written plan before tightening.
+SPLIT_ROUNDS = 8
+# A piece of the plan gets at least this many toppra grid intervals, however short.
+MIN_PIECE_GRID = 50
+# The smoothed time law is held on a grid about this fine [s], so its s_dd changes in small steps.
+FINE_STEP = 2.5e-4
+# Longest k tried by uniform scaling (a plan 1000 times slower is no longer a plan) and its precision.
+K_MAX = 1000.0
+K_TOLERANCE = 1e-4
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Symmetric limits of the seven model joints (six arm joints, the finger gap).
+
+    velocity (7,) [rad/s, m/s], acceleration (7,) [rad/s^2, m/s^2], all > 0.
+    """
+
+    velocity: tuple
+    acceleration: tuple
+
+    def __post_init__(self):
+        for name in ('velocity', 'acceleration'):
+            values = tuple(float(v) for v in getattr(self, name))
+            if len(values) != 7 or not all(math.isfinite(v) and v > 0 for v in values):
+                raise ValueError(f'{name}_limits={list(values)!r}; expected 7 values > 0 (six arm joints, the gap)')
+            object.__setattr__(self, name, values)
+
+    def for_plan(self, plan, joints):
+        """(n, 2) velocity and (n, 2) acceleration bounds in the plan's joint order."""
+        order = (*joints.arm_joints, joints.gripper_joint)
+        index = [order.index(name) for name in plan.joint_names]
+        v, a = np.asarray(self.velocity)[index], np.asarray(self.acceleration)[index]
+        return np.column_stack([-v, v]), np.column_stack([-a, a])
+
+
+@dataclass(frozen=True)
+class UniformScaling:
+    """Smallest k >= 1 with max Q_i <= target: feasible, k (nan if none), duration [s], max_quality, reason."""
+
+    feasible: bool
+    k: float
+    duration: float
+    max_quality: float
+    reason: str
+
+
+def scaled(motion, k):
+    """The motion k times slower: t k, q_d / k, q_dd / k^2."""
+    return PlanMotion(motion.t * k, motion.q, motion.qd / k, motion.qdd / k ** 2, motion.interpolation,
+                      motion.gap_in_plan)
+
+
+def uniform_scaling(motion, params, target, mode=None):
+    """Smallest k >= 1 with max Q_i <= target when the motion runs k times slower.
+
+    :param motion: PlanMotion; :param params: Params; :param target: 0 < target < 1.
+    :return: :class:`UniformScaling`. Q_i is not monotone in k (a deceleration
+        may cancel gravity), so k is the first feasible one on a geometric
+        scan (steps of 2 %) refined by bisection to K_TOLERANCE.
+    """
+    target = check_target(target)
+    duration = float(motion.t[-1] - motion.t[0])
+
+    def peak(k):
+        return check_motion(scaled(motion, k), params, target, mode).peak_quality
+
+    at_rest = check_motion(PlanMotion(motion.t, motion.q, 0 * motion.qd, 0 * motion.qdd, motion.interpolation,
+                                      motion.gap_in_plan), params, target, mode)
+    if at_rest.peak_quality > target:
+        return UniformScaling(False, math.nan, math.inf, at_rest.peak_quality,
+                              f'no k suffices: at rest (gravity alone) Q_i = {at_rest.peak_quality:.3g} > {target:g} '
+                              f'at t = {at_rest.peak_time:.3f} s')
+    first = peak(1.0)
+    if first <= target:
+        return UniformScaling(True, 1.0, duration, first, 'the plan as it is meets the target')
+    lo, hi = 1.0, 1.0
+    while True:
+        hi = lo * 1.02
+        if hi > K_MAX:
+            return UniformScaling(False, math.nan, math.inf, first, f'no k <= {K_MAX:g} meets the target')
+        top = peak(hi)
+        if top <= target:
+            break
+        lo = hi
+    while hi - lo > K_TOLERANCE * hi:
+        mid = 0.5 * (lo + hi)
+        top_mid = peak(mid)
+        lo, hi, top = (lo, mid, top_mid) if top_mid <= target else (mid, hi, top)
+    return UniformScaling(True, hi, hi * duration, top, f'{hi:.4g} times slower')
+
+
+@dataclass(frozen=True)
+class Retiming:
+    """The answer of :func:`retime_plan`.
+
+    plan: the written JointPlan (positions, velocities, accelerations);
+    duration [s]; check: PlanCheck of the written plan as the controller
+    interpolates it (quintic); max_quality there; target; limits_ok;
+    tightened: the factor the target and limits were finally scaled by (1 =
+    none); points: written points; reason.
+    """
+
+    plan: object
+    duration: float
+    check: object
+    max_quality: float
+    target: float
+    limits_ok: bool
+    tightened: float
+    points: int
+    reason: str
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """One moving stretch of the plan: its arc-length path and toppra's time law over it."""
+
+    path: object
+    gridpoints: np.ndarray
+    times: np.ndarray   # at the grid points, from the piece's start [s]
+    sd: np.ndarray      # s_d at the grid points
+    sdd: np.ndarray     # s_dd on each grid interval
+
+    @property
+    def duration(self):
+        return float(self.times[-1])
+
+    def sample(self, t):
+        """Path values, velocities, accelerations (T, n) at times t (T,) from the piece's start."""
+        i = np.clip(np.searchsorted(self.times, t, side='right') - 1, 0, self.sdd.size - 1)
+        tau = np.clip(t - self.times[i], 0.0, None)
+        s = np.clip(self.gridpoints[i] + self.sd[i] * tau + 0.5 * self.sdd[i] * tau ** 2, self.gridpoints[0],
+                    self.gridpoints[-1])
+        sd = np.clip(self.sd[i] + self.sdd[i] * tau, 0.0, None)
+        sdd = self.sdd[i]
+        dq, ddq = self.path(s, 1), self.path(s, 2)
+        return self.path(s), dq * sd[:, None], dq * sdd[:, None] + ddq * (sd ** 2)[:, None]
+
+
+def motion_pieces(t, qd_plan):
+    """(start, end) sample indices of the moving stretches of a plan, split at its stops.
+
+    A stop is a run of samples inside the plan with every joint slower than
+    REST_FRACTION of the peak speed; its time is kept between the pieces.
+    The slow ends of the plan (a rest-to-rest segment creeps out of and into
+    rest) belong to the first and last piece.
+    """
+    speed = np.max(np.abs(qd_plan), axis=1)
+    moving = speed > REST_FRACTION * max(float(speed.max()), np.finfo(float).tiny)
+    if not moving.any():
+        return []
+    first, last = int(np.argmax(moving)), int(moving.size - 1 - np.argmax(moving[::-1]))
+    inner = moving[first:last + 1]
+    edges = np.flatnonzero(np.diff(inner.astype(int))) + first
+    starts = np.r_[0, edges[1::2] + 1]
+    ends = np.r_[edges[::2] + 1, t.size - 1]
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def _arc_length_path(q):
+    import toppra
+    step = np.linalg.norm(np.diff(q, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(step)]
+    keep = np.r_[True, np.diff(s) > 1e-9 * max(s[-1], 1e-12)]
+    return toppra.SplineInterpolator(s[keep], q[keep])
+
+
+def _toppra_speed(path, constraints, grid_points):
+    """(gridpoints (S,), s_d (S,)) of toppra's time-optimal parameterisation, or None when infeasible."""
+    from toppra.algorithm import TOPPRA
+    # An infeasible piece is an answer here (a reason string), not a warning on the console.
+    logging.getLogger('toppra').setLevel(logging.ERROR)
+    gridpoints = np.linspace(path.path_interval[0], path.path_interval[1], grid_points + 1)
+    algorithm = TOPPRA(constraints, path, gridpoints=gridpoints, solver_wrapper='seidel')
+    _, sd, _ = algorithm.compute_parameterization(0.0, 0.0)
+    if sd is None or np.any(~np.isfinite(sd)):
+        return None
+    return gridpoints, np.clip(sd, 0.0, None)
+
+
+def _integral(s, x, at):
+    """Integral from s[0] to at of the piecewise-linear x(s) through (s, x)."""
+    ds = np.diff(s)
+    cumulative = np.r_[0.0, np.cumsum(0.5 * (x[1:] + x[:-1]) * ds)]
+    i = np.clip(np.searchsorted(s, at, side='right') - 1, 0, ds.size - 1)
+    tau = np.clip(at - s[i], 0.0, ds[i])
+    return cumulative[i] + x[i] * tau + (x[i + 1] - x[i]) * tau ** 2 / (2.0 * ds[i])
+
+
+def smoothed_speed(gridpoints, sd, smoothing, fine_points):
+    """The s_d^2 of toppra averaged over `smoothing` seconds of motion, on a finer grid: (s (F,), s_d (F,)).
+
+    toppra's s_dd is constant per grid interval and jumps between them; a
+    controller's quintic through points of such a law overshoots at every
+    jump. The moving average (in s, over s_d * smoothing) keeps s_d^2 = 0 at
+    both ends (the window shrinks there), never steepens it (the mean of
+    slopes within [-B, A] stays within), and turns each jump into a ramp.
+    """
+    fine = np.linspace(gridpoints[0], gridpoints[-1], fine_points)
+    s, x = gridpoints, sd ** 2
+    # Two passes of half the length: a triangular kernel, whose ramps have no jerk steps either.
+    for _ in range(2):
+        half = np.minimum.reduce([0.25 * smoothing * np.sqrt(np.interp(fine, s, x)), fine - fine[0], fine[-1] - fine])
+        wide = half > 1e-12 * (fine[-1] - fine[0])
+        averaged = np.interp(fine, s, x)
+        width = np.where(wide, 2.0 * half, 1.0)
+        averaged[wide] = ((_integral(s, x, fine + half) - _integral(s, x, fine - half)) / width)[wide]
+        s, x = fine, np.clip(averaged, 0.0, None)
+    return fine, np.sqrt(x)
+
+
+def _piece(path, gridpoints, sd):
+    ds = np.diff(gridpoints)
+    dt = 2.0 * ds / np.maximum(sd[:-1] + sd[1:], np.finfo(float).tiny)
+    # The piecewise-constant s_dd that carries s_d^2 exactly from grid point to grid point.
+    return _Piece(path, gridpoints, np.r_[0.0, np.cumsum(dt)], sd, (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds))
+
+
+def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_points, sides, smoothing):
+    """[(stop before [s], _Piece), ...] and the final stop [s], or a reason string when toppra finds none."""
+    import toppra.constraint as tc
+
+    from slip_monitor.planning.grasp_constraint import BRANCH_PUSH_1, BRANCH_PUSH_2, D_COLUMN, GraspConstraint
+    t, values, rates = sampled
+    vlim, alim = limits
+    pieces = motion_pieces(t, rates)
+    if not pieces:
+        return 'the plan does not move'
+    peak = np.max(np.abs(rates))
+    for k, name in ((0, 'starts'), (-1, 'ends')):
+        if np.max(np.abs(rates[k])) > REST_FRACTION * peak:
+            raise PlanError(f'point {0 if k == 0 else plan.n_points - 1}: velocities are not zero; retiming needs '
+                            f'a plan that {name} at rest')
+
+    def to_model(v, derivative):
+        return joints.model_joints(plan, v, gap, hold, derivative)
+
+    moving = sum(t[end] - t[start] for start, end in pieces)
+    law, previous_end = [], 0
+    for start, end in pieces:
+        path = _arc_length_path(values[start:end + 1])
+        n_grid = max(int(round(grid_points * (t[end] - t[start]) / moving)), MIN_PIECE_GRID)
+        limits_rows = [tc.JointVelocityConstraint(vlim),
+                       tc.JointAccelerationConstraint(alim, discretization_scheme=tc.DiscretizationType.Interpolation)]
+        grasp = GraspConstraint(to_model, params, target, sides)
+        found = _toppra_speed(path, limits_rows + [grasp], n_grid)
+        if found is None:
+            return (f'toppra found no slip-safe speed along the path from t = {t[start]:.3f} s to {t[end]:.3f} s '
+                    f'(even at rest some Q_i > {target:.3g}, or the limits conflict)')
+        gridpoints, sd = found
+        # Second pass: where the object pushes on one finger, that finger's normal bound is active and its
+        # extra squeeze counts; the first pass's speeds stay feasible, so this is never slower.
+        a, b, c = grasp.coefficients
+        u = np.r_[np.diff(sd ** 2) / (2.0 * np.diff(gridpoints)), 0.0]
+        d = a[:, D_COLUMN] * u + b[:, D_COLUMN] * sd ** 2 + c[:, D_COLUMN]
+        branch = np.where(d > 0, BRANCH_PUSH_1, np.where(d < 0, BRANCH_PUSH_2, 0))
+        refined = _toppra_speed(path, limits_rows + [GraspConstraint(to_model, params, target, sides, branch)],
+                                n_grid)
+        if refined is not None and _piece(path, *refined).duration <= _piece(path, gridpoints, sd).duration:
+            gridpoints, sd = refined
+        coarse = _piece(path, gridpoints, sd)
+        fine_points = max(int(math.ceil(coarse.duration / FINE_STEP)), gridpoints.size) + 1
+        law.append((t[start] - t[previous_end], _piece(path, *smoothed_speed(gridpoints, sd, smoothing, fine_points))))
+        previous_end = end
+    return law, float(t[-1] - t[pieces[-1][1]])
+
+
+class _RetimedLaw:
+    """The retimed plan as a function of time: moving pieces joined by the plan's stops."""
+
+    def __init__(self, law, tail, first_values):
+        self.segments = []
+        offset = 0.0
+        for stop, piece in law:
+            offset += stop
+            self.segments.append((offset, piece))
+            offset += piece.duration
+        self.duration = offset + tail
+        self.first_values = first_values
+
+    def __call__(self, t):
+        t = np.asarray(t, dtype=float)
+        q = np.tile(self.first_values, (t.size, 1))
+        qd, qdd = np.zeros_like(q), np.zeros_like(q)
+        for start, piece in self.segments:
+            later = t >= start
+            inside = later & (t <= start + piece.duration)
+            hold = later & ~inside
+            if inside.any():
+                q[inside], qd[inside], qdd[inside] = piece.sample(t[inside] - start)
+            if hold.any():
+                q[hold] = piece.path(piece.gridpoints[-1:])[0]
+                qd[hold] = qdd[hold] = 0.0
+        return q, qd, qdd
+
+
+def _write(plan, law, times):
+    q, qd, qdd = law(times)
+    return make_plan(plan.joint_names, times, q, qd, qdd, stamp_ns=plan.stamp_ns, frame_id=plan.frame_id)
+
+
+def _violations(check, motion, limits_model, target):
+    """Sample mask (T,) where the written plan breaks the target or a limit."""
+    velocity, acceleration = (np.asarray(v) for v in limits_model)
+    over = np.max(check.quality_contacts, axis=1) > target
+    over |= np.any(np.abs(motion.qd) > velocity * (1 + LIMIT_TOLERANCE), axis=1)
+    over |= np.any(np.abs(motion.qdd) > acceleration * (1 + LIMIT_TOLERANCE), axis=1)
+    return over
+
+
+def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=None, grid_points=500,
+                output_step=0.01, min_step=0.001, sides=16, smoothing=0.02, step=DEFAULT_STEP, tolerance_pct=0.0):
+    """Time-optimal slip-safe retiming of the plan's path, verified as the controller will execute it.
+
+    :param plan: JointPlan, at rest at both ends.
+    :param params: Params.
+    :param limits: JointLimits of the seven model joints.
+    :param target: every Q_i <= target, 0 < target < 1.
+    :param joints, gap, hold, step, tolerance_pct: as :func:`check_plan`.
+    :param grid_points: toppra grid over the whole plan (shared by its pieces).
+    :param output_step: spacing of the written points [s], split down to min_step where needed.
+    :param sides: sides of the inscribed friction polygons (multiple of 4).
+    :param smoothing: [s] toppra's path acceleration is averaged over this long (:func:`smoothed_speed`).
+    :return: :class:`Retiming`; ``plan`` None with the reason when none holds.
+    """
+    joints = joints or DEFAULT_JOINTS
+    target = check_target(target)
+    if not (0 < min_step <= output_step):
+        raise ValueError(f'min_step={min_step!r}, output_step={output_step!r}; expected 0 < min_step <= output_step')
+    motion = plan_motion(plan, joints, gap, hold, step, tolerance_pct)
+    values, rates, _ = evaluate_plan(plan, motion.t, tolerance_pct)
+    vlim, alim = limits.for_plan(plan, joints)
+    limits_model = (limits.velocity, limits.acceleration)
+    factor = 1.0
+    for _ in range(RETRIES):
+        made = _time_law((motion.t, values, rates), plan, joints, gap, hold, params, target * factor,
+                         (vlim * factor, alim * factor), grid_points, sides, smoothing)
+        if isinstance(made, str):
+            return Retiming(None, math.nan, None, math.nan, target, False, factor, 0, made)
+        law = _RetimedLaw(*made, values[0])
+        n = max(int(math.ceil(law.duration / output_step)), 1)
+        times = law.duration * np.arange(n + 1) / n
+        for _ in range(SPLIT_ROUNDS):
+            written = _write(plan, law, times)
+            # Between the written points too: the controller's quintic is what the grasp will feel.
+            written_motion = plan_motion(written, joints, gap, hold, min(step, 0.5 * float(np.min(np.diff(times)))))
+            check = check_motion(written_motion, params, target)
+            bad = _violations(check, written_motion, limits_model, target)
+            if not bad.any():
+                return Retiming(written, law.duration, check, check.peak_quality, target, True, factor, times.size,
+                                f'time-optimal under the limits and Q_i <= {target * factor:.4g} '
+                                f'(toppra, {sides}-gon friction polygons, smoothed over {smoothing:g} s), '
+                                f'written every {output_step:g} s, split to {float(np.min(np.diff(times))):.2g} s '
+                                'where needed')
+            segment = np.clip(np.searchsorted(times, written_motion.t[bad], side='right') - 1, 0, times.size - 2)
+            segment = np.unique(segment)
+            long_enough = segment[np.diff(times)[segment] > 2 * min_step]
+            if long_enough.size == 0:
+                break
+            times = np.sort(np.r_[times, 0.5 * (times[long_enough] + times[long_enough + 1])])
+        factor *= TIGHTEN
+    return Retiming(written, law.duration, check, check.peak_quality, target, False, factor, times.size,
+                    f'the written plan still breaks the target or a limit after {RETRIES} tightenings '
+                    f'(max Q_i = {check.peak_quality:.3g})')
