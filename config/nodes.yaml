@@ -1,6 +1,6 @@
-# Default settings of slip_monitor_node (monitor), slip_replay_node (replay)
-# and slip-monitor demo (demo); the model's parameters are in
-# irb140_pg70_ball.yaml. Each node reads these first, then the files given
+# Default settings of slip_monitor_node (monitor), slip_replay_node (replay),
+# slip_guard_node and slip-monitor check-plan (guard), and slip-monitor demo
+# (demo); the model's parameters are in irb140_pg70_ball.yaml. Each node reads these first, then the files given
 # with --ros-args --params-file, then -p overrides. Descriptions and allowed
 # ranges: slip_monitor/settings.py and the README's "ROS interface".
 /**:
@@ -38,6 +38,27 @@
       wait_timeout: 10.0
       linger: 1.0
       tick: 0.001                       # 1 ms timing jitter
+    guard:
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      gripper_joint: gripper_finger_gap
+      finger_gap: 0.0457                # q7 [m], as monitor.finger_gap
+      target: 0.5                       # as monitor.advice_target: half the friction limit
+      min_gap: 0.0264                   # [m] half the ball's 52.7 mm: squeezing harder crushes it
+      retime: false
+      # IRB 140 axis speeds (datasheet: 200, 200, 260, 360, 360, 450 deg/s) and a PG 70 finger speed.
+      velocity_limits: [3.49, 3.49, 4.54, 6.28, 6.28, 7.85, 0.2]
+      # Not in the datasheet: assumed values of the order the IRC5 reaches with AccSet 100.
+      acceleration_limits: [15.0, 15.0, 20.0, 30.0, 30.0, 40.0, 2.0]
+      grid_points: 500
+      output_step: 0.01                 # [s] 100 Hz points, closer where the quintic would overshoot
+      min_step: 0.001                   # [s]
+      smoothing: 0.02                   # [s]
+      polygon_sides: 16                 # inscribed 16-gons: Q_i >= 0.96 target is where they bite first
+      forecast_horizon: 0.3             # [s]
+      gripper_speed: 0.05               # [m/s]
+      tracking_tolerance: 0.01          # [rad] (0.6 deg)
+      reactive_topic: /slip_monitor/state
+      qos_depth: 50
     demo:
       # The IRC5 streams at 250 Hz, but at ~4 ms per sample the monitor would
       # take a whole core; at 100 Hz it takes under half of one.

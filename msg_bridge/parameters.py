@@ -25,7 +25,7 @@ _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: 'a bool', ParameterType.PARAMETER_I
                'a list of integers', ParameterType.PARAMETER_BOOL_ARRAY: 'a list of bools'}
 _FIELD_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
                 float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
-                tuple: ParameterType.PARAMETER_STRING_ARRAY}
+                tuple: ParameterType.PARAMETER_STRING_ARRAY, list: ParameterType.PARAMETER_DOUBLE_ARRAY}
 
 
 def value_type(value):

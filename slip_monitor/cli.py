@@ -18,6 +18,7 @@ COMMANDS = {
     'analyze': ('analyze', 'predict slip over a whole joint log (thesis Ch. 6)'),
     'evaluate': ('evaluate', 'run every experiment and compare with the thesis (Tables 6.1, 6.2)'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
+    'check-plan': ('check_plan', 'check a planned trajectory before it runs: slip, grip needed, slip-safe retiming'),
 }
 
 

@@ -4,7 +4,7 @@ Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
 declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
 The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
-``replay``, and ``demo`` for ``slip-monitor demo``), installed beside the
+``replay``, ``guard``, and ``demo`` for ``slip-monitor demo``), installed beside the
 model's parameter file; a user's parameter file may override any of the
 nodes' settings in the same sections.
 """
@@ -46,6 +46,11 @@ def _check_field(section, f, value):
         if not isinstance(value, str):
             raise ValueError(f'{key}={value!r}; expected a string')
         return check_choice(key, value, spec['choices']) if spec['choices'] else value
+    if f.type is list:
+        if isinstance(value, (str, bytes)) or not hasattr(value, '__len__') or not len(value):
+            raise ValueError(f'{key}={value!r}; expected a list of numbers')
+        return tuple(check_range(f'{key}[{i}]', v, spec['lo'], spec['hi'], spec['lo_open'], spec['hi_open'])
+                     for i, v in enumerate(value))
     if f.type is tuple:
         if isinstance(value, str) or not all(isinstance(v, str) and v for v in value):
             raise ValueError(f'{key}={value!r}; expected a list of names')
@@ -145,13 +150,62 @@ class DemoSettings:
         _validate(self, 'demo')
 
 
+@dataclass(frozen=True)
+class GuardSettings:
+    """The ``guard`` section: ``slip_guard_node`` and ``slip-monitor check-plan`` (plans before and while they run)."""
+
+    joint_names: tuple = setting('names of the six arm joints q1..q6 in plans and joint_states, in DH order')
+    gripper_joint: str = setting("name of the finger gap q7 [m] in plans and joint_states; '' never reads it")
+    finger_gap: float = setting('finger gap q7 [m] for plans and joint states without the gripper joint; '
+                                'changeable at run time', 0.0, 0.5, lo_open=True, dynamic=True)
+    target: float = setting('Q_i target: verdict, grip needed, retiming and grip advice keep every Q_i at or '
+                            'below it', 0.0, 1.0, lo_open=True, hi_open=True)
+    min_gap: float = setting('tightest finger gap the gripper may close to [m]', 0.0, 0.5, lo_open=True)
+    retime: bool = setting('publish the slip-safe time-optimal retiming of every plan on ~/plan_safe')
+    velocity_limits: list = setting('joint speed limits [rad/s] x6 and the finger gap [m/s], for the retiming',
+                                    0.0, 1000.0, lo_open=True)
+    acceleration_limits: list = setting('joint acceleration limits [rad/s^2] x6 and the finger gap [m/s^2], for the '
+                                        'retiming', 0.0, 1e5, lo_open=True)
+    grid_points: int = setting('toppra grid points over a plan', 10, 100000)
+    output_step: float = setting('[s] spacing of the retimed plan\'s points (closer where needed to hold the '
+                                 'target)', 0.0005, 1.0)
+    min_step: float = setting('[s] closest spacing of the retimed plan\'s points', 0.0001, 1.0)
+    smoothing: float = setting('[s] the retiming\'s path acceleration is averaged over this long, so the '
+                               'controller\'s quintic does not overshoot its steps', 0.0, 1.0)
+    polygon_sides: int = setting('sides of the inscribed friction polygons of the retiming (a multiple of 4)',
+                                 8, 256)
+    forecast_horizon: float = setting('[s] ~/forecast: the largest Q_i predicted over this much of the running '
+                                      'plan ahead', 0.0, 10.0, lo_open=True)
+    gripper_speed: float = setting('[m/s] finger gap speed of the gripper: grip advice comes early enough for it',
+                                   0.0, 10.0, lo_open=True)
+    tracking_tolerance: float = setting('[rad or m] largest joint deviation from the running plan; beyond it '
+                                        '~/forecast falls back to the reactive estimate', 0.0, 10.0, lo_open=True)
+    reactive_topic: str = setting("the monitor's stamped record (sensor_msgs/JointState ~/state), the reactive "
+                                  "estimate when the joints leave the plan; '' = none")
+    qos_depth: int = setting('queue depth of the subscriptions [messages]', 1, 10000)
+
+    def __post_init__(self):
+        _validate(self, 'guard')
+        if len(self.joint_names) != 6:
+            raise ValueError(f'guard.joint_names={list(self.joint_names)!r}; expected the six arm joints')
+        for name in ('velocity_limits', 'acceleration_limits'):
+            if len(getattr(self, name)) != 7:
+                raise ValueError(f'guard.{name} has {len(getattr(self, name))} values; expected 7 (six joints, '
+                                 'the finger gap)')
+        if self.polygon_sides % 4:
+            raise ValueError(f'guard.polygon_sides={self.polygon_sides}; expected a multiple of 4')
+        if self.min_step > self.output_step:
+            raise ValueError(f'guard.min_step={self.min_step:g}; expected min_step <= output_step '
+                             f'({self.output_step:g})')
+
+
 def nodes_config_path():
     """config/nodes.yaml, the nodes' default settings, beside the model's parameter file."""
     return Path(default_params_path()).with_name('nodes.yaml')
 
 
 def node_defaults(section):
-    """The default values of one section (``monitor``, ``replay``, ``demo``) from :func:`nodes_config_path`."""
+    """The default values of one section (``monitor``, ``replay``, ``guard``, ``demo``) of nodes.yaml."""
     path = nodes_config_path()
     try:
         raw = ros_parameters(yaml.safe_load(path.read_text()), path)

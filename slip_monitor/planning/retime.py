@@ -138,7 +138,7 @@ class Retiming:
 
     plan: the written JointPlan (positions, velocities, accelerations);
     duration [s]; check: PlanCheck of the written plan as the controller
-    interpolates it (quintic); max_quality there; target; limits_ok;
+    interpolates it (quintic); max_quality there; target; verified: Q_i and the limits hold on it;
     tightened: the factor the target and limits were finally scaled by (1 =
     none); points: written points; reason.
     """
@@ -148,7 +148,7 @@ class Retiming:
     check: object
     max_quality: float
     target: float
-    limits_ok: bool
+    verified: bool
     tightened: float
     points: int
     reason: str

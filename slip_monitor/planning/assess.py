@@ -1,0 +1,81 @@
+"""Everything the package says about one plan, with the guard's settings: one call for the CLI and the node."""
+
+from dataclasses import dataclass
+
+from slip_monitor.planning.check import check_motion, grip_needed, plan_motion
+from slip_monitor.planning.plan import JointMap
+from slip_monitor.planning.retime import JointLimits, retime_plan, uniform_scaling
+
+
+@dataclass(frozen=True)
+class PlanAssessment:
+    """What :func:`assess_plan` found.
+
+    check (PlanCheck), grip (GripNeeded), scaling (UniformScaling or None),
+    retiming (Retiming or None); gap: the finger gap used when the plan has
+    none [m].
+    """
+
+    check: object
+    grip: object
+    scaling: object
+    retiming: object
+    gap: float
+
+
+def joint_map(settings):
+    """JointMap of GuardSettings."""
+    return JointMap(tuple(settings.joint_names), settings.gripper_joint)
+
+
+def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, retime=True, hold=None):
+    """Check the plan, find the grip it needs, and optionally scale and retime it.
+
+    settings: GuardSettings; gap, target: overrides of settings.finger_gap
+    and settings.target; hold: {name: value} of arm joints the plan omits.
+    """
+    gap = settings.finger_gap if gap is None else gap
+    target = settings.target if target is None else target
+    joints = joint_map(settings)
+    motion = plan_motion(plan, joints, gap, hold)
+    check = check_motion(motion, params, target)
+    grip = grip_needed(motion, params, target, settings.min_gap)
+    scaled = uniform_scaling(motion, params, target) if scaling else None
+    retimed = None
+    if retime:
+        limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
+        retimed = retime_plan(plan, params, limits, target, joints, gap, hold, settings.grid_points,
+                              settings.output_step, settings.min_step, settings.polygon_sides, settings.smoothing)
+    return PlanAssessment(check, grip, scaled, retimed, gap)
+
+
+def _ms(t):
+    return 'none' if t is None else f'{t:.3f} s'
+
+
+def report_lines(assessment):
+    """Human-readable lines: verdict, first slip, peak Q_i, grip needed, k, retimed duration."""
+    check, grip = assessment.check, assessment.grip
+    lines = [f'verdict: {check.verdict} (target Q_i <= {check.target:g}; plan evaluated as {check.interpolation}, '
+             f'{check.t[-1] - check.t[0]:.3f} s)',
+             f'first slip: {_ms(check.first_slip)}',
+             f'peak Q_{check.peak_contact} = {check.peak_quality:.4g} at {check.peak_time:.3f} s '
+             f'(margin {check.margin:+.4g})']
+    if grip.feasible:
+        lines.append(f'grip needed: gap {grip.gap * 1e3:.3f} mm, F_ob = {grip.grip_force:.3f} N '
+                     f'(max Q_i {grip.max_quality:.4g} there)')
+    else:
+        lines.append(f'grip needed: {grip.reason}')
+    if assessment.scaling is not None:
+        scaling = assessment.scaling
+        lines.append(f'uniform scaling: k = {scaling.k:.4g}, {scaling.duration:.3f} s' if scaling.feasible
+                     else f'uniform scaling: {scaling.reason}')
+    if assessment.retiming is not None:
+        retiming = assessment.retiming
+        if retiming.plan is None:
+            lines.append(f'retimed: {retiming.reason}')
+        else:
+            held = 'verified' if retiming.verified else 'NOT verified'
+            lines.append(f'retimed: {retiming.duration:.3f} s, {retiming.points} points, max Q_i '
+                         f'{retiming.max_quality:.4g} as the controller interpolates it ({held}); {retiming.reason}')
+    return lines
