@@ -40,10 +40,10 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     motion = plan_motion(plan, joints, gap, hold)
     check = check_motion(motion, params, target)
     grip = grip_needed(motion, params, target, settings.min_gap)
-    scaled = uniform_scaling(motion, params, target) if scaling else None
+    limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
+    scaled = uniform_scaling(motion, params, target, limits) if scaling else None
     retimed = None
     if retime:
-        limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
         retimed = retime_plan(plan, params, limits, target, joints, gap, hold, settings.grid_points,
                               settings.output_step, settings.min_step, settings.polygon_sides, settings.smoothing)
     return PlanAssessment(check, grip, scaled, retimed, gap)

@@ -67,6 +67,7 @@ def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_S
     joints the plan leaves out; tolerance_pct: smoothing of a positions-only
     plan (% of each joint's range).
     """
+    joints.columns(plan, hold)
     in_plan = joints.has_gap(plan)
     if not in_plan and gap is None:
         raise PlanError(f'joint_names lacks the gripper joint {joints.gripper_joint!r} and no finger gap is given')

@@ -93,16 +93,21 @@ def scaled(motion, k):
                       motion.gap_in_plan)
 
 
-def uniform_scaling(motion, params, target, mode=None):
-    """Smallest k >= 1 with max Q_i <= target when the motion runs k times slower.
+def uniform_scaling(motion, params, target, limits=None, mode=None):
+    """Smallest k >= 1 with max Q_i <= target when the motion runs k times slower (and within the limits).
 
     :param motion: PlanMotion; :param params: Params; :param target: 0 < target < 1.
+    :param limits: JointLimits the scaled motion must also respect, or None.
     :return: :class:`UniformScaling`. Q_i is not monotone in k (a deceleration
         may cancel gravity), so k is the first feasible one on a geometric
         scan (steps of 2 %) refined by bisection to K_TOLERANCE.
     """
     target = check_target(target)
     duration = float(motion.t[-1] - motion.t[0])
+    k_limits = 1.0
+    if limits is not None:
+        k_limits = max(1.0, float(np.max(np.abs(motion.qd) / np.asarray(limits.velocity))),
+                       float(np.sqrt(np.max(np.abs(motion.qdd) / np.asarray(limits.acceleration)))))
 
     def peak(k):
         return check_motion(scaled(motion, k), params, target, mode).peak_quality
@@ -113,10 +118,11 @@ def uniform_scaling(motion, params, target, mode=None):
         return UniformScaling(False, math.nan, math.inf, at_rest.peak_quality,
                               f'no k suffices: at rest (gravity alone) Q_i = {at_rest.peak_quality:.3g} > {target:g} '
                               f'at t = {at_rest.peak_time:.3f} s')
-    first = peak(1.0)
+    first = peak(k_limits)
     if first <= target:
-        return UniformScaling(True, 1.0, duration, first, 'the plan as it is meets the target')
-    lo, hi = 1.0, 1.0
+        reason = 'the plan as it is meets the target' if k_limits == 1.0 else 'the joint limits set k'
+        return UniformScaling(True, k_limits, k_limits * duration, first, reason)
+    lo, hi = k_limits, k_limits
     while True:
         hi = lo * 1.02
         if hi > K_MAX:
