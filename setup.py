@@ -26,6 +26,7 @@ setup(
             'irc5_egm_simulator = slip_monitor.commands.egm_simulator:main',
             'slip_monitor_node = slip_monitor.nodes.monitor:main',
             'slip_replay_node = slip_monitor.nodes.replay:main',
+            'slip_guard_node = slip_monitor.nodes.guard:main',
         ],
     },
 )

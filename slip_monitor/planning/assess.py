@@ -42,11 +42,15 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     grip = grip_needed(motion, params, target, settings.min_gap)
     limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
     scaled = uniform_scaling(motion, params, target, limits) if scaling else None
-    retimed = None
-    if retime:
-        retimed = retime_plan(plan, params, limits, target, joints, gap, hold, settings.grid_points,
-                              settings.output_step, settings.min_step, settings.polygon_sides, settings.smoothing)
+    retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None
     return PlanAssessment(check, grip, scaled, retimed, gap)
+
+
+def retime_with_settings(plan, params, settings, gap, target, hold=None):
+    """retime_plan with the limits, grid, spacing, polygons and smoothing of GuardSettings."""
+    limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
+    return retime_plan(plan, params, limits, target, joint_map(settings), gap, hold, settings.grid_points,
+                       settings.output_step, settings.min_step, settings.polygon_sides, settings.smoothing)
 
 
 def _ms(t):

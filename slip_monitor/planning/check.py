@@ -175,8 +175,50 @@ def _worst(motion, gaps, params):
     return np.max(result.quality_contacts, axis=1), result
 
 
+def _check_min_gap(min_gap, params):
+    diameter = params.object.diameter
+    min_gap = diameter / 2.0 if min_gap is None else float(min_gap)
+    if not 0.0 < min_gap < diameter:
+        raise ValueError(f'min_gap={min_gap!r}; expected 0 < min_gap < d_e = {diameter:g} m')
+    return min_gap
+
+
+def widest_gaps(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANCE, prune=False):
+    """Per sample the widest finger gap g*(t) in [min_gap, d_e) with both Q_i <= target, by bisection.
+
+    :return: (g* (T,) [m], nan where even min_gap exceeds the target; model
+        samples evaluated). All samples are bisected at once, each with its
+        own bracket. prune: only min_t g*(t) is wanted; a sample whose feasible
+        end already lies above the narrowest infeasible end of any other
+        cannot be the minimum and drops out (its g* is then only a lower
+        bound), so after a few steps only the demanding samples are evaluated.
+        Q_i rises as the gap opens (F_ob falls); object motion 'direct'.
+    """
+    target = check_target(target)
+    min_gap = _check_min_gap(min_gap, params)
+    worst, _ = _worst(motion, min_gap, params)
+    evaluations = worst.size
+    reachable = worst <= target
+    lo = np.where(reachable, min_gap, np.nan)
+    hi = np.full(worst.size, params.object.diameter)
+    live = np.flatnonzero(reachable)
+    while live.size:
+        if prune:
+            live = live[lo[live] < hi[reachable].min()]
+        live = live[hi[live] - lo[live] > tolerance]
+        if not live.size:
+            break
+        mid = 0.5 * (lo[live] + hi[live])
+        worst, _ = _worst(motion.subset(live), mid, params)
+        evaluations += live.size
+        ok = worst <= target
+        lo[live[ok]] = mid[ok]
+        hi[live[~ok]] = mid[~ok]
+    return lo, evaluations
+
+
 def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANCE):
-    """Widest constant finger gap with max Q_i <= target over the whole motion, by bisection.
+    """Widest constant finger gap with max Q_i <= target over the whole motion: min_t g*(t) (:func:`widest_gaps`).
 
     :param motion: PlanMotion (its own gap, if any, is replaced).
     :param params: Params; the object's d_e bounds the gap from above.
@@ -184,38 +226,16 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     :param min_gap: tightest gap the gripper allows [m] (default d_e / 2).
     :param tolerance: bracket width that ends the bisection [m].
     :return: :class:`GripNeeded`.
-
-    Each sample t has its own widest gap g*(t) (Q_i rises as the gap opens
-    and F_ob falls); the answer is min_t g*(t). All samples are bisected at
-    once, each with its own bracket; a sample whose feasible end already
-    lies above the narrowest infeasible end of any other cannot be the
-    minimum and drops out, so after a few steps only the demanding samples
-    are evaluated. Object motion 'direct' (per sample).
     """
-    target = check_target(target)
-    diameter = params.object.diameter
-    min_gap = diameter / 2.0 if min_gap is None else float(min_gap)
-    if not 0.0 < min_gap < diameter:
-        raise ValueError(f'min_gap={min_gap!r}; expected 0 < min_gap < d_e = {diameter:g} m')
-    worst, _ = _worst(motion, min_gap, params)
-    evaluations = worst.size
-    if np.max(worst) > target:
+    min_gap = _check_min_gap(min_gap, params)
+    gaps, evaluations = widest_gaps(motion, params, target, min_gap, tolerance, prune=True)
+    if np.any(np.isnan(gaps)):
+        worst, _ = _worst(motion, min_gap, params)
         k = int(np.argmax(worst))
-        return GripNeeded(False, math.nan, math.nan, float(np.max(worst)),
+        return GripNeeded(False, math.nan, math.nan, float(worst[k]),
                           f'not reachable: even the tightest allowed gap {min_gap:g} m leaves Q_i = '
                           f'{float(worst[k]):.3g} > {target:g} at t = {motion.t[k]:.3f} s', evaluations)
-    lo = np.full(worst.size, min_gap)
-    hi = np.full(worst.size, diameter)
-    while hi.min() - lo.min() > tolerance:
-        active = np.flatnonzero(lo < hi.min())
-        mid = 0.5 * (lo[active] + hi[active])
-        worst, _ = _worst(motion.subset(active), mid, params)
-        evaluations += active.size
-        ok = worst <= target
-        lo[active[ok]] = mid[ok]
-        hi[active[~ok]] = mid[~ok]
-    gap = float(lo.min())
+    gap = float(np.min(gaps))
     worst, result = _worst(motion, gap, params)
-    evaluations += worst.size
     return GripNeeded(True, gap, float(result.grip_force[0]), float(np.max(worst)),
-                      f'widest gap with max Q_i <= {target:g} over the plan', evaluations)
+                      f'widest gap with max Q_i <= {target:g} over the plan', evaluations + worst.size)

@@ -1,0 +1,95 @@
+"""``trajectory_msgs/JointTrajectory`` <-> :class:`slip_monitor.planning.plan.JointPlan`, and the guard's records.
+
+A JointTrajectory's header stamp is the plan's start (0 = "start when
+received", as joint_trajectory_controller reads it); each point's
+``time_from_start`` is seconds from there. Empty velocity or acceleration
+arrays mean the point carries none. Faults are PlanError lines naming the
+point and field.
+
+The guard's stamped records are ``sensor_msgs/JointState`` messages whose
+names label the numbers in ``position`` (std_msgs carry no stamp), as the
+monitor's ``~/state``: :data:`PLAN_FIELDS` for a plan's verdict and
+:data:`FORECAST_FIELDS` for a forecast. Unknown values are NaN.
+"""
+
+import math
+
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from msg_bridge.joint_state import ns_to_stamp
+from slip_monitor.joints import stamp_to_ns
+from slip_monitor.planning.plan import make_plan
+from slip_monitor.units import NS_PER_S
+
+# verdict: 0 ok, 1 over target, 2 slip; times in s from the plan's start; gaps in m, forces in N.
+VERDICT_CODES = {'ok': 0.0, 'over target': 1.0, 'slip': 2.0}
+PLAN_FIELDS = ('verdict', 'first_slip', 'peak_quality', 'peak_time', 'peak_contact', 'margin', 'target',
+               'duration', 'grip_gap', 'grip_force', 'retimed_duration', 'check_seconds')
+# on_plan, alarm, advice_feasible: 0 or 1; time_to_slip: s (inf: none within the horizon); plan_time: s.
+FORECAST_FIELDS = ('max_quality', 'time_to_slip', 'alarm', 'on_plan', 'tracking_error', 'plan_time', 'horizon',
+                   'advice_gap', 'advice_force', 'advice_feasible')
+
+
+def plan_from_trajectory(msg):
+    """JointPlan of a JointTrajectory message (PlanError naming point and field)."""
+    return make_plan(
+        list(msg.joint_names),
+        [p.time_from_start.sec + p.time_from_start.nanosec / NS_PER_S for p in msg.points],
+        [list(p.positions) for p in msg.points], [list(p.velocities) for p in msg.points],
+        [list(p.accelerations) for p in msg.points], stamp_ns=stamp_to_ns(msg.header.stamp),
+        frame_id=msg.header.frame_id)
+
+
+def trajectory_from_plan(plan, stamp_ns=None):
+    """JointTrajectory of a JointPlan, stamped stamp_ns (default the plan's own stamp)."""
+    msg = JointTrajectory()
+    msg.header.stamp = ns_to_stamp(plan.stamp_ns if stamp_ns is None else stamp_ns)
+    msg.header.frame_id = plan.frame_id
+    msg.joint_names = list(plan.joint_names)
+    for k in range(plan.n_points):
+        point = JointTrajectoryPoint()
+        point.positions = [float(v) for v in plan.positions[k]]
+        if plan.has_velocities[k]:
+            point.velocities = [float(v) for v in plan.velocities[k]]
+        if plan.has_accelerations[k]:
+            point.accelerations = [float(v) for v in plan.accelerations[k]]
+        sec, nanosec = divmod(int(round(plan.time_from_start[k] * NS_PER_S)), NS_PER_S)
+        point.time_from_start.sec, point.time_from_start.nanosec = sec, nanosec
+        msg.points.append(point)
+    return msg
+
+
+def record(stamp_ns, fields, values, frame_id=''):
+    """A stamped JointState record: name = fields, position = values (None -> NaN)."""
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.name = list(fields)
+    msg.position = [math.nan if values.get(f) is None else float(values[f]) for f in fields]
+    return msg
+
+
+def read_record(msg):
+    """(stamp_ns, {field: value}) of a record."""
+    return stamp_to_ns(msg.header.stamp), dict(zip(msg.name, msg.position))
+
+
+def plan_record(stamp_ns, assessment, check_seconds):
+    """The verdict of one plan (PlanAssessment) as a PLAN_FIELDS record stamped with the plan's start."""
+    check, grip, retiming = assessment.check, assessment.grip, assessment.retiming
+    values = dict(verdict=VERDICT_CODES[check.verdict], first_slip=check.first_slip, peak_quality=check.peak_quality,
+                  peak_time=check.peak_time, peak_contact=check.peak_contact, margin=check.margin,
+                  target=check.target, duration=float(check.t[-1]), grip_gap=grip.gap, grip_force=grip.grip_force,
+                  retimed_duration=None if retiming is None or retiming.plan is None else retiming.duration,
+                  check_seconds=check_seconds)
+    return record(stamp_ns, PLAN_FIELDS, values, frame_id='plan')
+
+
+def forecast_record(stamp_ns, forecast, horizon):
+    """A Forecast as a FORECAST_FIELDS record; frame_id = its source ('plan' or 'reactive')."""
+    values = dict(max_quality=forecast.max_quality, time_to_slip=forecast.time_to_slip, alarm=forecast.alarm,
+                  on_plan=forecast.on_plan, tracking_error=forecast.tracking_error, plan_time=forecast.plan_time,
+                  horizon=horizon, advice_gap=forecast.advice_gap, advice_force=forecast.advice_force,
+                  advice_feasible=forecast.advice_feasible)
+    return record(stamp_ns, FORECAST_FIELDS, values, frame_id=forecast.source)
