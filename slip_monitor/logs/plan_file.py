@@ -15,7 +15,8 @@ The YAML layout is what ``ros2 topic echo --once /joint_trajectory`` prints
       time_from_start: {sec: 0, nanosec: 0}
 
 A CSV joint log (data/README.md) is read as a positions-only plan of the
-thesis's joints, times from its first sample. Every fault is a one-line
+thesis's joints, times from its first sample, smoothed as ``slip-monitor
+analyze`` smooths it (the tolerance for its ``motion`` kind, 3.8.1). Every fault is a one-line
 PlanError naming the file, the point and the field.
 """
 
@@ -23,7 +24,8 @@ from pathlib import Path
 
 import yaml
 
-from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, read_motion_log
+from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, read_motion_log, THESIS_TOLERANCE_PCT
+from slip_monitor.model.params import EstimationParams
 from slip_monitor.planning.plan import make_plan, PlanError
 from slip_monitor.units import NS_PER_S
 
@@ -107,8 +109,9 @@ def read_plan(path, joint_names=BAG_JOINT_NAMES, gripper_joint=BAG_GRIPPER_JOINT
     path = Path(path)
     if path.suffix.lower() == '.csv':
         log = read_motion_log(path)
+        tolerance = THESIS_TOLERANCE_PCT.get(log.meta.get('motion'), EstimationParams().tolerance_pct)
         try:
-            return make_plan((*joint_names, gripper_joint), log.t - log.t[0], log.q)
+            return make_plan((*joint_names, gripper_joint), log.t - log.t[0], log.q, smoothing_pct=tolerance)
         except PlanError as err:
             raise PlanError(f'{path}: {err}') from None
     try:

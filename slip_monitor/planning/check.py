@@ -59,13 +59,12 @@ class PlanMotion:
                           self.gap_in_plan)
 
 
-def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP, tolerance_pct=0.0):
+def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP):
     """Sample a plan for the model: :class:`PlanMotion` on plan_grid(plan, step).
 
     joints: JointMap; gap: finger gap [m] used when the plan has no gripper
     joint (PlanError if needed and missing); hold: {name: value} of arm
-    joints the plan leaves out; tolerance_pct: smoothing of a positions-only
-    plan (% of each joint's range).
+    joints the plan leaves out.
     """
     joints.columns(plan, hold)
     in_plan = joints.has_gap(plan)
@@ -74,7 +73,7 @@ def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_S
     if gap is not None and not (math.isfinite(gap) and gap > 0):
         raise ValueError(f'gap={gap!r}; expected a finger gap > 0 [m]')
     t = plan_grid(plan, step)
-    values = evaluate_plan(plan, t, tolerance_pct)
+    values = evaluate_plan(plan, t)
     q, qd, qdd = (joints.model_joints(plan, v, gap, hold, derivative=k) for k, v in enumerate(values))
     return PlanMotion(t, q, qd, qdd, interpolation_name(plan), in_plan)
 
@@ -133,8 +132,7 @@ def check_motion(motion, params, target, mode=None):
                      margin=target - peak, verdict=verdict, motion=motion)
 
 
-def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=None, step=DEFAULT_STEP, mode=None,
-               tolerance_pct=0.0):
+def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=None, step=DEFAULT_STEP, mode=None):
     """Predict slip over a plan: Q_i and Q over time, first slip, peak Q_i and when, margin, verdict.
 
     :param plan: JointPlan (times from its start).
@@ -145,10 +143,9 @@ def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=N
     :param hold: {name: value} of arm joints the plan leaves out.
     :param step: model grid [s]; every plan point is on it too.
     :param mode: object motion, default params.simulation.mode.
-    :param tolerance_pct: smoothing of a positions-only plan.
     :return: :class:`PlanCheck`.
     """
-    motion = plan_motion(plan, joints, gap, hold, step, tolerance_pct)
+    motion = plan_motion(plan, joints, gap, hold, step)
     return check_motion(motion, params, target, mode)
 
 

@@ -130,3 +130,4 @@ class GraspConstraint(LinearConstraint):
         branch = np.zeros(gridpoints.size) if self.branch is None else self.branch
         F, g = grasp_rows(grip, scale, self.params, self.target, self.sides, branch)
         return a, b, c, F, g, None, None
+

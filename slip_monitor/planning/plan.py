@@ -48,7 +48,9 @@ class JointPlan:
     positions (N, n); velocities, accelerations (N, n) with zeros where a
     point carries none, as has_velocities / has_accelerations (N,) say;
     stamp_ns: header stamp [ns of ROS time], 0 = "start now";
-    frame_id: header frame, kept for the round trip.
+    frame_id: header frame, kept for the round trip; smoothing_pct: the
+    smoothing spline's tolerance for a positions-only plan [% of each
+    joint's range] (0 interpolates its points).
     """
 
     joint_names: tuple
@@ -60,6 +62,7 @@ class JointPlan:
     has_accelerations: np.ndarray
     stamp_ns: int = 0
     frame_id: str = ''
+    smoothing_pct: float = 0.0
 
     @property
     def duration(self):
@@ -84,7 +87,7 @@ def _check_values(name, values, n_points, n_joints):
 
 
 def make_plan(joint_names, time_from_start, positions, velocities=None, accelerations=None, stamp_ns=0,
-              frame_id=''):
+              frame_id='', smoothing_pct=0.0):
     """Check and build a :class:`JointPlan`; PlanError names the point and field of the first fault.
 
     joint_names: n distinct names; time_from_start: N times [s];
@@ -129,7 +132,7 @@ def make_plan(joint_names, time_from_start, positions, velocities=None, accelera
     return JointPlan(joint_names=names, time_from_start=np.array(times, dtype=float), positions=arrays['positions'],
                      velocities=arrays['velocities'], accelerations=arrays['accelerations'],
                      has_velocities=has['velocities'], has_accelerations=has['accelerations'],
-                     stamp_ns=int(stamp_ns), frame_id=str(frame_id))
+                     stamp_ns=int(stamp_ns), frame_id=str(frame_id), smoothing_pct=float(smoothing_pct))
 
 
 def with_start_state(plan, positions, velocities=None, accelerations=None):
@@ -151,7 +154,7 @@ def with_start_state(plan, positions, velocities=None, accelerations=None):
         values, carried = getattr(plan, name), getattr(plan, f'has_{name}', None)
         rows[name] += [values[k] if carried is None or carried[k] else [] for k in range(plan.n_points)]
     return make_plan(plan.joint_names, np.r_[0.0, plan.time_from_start], rows['positions'], rows['velocities'],
-                     rows['accelerations'], plan.stamp_ns, plan.frame_id)
+                     rows['accelerations'], plan.stamp_ns, plan.frame_id, plan.smoothing_pct)
 
 
 def segment_kinds(plan):
@@ -209,12 +212,12 @@ def plan_grid(plan, step):
     return grid[(grid >= t0) & (grid <= t1)]
 
 
-def evaluate_plan(plan, t, tolerance_pct=0.0):
+def evaluate_plan(plan, t):
     """q, q_d, q_dd (T, n) of the plan at times t (T,) [s], as the controller interpolates it.
 
     Before the first point: its state; after the last: the last position at
     rest. Positions-only plans: the offline smoothing spline at
-    tolerance_pct of each joint's range (0 interpolates the points).
+    plan.smoothing_pct of each joint's range.
     """
     t = np.asarray(t, dtype=float)
     n = len(plan.joint_names)
@@ -224,7 +227,7 @@ def evaluate_plan(plan, t, tolerance_pct=0.0):
         if plan.n_points < SPLINE_MIN_POINTS:
             raise PlanError(f'points: {plan.n_points} positions-only points; the smoothing spline needs '
                             f'{SPLINE_MIN_POINTS} (or give velocities)')
-        fit = fit_joint_splines(plan.time_from_start, plan.positions, tolerance_pct)
+        fit = fit_joint_splines(plan.time_from_start, plan.positions, plan.smoothing_pct)
         inside = np.clip(t, fit.t_start, fit.t_end)
         q, qd, qdd = fit(inside)
         outside = (t != inside)[:, None]

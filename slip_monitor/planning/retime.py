@@ -31,9 +31,16 @@ from slip_monitor.planning.check import (check_motion, check_target, DEFAULT_JOI
                                          PlanMotion)
 from slip_monitor.planning.plan import evaluate_plan, make_plan, PlanError
 
-# Speeds below this fraction of the plan's peak joint speed count as a stop (a smoothing spline
-# through stopped samples still wiggles by about this much).
+# Speeds below this fraction of the plan's peak joint speed count as a stop: a smoothing spline
+# through the samples of a stopped robot still creeps at up to about 1 % of the peak, and at a turn
+# of the path the speed passes through zero between two samples.
+STOP_FRACTION = 0.02
+# The plan must start and end at rest: joint speeds there below this fraction of the peak.
 REST_FRACTION = 1e-3
+# A straight stretch shorter than this [rad, m] is no motion, only its pause.
+STILL = 1e-9
+# Relative size of velocity products that are round-off, not motion.
+ROUND_OFF = 1e-12
 # Each retried retiming tightens the target and the limits by this factor.
 TIGHTEN = 0.99
 RETRIES = 8
@@ -186,24 +193,54 @@ class _Piece:
         return self.path(s), dq * sd[:, None], dq * sdd[:, None] + ddq * (sd ** 2)[:, None]
 
 
-def motion_pieces(t, qd_plan):
-    """(start, end) sample indices of the moving stretches of a plan, split at its stops.
+@dataclass(frozen=True)
+class Stretch:
+    """One rest-to-rest stretch of the plan: samples start..end, a stop [s] before it, straight or the plan's path."""
 
-    A stop is a run of samples inside the plan with every joint slower than
-    REST_FRACTION of the peak speed; its time is kept between the pieces.
-    The slow ends of the plan (a rest-to-rest segment creeps out of and into
-    rest) belong to the first and last piece.
+    start: int
+    end: int
+    stop_before: float
+    straight: bool
+
+
+def _reverses(qd, a, b, peak):
+    """Whether the joint velocity turns back anywhere in samples a..b-1 (a cusp of the path).
+
+    Round-off around an exact rest (velocities of 1e-17) is no turn.
+    """
+    return bool(np.any(np.einsum('ij,ij->i', qd[a:b - 1], qd[a + 1:b]) < -ROUND_OFF * peak ** 2))
+
+
+def motion_pieces(t, qd_plan):
+    """The plan cut at its stops into rest-to-rest :class:`Stretch` es (empty when it does not move).
+
+    A stop is a run of samples where every joint is slower than
+    STOP_FRACTION of the plan's peak speed: a dwell, or a turn of the path.
+    There the direction of motion is ill-defined (a smoothing spline creeps
+    about, a turn is a cusp of the path) and no speed profile follows it
+    smoothly along the arc length, so a stop inside the plan becomes the
+    straight joint-space line between its ends, retimed on its own, and its
+    duration is kept as a pause before it. The path deviates from the plan
+    by the little it creeps there. The slow ends of the plan belong to the
+    first and last stretch unless they turn back.
     """
     speed = np.max(np.abs(qd_plan), axis=1)
-    moving = speed > REST_FRACTION * max(float(speed.max()), np.finfo(float).tiny)
-    if not moving.any():
+    slow = speed <= STOP_FRACTION * max(float(speed.max()), np.finfo(float).tiny)
+    if slow.all():
         return []
-    first, last = int(np.argmax(moving)), int(moving.size - 1 - np.argmax(moving[::-1]))
-    inner = moving[first:last + 1]
-    edges = np.flatnonzero(np.diff(inner.astype(int))) + first
-    starts = np.r_[0, edges[1::2] + 1]
-    ends = np.r_[edges[::2] + 1, t.size - 1]
-    return list(zip(starts.tolist(), ends.tolist()))
+    edges = np.flatnonzero(np.diff(np.r_[0, slow.astype(int), 0]))
+    stretches, cursor = [], 0
+    for a, b in zip(edges[::2], edges[1::2]):
+        end_of_plan = a == 0 or b == t.size
+        if end_of_plan and not _reverses(qd_plan, a, b, speed.max()):
+            continue
+        if a > cursor:
+            stretches.append(Stretch(cursor, int(a), 0.0, False))
+        stretches.append(Stretch(int(a), int(b - 1), 0.0 if end_of_plan else float(t[b - 1] - t[a]), True))
+        cursor = int(b - 1)
+    if cursor < t.size - 1:
+        stretches.append(Stretch(cursor, t.size - 1, 0.0, False))
+    return stretches
 
 
 def _arc_length_path(q):
@@ -266,7 +303,7 @@ def _piece(path, gridpoints, sd):
 
 
 def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_points, sides, smoothing):
-    """[(stop before [s], _Piece), ...] and the final stop [s], or a reason string when toppra finds none."""
+    """[(stop before [s], _Piece), ...], or a reason string when toppra finds none."""
     import toppra.constraint as tc
 
     from slip_monitor.planning.grasp_constraint import BRANCH_PUSH_1, BRANCH_PUSH_2, D_COLUMN, GraspConstraint
@@ -284,10 +321,15 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
     def to_model(v, derivative):
         return joints.model_joints(plan, v, gap, hold, derivative)
 
-    moving = sum(t[end] - t[start] for start, end in pieces)
-    law, previous_end = [], 0
-    for start, end in pieces:
-        path = _arc_length_path(values[start:end + 1])
+    moving = sum(t[p.end] - t[p.start] for p in pieces)
+    law, stop = [], 0.0
+    for piece in pieces:
+        start, end = piece.start, piece.end
+        stop += piece.stop_before
+        ends = values[[start, end]] if piece.straight else values[start:end + 1]
+        if piece.straight and np.linalg.norm(ends[-1] - ends[0]) <= STILL:
+            continue
+        path = _arc_length_path(ends)
         n_grid = max(int(round(grid_points * (t[end] - t[start]) / moving)), MIN_PIECE_GRID)
         limits_rows = [tc.JointVelocityConstraint(vlim),
                        tc.JointAccelerationConstraint(alim, discretization_scheme=tc.DiscretizationType.Interpolation)]
@@ -309,22 +351,22 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
             gridpoints, sd = refined
         coarse = _piece(path, gridpoints, sd)
         fine_points = max(int(math.ceil(coarse.duration / FINE_STEP)), gridpoints.size) + 1
-        law.append((t[start] - t[previous_end], _piece(path, *smoothed_speed(gridpoints, sd, smoothing, fine_points))))
-        previous_end = end
-    return law, float(t[-1] - t[pieces[-1][1]])
+        law.append((stop, _piece(path, *smoothed_speed(gridpoints, sd, smoothing, fine_points))))
+        stop = 0.0
+    return law
 
 
 class _RetimedLaw:
     """The retimed plan as a function of time: moving pieces joined by the plan's stops."""
 
-    def __init__(self, law, tail, first_values):
+    def __init__(self, law, first_values):
         self.segments = []
         offset = 0.0
         for stop, piece in law:
             offset += stop
             self.segments.append((offset, piece))
             offset += piece.duration
-        self.duration = offset + tail
+        self.duration = offset
         self.first_values = first_values
 
     def __call__(self, t):
@@ -358,14 +400,14 @@ def _violations(check, motion, limits_model, target):
 
 
 def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=None, grid_points=500,
-                output_step=0.01, min_step=0.001, sides=16, smoothing=0.02, step=DEFAULT_STEP, tolerance_pct=0.0):
+                output_step=0.01, min_step=0.001, sides=16, smoothing=0.02, step=DEFAULT_STEP):
     """Time-optimal slip-safe retiming of the plan's path, verified as the controller will execute it.
 
     :param plan: JointPlan, at rest at both ends.
     :param params: Params.
     :param limits: JointLimits of the seven model joints.
     :param target: every Q_i <= target, 0 < target < 1.
-    :param joints, gap, hold, step, tolerance_pct: as :func:`check_plan`.
+    :param joints, gap, hold, step: as :func:`check_plan`.
     :param grid_points: toppra grid over the whole plan (shared by its pieces).
     :param output_step: spacing of the written points [s], split down to min_step where needed.
     :param sides: sides of the inscribed friction polygons (multiple of 4).
@@ -376,8 +418,8 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
     target = check_target(target)
     if not (0 < min_step <= output_step):
         raise ValueError(f'min_step={min_step!r}, output_step={output_step!r}; expected 0 < min_step <= output_step')
-    motion = plan_motion(plan, joints, gap, hold, step, tolerance_pct)
-    values, rates, _ = evaluate_plan(plan, motion.t, tolerance_pct)
+    motion = plan_motion(plan, joints, gap, hold, step)
+    values, rates, _ = evaluate_plan(plan, motion.t)
     vlim, alim = limits.for_plan(plan, joints)
     limits_model = (limits.velocity, limits.acceleration)
     factor = 1.0
@@ -386,7 +428,7 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
                          (vlim * factor, alim * factor), grid_points, sides, smoothing)
         if isinstance(made, str):
             return Retiming(None, math.nan, None, math.nan, target, False, factor, 0, made)
-        law = _RetimedLaw(*made, values[0])
+        law = _RetimedLaw(made, values[0])
         n = max(int(math.ceil(law.duration / output_step)), 1)
         times = law.duration * np.arange(n + 1) / n
         for _ in range(SPLIT_ROUNDS):
