@@ -35,8 +35,6 @@ from slip_monitor.planning.plan import evaluate_plan, make_plan, PlanError
 # through the samples of a stopped robot still creeps at up to about 1 % of the peak, and at a turn
 # of the path the speed passes through zero between two samples.
 STOP_FRACTION = 0.02
-# The plan must start and end at rest: joint speeds there below this fraction of the peak.
-REST_FRACTION = 1e-3
 # A straight stretch shorter than this [rad, m] is no motion, only its pause.
 STILL = 1e-9
 # Relative size of velocity products that are round-off, not motion.
@@ -314,7 +312,7 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
         return 'the plan does not move'
     peak = np.max(np.abs(rates))
     for k, name in ((0, 'starts'), (-1, 'ends')):
-        if np.max(np.abs(rates[k])) > REST_FRACTION * peak:
+        if np.max(np.abs(rates[k])) > STOP_FRACTION * peak:
             raise PlanError(f'point {0 if k == 0 else plan.n_points - 1}: velocities are not zero; retiming needs '
                             f'a plan that {name} at rest')
 
