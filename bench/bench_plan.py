@@ -67,11 +67,24 @@ def pick_and_place(legs=1, leg=2.5):
     return make_plan(NAMES, t, q, qd, qdd)
 
 
-def trimmed(plan, start, end):
-    """A positions-only plan cut to [start, end] [s], times from start."""
-    keep = (plan.time_from_start >= start) & (plan.time_from_start <= end)
-    return make_plan(plan.joint_names, plan.time_from_start[keep] - plan.time_from_start[keep][0],
-                     plan.positions[keep], smoothing_pct=plan.smoothing_pct)
+def stroke(plan, start, end, step=0.01, search=0.1):
+    """A stretch of a (positions-only) plan as a quintic plan every step [s], from rest to rest.
+
+    Cut at the slowest instants within `search` of start and end [s]; the
+    plan's smoothed positions, velocities and accelerations are written (what
+    a spline planner sends), with the creep of a stopped robot's spline set
+    to rest at the two ends.
+    """
+    t = np.arange(start - search, end + search, 1e-3)
+    _, qd, _ = evaluate_plan(plan, t)
+    speed = np.max(np.abs(qd), axis=1)
+    near_start, near_end = t < start + search, t > end - search
+    t0 = t[near_start][np.argmin(speed[near_start])]
+    t1 = t[near_end][np.argmin(speed[near_end])]
+    times = np.linspace(t0, t1, int(round((t1 - t0) / step)) + 1)
+    q, qd, qdd = evaluate_plan(plan, times)
+    qd[[0, -1]] = qdd[[0, -1]] = 0.0
+    return make_plan(plan.joint_names, times - t0, q, qd, qdd)
 
 
 def timed(function, repeats):
@@ -127,8 +140,8 @@ def main():
 
     ud7 = read_plan(ROOT / 'data' / 'experiments' / 'UD-7.csv', settings.joint_names, settings.gripper_joint)
     t5 = read_plan(ROOT / 'data' / 'experiments' / 'T-5.csv', settings.joint_names, settings.gripper_joint)
-    cases = [('UD-7 fastest stroke (12.7-13.4 s of the log)', trimmed(ud7, 12.7, 13.4)),
-             ('T-5 throw (0.7-2.4 s of the log)', trimmed(t5, 0.7, 2.4)),
+    cases = [('UD-7 fastest stroke (12.7-13.4 s of the log)', stroke(ud7, 12.7, 13.4)),
+             ('T-5 throw (0.7-2.4 s of the log)', stroke(t5, 0.7, 2.4)),
              (f'6-joint pick-and-place in {FAST_LEG:g} s', pick_and_place(leg=FAST_LEG))]
     print(f'\n{"plan":46s} {"plan s":>7s} {"k":>6s} {"scaled s":>9s} {"retimed s":>9s} {"ratio":>6s} '
           f'{"max Q_i":>8s} verified')

@@ -278,3 +278,37 @@ def test_grip_not_reachable_names_the_reason():
     grip = grip_needed(plan_motion(swing_plan(0.3), gap=GAP), THESIS, 0.5, min_gap=0.045)
     assert not grip.feasible and math.isnan(grip.gap)
     assert grip.reason.startswith('not reachable: even the tightest allowed gap 0.045 m leaves Q_i')
+
+
+# --- the forecast of a running plan -------------------------------------------------------------------------
+
+def test_forecast_window_and_early_advice_on_the_lift_by_hand():
+    from scipy.optimize import brentq
+
+    from slip_monitor.planning.forecast import PlanForecaster
+    L, T0, target, horizon, speed, min_gap = 0.3, 0.25, 0.5, 0.1, 0.05, 0.03
+    plan = lift_plan(L, T0)
+    forecaster = PlanForecaster(plan, COLUMN, DEFAULT_JOINTS, GAP, target, min_gap, horizon, speed, 1e-3)
+    mu, m = THESIS.friction.mu, THESIS.object.mass
+    t = np.arange(0.0, T0 + 1e-9, 1e-3)
+    accel = quintic(L, T0, t)[2]
+    quality = (m * (G + accel) / (2 * mu * grip_force(GAP))) ** 2
+    assert quality.max() > 1.0
+    # Widest gap at each instant: F_ob(gap) = m (g + a) / (2 sqrt(target) mu), F_ob falling as the gap opens.
+    needed = np.array([brentq(lambda g, f=f: grip_force(g) - f, min_gap, THESIS.object.diameter - 1e-9)
+                       for f in m * np.abs(G + accel) / (2 * math.sqrt(target) * mu)])
+    for tau in (0.0, 0.03, 0.06, 0.12):
+        on = DEFAULT_JOINTS.model_joints(plan, evaluate_plan(plan, [tau])[0], GAP)[0, :6]
+        forecast = forecaster.at(tau, on)
+        window = (t >= tau - 1e-12) & (t <= tau + horizon + 1e-12)
+        assert forecast.on_plan and forecast.source == 'plan'
+        assert forecast.max_quality == pytest.approx(quality[window].max(), rel=1e-4)
+        slipping = t[window][quality[window] >= 1.0]
+        expected_slip = slipping[0] - tau if slipping.size else math.inf
+        assert forecast.time_to_slip == pytest.approx(expected_slip, abs=1.5e-3)
+        assert forecast.alarm == math.isfinite(expected_slip)
+        ahead = t >= tau - 1e-12
+        expected_gap = np.min(needed[ahead] + speed * (t[ahead] - tau))
+        assert forecast.advice_feasible and forecast.advice_gap == pytest.approx(expected_gap, abs=2e-6)
+    off = forecaster.at(0.05, np.zeros(6) + 0.1, reactive=(0.3, 0.7, False))
+    assert not off.on_plan and off.source == 'reactive' and off.max_quality == 0.7 and not off.alarm
