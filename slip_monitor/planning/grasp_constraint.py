@@ -89,12 +89,12 @@ def grasp_rows(grip, scale, params, target, sides, branch):
     ellipse, directions = polygon_rows(sides)
     r = np.sqrt(target)
     mu, gamma = params.friction.mu, params.friction.contact_radius_gamma
-    inner_m, inner_p = np.cos(np.pi / sides), np.cos(np.pi / sides)
+    inner = np.cos(np.pi / sides)  # an inscribed regular polygon's facets lie this far in, on the unit circle
     S = grip.size
     rows_per_contact = ellipse.shape[0] * directions.shape[0]
     F = np.zeros((S, 2 * rows_per_contact + 1, N_V))
     g = np.zeros((S, 2 * rows_per_contact + 1))
-    force = (ellipse[:, 0, None, None] * directions[None, :, :] / (inner_p * r * mu)).reshape(-1, 2)
+    force = (ellipse[:, 0, None, None] * directions[None, :, :] / (inner * r * mu)).reshape(-1, 2)
     torsion = np.repeat(ellipse[:, 1], directions.shape[0])
     for i in range(2):
         rows = slice(i * rows_per_contact, (i + 1) * rows_per_contact)
@@ -102,8 +102,8 @@ def grasp_rows(grip, scale, params, target, sides, branch):
         F[:, rows, 3 * i + 2] = torsion[None, :] / (r * scale * grip[:, None] ** gamma)
         # N_i = F_ob + 2 d on contact 1's push side, F_ob - 2 d on contact 2's.
         pushes = branch == (BRANCH_PUSH_1 if i == 0 else BRANCH_PUSH_2)
-        F[:, rows, D_COLUMN] = np.where(pushes, -inner_m * 2.0 * (1 if i == 0 else -1), 0.0)[:, None]
-        g[:, rows] = inner_m * grip[:, None]
+        F[:, rows, D_COLUMN] = np.where(pushes, -inner * 2.0 * (1 if i == 0 else -1), 0.0)[:, None]
+        g[:, rows] = inner * grip[:, None]
     F[:, -1, D_COLUMN] = -branch
     return F, g
 

@@ -302,6 +302,7 @@ def _piece(path, gridpoints, sd):
 
 def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_points, sides, smoothing):
     """[(stop before [s], _Piece), ...], or a reason string when toppra finds none."""
+    # toppra imports matplotlib (about a second): only when a plan is retimed, not for every check.
     import toppra.constraint as tc
 
     from slip_monitor.planning.grasp_constraint import BRANCH_PUSH_1, BRANCH_PUSH_2, D_COLUMN, GraspConstraint
