@@ -6,6 +6,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from test_monitor_ros import collect, log_text, processes, PARAMS, PARAMS_FILE, ros, spin_until, STARTUP_S  # noqa: F401
@@ -57,6 +58,18 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
     joints = ros.create_publisher(JointState, 'joint_states', RELIABLE)
     spin_until(ros, lambda: ros.count_subscribers('/slip_guard/plan') > 0 and ros.count_subscribers('joint_states') >= 2
                and ros.count_publishers('/slip_monitor/state') > 0, STARTUP_S, 'the guard and the monitor')
+
+    # A bad plan is one line naming the point and field, on the log and /diagnostics; the guard goes on.
+    diagnostics = collect(ros, DiagnosticArray, '/diagnostics')
+    bad = trajectory_from_plan(swing_plan(T0))
+    bad.points[2].time_from_start = bad.points[1].time_from_start
+    plans.publish(bad)
+
+    def rejected():
+        statuses = [s for m in diagnostics for s in m.status if s.name == 'slip_guard: plan']
+        return statuses and statuses[-1].message.startswith('plan rejected: point 2: time_from_start=')
+
+    spin_until(ros, rejected, 10.0, 'the bad plan reported on /diagnostics')
 
     plan = swing_plan(T0)
     start_ns = time.time_ns() + 5 * NS
