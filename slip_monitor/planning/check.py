@@ -29,6 +29,12 @@ DEFAULT_STEP = 1e-3
 # resolves (the PG 70 positions to 10 um); Q_i moves by about 1e-5 over it.
 GAP_TOLERANCE = 1e-8
 VERDICT_OK, VERDICT_OVER, VERDICT_SLIP = 'ok', 'over target', 'slip'
+# Adaptive check: the model every COARSE_STEP [s] and at the plan's points, then at `step` inside every
+# interval with an end above REFINE_BAND times Q_i = 1 or the target, or within PEAK_BAND of the
+# coarse peak. Over 5 ms a quintic segment's acceleration, and with it Q_i, changes far less than that.
+COARSE_STEP = 0.005
+REFINE_BAND = 0.9
+PEAK_BAND = 0.02
 
 
 @dataclass(frozen=True)
@@ -59,8 +65,8 @@ class PlanMotion:
                           self.gap_in_plan)
 
 
-def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP):
-    """Sample a plan for the model: :class:`PlanMotion` on plan_grid(plan, step).
+def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP, times=None):
+    """Sample a plan for the model: :class:`PlanMotion` on plan_grid(plan, step), or at times (T,) [s].
 
     joints: JointMap; gap: finger gap [m] used when the plan has no gripper
     joint (PlanError if needed and missing); hold: {name: value} of arm
@@ -72,7 +78,7 @@ def plan_motion(plan, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_S
         raise PlanError(f'joint_names lacks the gripper joint {joints.gripper_joint!r} and no finger gap is given')
     if gap is not None and not (math.isfinite(gap) and gap > 0):
         raise ValueError(f'gap={gap!r}; expected a finger gap > 0 [m]')
-    t = plan_grid(plan, step)
+    t = plan_grid(plan, step) if times is None else np.asarray(times, dtype=float)
     values = evaluate_plan(plan, t)
     q, qd, qdd = (joints.model_joints(plan, v, gap, hold, derivative=k) for k, v in enumerate(values))
     return PlanMotion(t, q, qd, qdd, interpolation_name(plan), in_plan)
@@ -88,8 +94,8 @@ class PlanCheck:
     """The answer of :func:`check_plan`.
 
     t (T,) [s from the plan's start]; quality_contacts (T, 2) Q_i;
-    quality (T,) Q (7.1); result: the GraspResult; interpolation: how the
-    plan was evaluated; first_slip: time of the first Q_i >= 1 [s] or None;
+    quality (T,) Q (7.1); slip (T, 2) Q_i >= 1 or the grasp lost;
+    interpolation: how the plan was evaluated; first_slip: time of the first Q_i >= 1 [s] or None;
     peak_quality, peak_time [s], peak_contact (1 or 2): the largest Q_i;
     target; margin = target - peak_quality; verdict: 'ok' (peak <= target),
     'over target' (target < peak < 1) or 'slip'; motion: the PlanMotion.
@@ -98,7 +104,7 @@ class PlanCheck:
     t: np.ndarray
     quality_contacts: np.ndarray
     quality: np.ndarray
-    result: object
+    slip: np.ndarray
     interpolation: str
     first_slip: object
     peak_quality: float
@@ -116,20 +122,61 @@ def check_target(target):
     return float(target)
 
 
-def check_motion(motion, params, target, mode=None):
-    """:class:`PlanCheck` of a PlanMotion already sampled."""
-    target = check_target(target)
-    result = analyze_motion(motion, params, mode)
-    quality = result.quality_contacts
+def _summary(motion, quality, grasp_quality, slip, target):
     k, i = np.unravel_index(int(np.argmax(quality)), quality.shape)
-    slipping = np.flatnonzero(result.slip.any(axis=1))
+    slipping = np.flatnonzero(slip.any(axis=1))
     peak = float(quality[k, i])
     verdict = VERDICT_SLIP if slipping.size else VERDICT_OVER if peak > target else VERDICT_OK
-    return PlanCheck(t=motion.t, quality_contacts=quality, quality=result.quality, result=result,
+    return PlanCheck(t=motion.t, quality_contacts=quality, quality=grasp_quality, slip=slip,
                      interpolation=motion.interpolation,
                      first_slip=float(motion.t[slipping[0]]) if slipping.size else None,
                      peak_quality=peak, peak_time=float(motion.t[k]), peak_contact=int(i) + 1, target=target,
                      margin=target - peak, verdict=verdict, motion=motion)
+
+
+def check_motion(motion, params, target, mode=None):
+    """:class:`PlanCheck` of a PlanMotion already sampled."""
+    target = check_target(target)
+    result = analyze_motion(motion, params, mode)
+    return _summary(motion, result.quality_contacts, result.quality, result.slip, target)
+
+
+def _merged(first, second):
+    """Two PlanMotions' samples in time order, and the order that sorts their concatenation."""
+    order = np.argsort(np.r_[first.t, second.t], kind='stable')
+    joined = [np.concatenate([a, b])[order] for a, b in zip((first.t, first.q, first.qd, first.qdd),
+                                                             (second.t, second.q, second.qd, second.qdd))]
+    return PlanMotion(*joined, first.interpolation, first.gap_in_plan), order
+
+
+def check_adaptive(plan, params, target, joints=DEFAULT_JOINTS, gap=None, hold=None, step=DEFAULT_STEP):
+    """:func:`check_plan` on a coarse grid refined to ``step`` only where it matters (direct mode).
+
+    The model runs every COARSE_STEP and at every point of the plan (where
+    its accelerations may jump); inside a segment the controller's
+    polynomials change smoothly over that span. Every coarse interval with
+    an end near a level that decides the answer (Q_i = 1, the target: within
+    REFINE_BAND; the coarse peak: within PEAK_BAND) is filled in at
+    ``step``, so the first slip, the peak and the verdict are those of the
+    full grid.
+    """
+    target = check_target(target)
+    coarse = plan_motion(plan, joints, gap, hold, max(COARSE_STEP, step))
+    result = analyze_motion(coarse, params, mode='direct')
+    worst = np.max(result.quality_contacts, axis=1)
+    ends = np.maximum(worst[:-1], worst[1:])
+    hot = np.flatnonzero((ends >= REFINE_BAND * target) | (ends >= (1.0 - PEAK_BAND) * worst.max()))
+    a, b = coarse.t[hot], coarse.t[hot + 1]
+    n = np.ceil((b - a) / step - 1e-9).astype(int)
+    inner = np.concatenate([a[k] + (b[k] - a[k]) * np.arange(1, n[k]) / n[k] for k in range(hot.size)] or [[]])
+    if not inner.size:
+        return _summary(coarse, result.quality_contacts, result.quality, result.slip, target)
+    fine = plan_motion(plan, joints, gap, hold, times=inner)
+    extra = analyze_motion(fine, params, mode='direct')
+    motion, order = _merged(coarse, fine)
+    return _summary(motion, *(np.concatenate([x, y])[order] for x, y in (
+        (result.quality_contacts, extra.quality_contacts), (result.quality, extra.quality), (result.slip, extra.slip))),
+        target)
 
 
 def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=None, step=DEFAULT_STEP, mode=None):
@@ -142,9 +189,12 @@ def check_plan(plan, params, gap=None, target=0.5, joints=DEFAULT_JOINTS, hold=N
     :param joints: JointMap of the plan's names to the model's q1..q7.
     :param hold: {name: value} of arm joints the plan leaves out.
     :param step: model grid [s]; every plan point is on it too.
-    :param mode: object motion, default params.simulation.mode.
+    :param mode: object motion, default params.simulation.mode; 'direct'
+        is evaluated on the adaptive grid of :func:`check_adaptive`.
     :return: :class:`PlanCheck`.
     """
+    if (params.simulation.mode if mode is None else mode) == 'direct':
+        return check_adaptive(plan, params, target, joints, gap, hold, step)
     motion = plan_motion(plan, joints, gap, hold, step)
     return check_motion(motion, params, target, mode)
 

@@ -130,7 +130,7 @@ class PlanForecaster:
         if not window.size:
             return Forecast(tau, True, error, math.nan, math.inf, False, gap, force, feasible, SOURCE_PLAN)
         quality = np.max(self.check.quality_contacts[window], axis=1)
-        slips = np.flatnonzero(self.check.result.slip[window].any(axis=1))
+        slips = np.flatnonzero(self.check.slip[window].any(axis=1))
         time_to_slip = max(float(self.motion.t[window[slips[0]]] - tau), 0.0) if slips.size else math.inf
         return Forecast(tau, True, error, float(np.max(quality)), time_to_slip, bool(slips.size), gap, force, feasible,
                         SOURCE_PLAN)
