@@ -312,3 +312,17 @@ def test_forecast_window_and_early_advice_on_the_lift_by_hand():
         assert forecast.advice_feasible and forecast.advice_gap == pytest.approx(expected_gap, abs=2e-6)
     off = forecaster.at(0.05, np.zeros(6) + 0.1, reactive=(0.3, 0.7, False))
     assert not off.on_plan and off.source == 'reactive' and off.max_quality == 0.7 and not off.alarm
+
+
+def test_adaptive_grid_gives_the_full_grids_answer():
+    from slip_monitor.planning.check import check_motion
+    for T0, gap in ((0.45, 0.0475), (0.9, GAP)):
+        plan = swing_plan(T0)
+        adaptive = check_plan(plan, THESIS, gap=gap)
+        full = check_motion(plan_motion(plan, gap=gap), THESIS, 0.5)
+        assert adaptive.t.size < full.t.size and adaptive.verdict == full.verdict
+        assert adaptive.peak_quality == pytest.approx(full.peak_quality, rel=1e-3)
+        assert abs(adaptive.peak_time - full.peak_time) <= 1e-3
+        assert (adaptive.first_slip is None) == (full.first_slip is None)
+        if full.first_slip is not None:
+            assert abs(adaptive.first_slip - full.first_slip) <= 1e-3
