@@ -28,6 +28,8 @@ DEFAULT_STEP = 1e-3
 # Bisection on the finger gap stops when the bracket is this narrow [m], far below what a gripper
 # resolves (the PG 70 positions to 10 um); Q_i moves by about 1e-5 over it.
 GAP_TOLERANCE = 1e-8
+# grip_needed bisects every this many samples first; the full set is then evaluated once at that answer.
+GRIP_STRIDE = 8
 VERDICT_OK, VERDICT_OVER, VERDICT_SLIP = 'ok', 'over target', 'slip'
 # Adaptive check: the model every COARSE_STEP [s] and at the plan's points, then at `step` inside every
 # interval with an end above REFINE_BAND times Q_i = 1 or the target, or within PEAK_BAND of the
@@ -230,8 +232,10 @@ def _check_min_gap(min_gap, params):
     return min_gap
 
 
-def widest_gaps(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANCE, prune=False):
-    """Per sample the widest finger gap g*(t) in [min_gap, d_e) with both Q_i <= target, by bisection.
+def widest_gaps(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANCE, prune=False, max_gap=None):
+    """Per sample the widest finger gap g*(t) in [min_gap, max_gap) with both Q_i <= target, by bisection.
+
+    max_gap: a gap known to exceed the target at every sample [m], default d_e.
 
     :return: (g* (T,) [m], nan where even min_gap exceeds the target; model
         samples evaluated). All samples are bisected at once, each with its
@@ -247,7 +251,7 @@ def widest_gaps(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     evaluations = worst.size
     reachable = worst <= target
     lo = np.where(reachable, min_gap, np.nan)
-    hi = np.full(worst.size, params.object.diameter)
+    hi = np.full(worst.size, params.object.diameter if max_gap is None else float(max_gap))
     live = np.flatnonzero(reachable)
     while live.size:
         if prune:
@@ -275,7 +279,19 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     :return: :class:`GripNeeded`.
     """
     min_gap = _check_min_gap(min_gap, params)
-    gaps, evaluations = widest_gaps(motion, params, target, min_gap, tolerance, prune=True)
+    # Every GRIP_STRIDE-th sample first: its answer bounds the full one from above. Only the samples
+    # that exceed the target at that gap can need a tighter one.
+    gaps, evaluations = widest_gaps(motion.subset(np.arange(0, motion.t.size, GRIP_STRIDE)), params, target, min_gap,
+                                    tolerance, prune=True)
+    if not np.any(np.isnan(gaps)):
+        bound = float(np.min(gaps))
+        worst, _ = _worst(motion, bound, params)
+        evaluations += worst.size
+        tighter = np.flatnonzero(worst > target)
+        if tighter.size:
+            gaps, more = widest_gaps(motion.subset(tighter), params, target, min_gap, tolerance, prune=True,
+                                     max_gap=bound)
+            evaluations += more
     if np.any(np.isnan(gaps)):
         worst, _ = _worst(motion, min_gap, params)
         k = int(np.argmax(worst))
