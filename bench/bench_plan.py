@@ -3,7 +3,7 @@
     .venv/bin/python bench/bench_plan.py [--write-pick-and-place data/plans/pick_and_place_SYNTHETIC.yaml]
 
 Timings on a 10 s plan (the pick-and-place below, there and back twice):
-check_plan (1 ms grid), the grip needed (bisection on the full model),
+check_plan (adaptive, and on the full 1 ms grid), the grip needed (bisection on the full model),
 toppra on 500 grid points (both passes, constraint set-up included) and the
 whole retiming with its verification on the written plan. Then, for three
 plans, the duration of the plan, of its uniform scaling (smallest k with
@@ -24,7 +24,7 @@ from slip_monitor.logs.plan_file import read_plan, write_plan
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
 from slip_monitor.planning.assess import joint_map, retime_with_settings
-from slip_monitor.planning.check import check_plan, grip_needed, plan_motion
+from slip_monitor.planning.check import check_motion, check_plan, grip_needed, plan_motion
 from slip_monitor.planning.plan import evaluate_plan, make_plan
 from slip_monitor.planning.retime import _time_law, JointLimits, uniform_scaling
 from slip_monitor.settings import GuardSettings, node_defaults
@@ -121,11 +121,15 @@ def main():
     print(f'\n10 s plan: 6-joint pick-and-place there and back twice, {long_plan.duration:.2f} s, '
           f'{long_plan.n_points} points, gap {gap * 1e3:.2f} mm, target Q_i <= {target:g}')
     seconds, check = timed(lambda: check_plan(long_plan, params, gap=gap, target=target, joints=joints), 5)
-    print(f'check_plan ({check.t.size} samples at <= 1 ms): {seconds * 1e3:.1f} ms (median of 5); '
+    print(f'check_plan (adaptive grid, {check.t.size} samples): {seconds * 1e3:.1f} ms (median of 5); '
           f'verdict {check.verdict}, peak Q_{check.peak_contact} = {check.peak_quality:.3f} at {check.peak_time:.3f} s')
-    motion = check.motion
+    seconds, full = timed(lambda: check_motion(plan_motion(long_plan, joints, gap), params, target), 5)
+    print(f'the same on the full 1 ms grid ({full.t.size} samples): {seconds * 1e3:.1f} ms (median of 5); '
+          f'peak Q_{full.peak_contact} = {full.peak_quality:.3f} at {full.peak_time:.3f} s')
+    motion = full.motion
     seconds, grip = timed(lambda: grip_needed(motion, params, target, settings.min_gap), 3)
-    print(f'grip needed: {seconds * 1e3:.1f} ms (median of 3); gap {grip.gap * 1e3:.3f} mm, '
+    print(f'grip needed on the {motion.t.size} samples of the 1 ms grid: {seconds * 1e3:.1f} ms (median of 3); '
+          f'gap {grip.gap * 1e3:.3f} mm, '
           f'F_ob {grip.grip_force:.3f} N, {grip.evaluations} model samples')
     values, rates, _ = evaluate_plan(long_plan, motion.t)
     seconds, _ = timed(lambda: _time_law((motion.t, values, rates), long_plan, joints, gap, None, params, target,
