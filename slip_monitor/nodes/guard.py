@@ -36,6 +36,7 @@ from slip_monitor.model import params_from_dict
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
 from slip_monitor.planning.assess import assess_plan, joint_map, report_lines, retime_with_settings
+from slip_monitor.planning.check import grip_from_gaps
 from slip_monitor.planning.forecast import PlanForecaster
 from slip_monitor.planning.plan import with_start_state
 from slip_monitor.settings import GuardSettings, node_defaults
@@ -120,10 +121,13 @@ class SlipGuardNode(Node):
             if all(value is not None for value in current):
                 plan = with_start_state(plan, current)
             assessment = assess_plan(plan, self._params, settings, gap=self._gap, scaling=False, retime=False,
-                                     hold=hold)
+                                     hold=hold, grip=False)
             forecaster = PlanForecaster(plan, self._params, self._joints, self._gap, settings.target,
                                         settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
                                         settings.tracking_tolerance, hold=hold, check=assessment.check)
+            # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them.
+            assessment = replace(assessment, grip=grip_from_gaps(forecaster.motion, forecaster.needed, self._params,
+                                                                 settings.target, settings.min_gap))
         except ValueError as err:
             self._counts['rejected'] += 1
             self._last_plan = ('ERROR', f'plan rejected: {err}', {})

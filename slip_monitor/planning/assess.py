@@ -28,18 +28,19 @@ def joint_map(settings):
     return JointMap(tuple(settings.joint_names), settings.gripper_joint)
 
 
-def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, retime=True, hold=None):
+def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, retime=True, hold=None, grip=True):
     """Check the plan, find the grip it needs, and optionally scale and retime it.
 
     settings: GuardSettings; gap, target: overrides of settings.finger_gap
-    and settings.target; hold: {name: value} of arm joints the plan omits.
+    and settings.target; hold: {name: value} of arm joints the plan omits;
+    grip False leaves the grip needed (None) to the caller.
     """
     gap = settings.finger_gap if gap is None else gap
     target = settings.target if target is None else target
     joints = joint_map(settings)
     motion = plan_motion(plan, joints, gap, hold)
     check = check_motion(motion, params, target)
-    grip = grip_needed(motion, params, target, settings.min_gap)
+    grip = grip_needed(motion, params, target, settings.min_gap) if grip else None
     limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
     scaled = uniform_scaling(motion, params, target, limits) if scaling else None
     retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None

@@ -292,6 +292,11 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
             gaps, more = widest_gaps(motion.subset(tighter), params, target, min_gap, tolerance, prune=True,
                                      max_gap=bound)
             evaluations += more
+    return grip_from_gaps(motion, gaps, params, target, min_gap, evaluations)
+
+
+def grip_from_gaps(motion, gaps, params, target, min_gap, evaluations=0):
+    """:class:`GripNeeded` from per-sample widest gaps (:func:`widest_gaps`, nan = not reachable) of a motion."""
     if np.any(np.isnan(gaps)):
         worst, _ = _worst(motion, min_gap, params)
         k = int(np.argmax(worst))
