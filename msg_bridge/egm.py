@@ -17,10 +17,12 @@ The bridge is passive: it only reads ``EgmRobot``. ``EgmSensor`` is built
 so that tests and tools can encode it, never to command a robot.
 """
 
-import ipaddress
 import math
+import socket
+import struct
 from collections import deque
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
@@ -162,11 +164,24 @@ def egm_file_descriptor():
     return proto
 
 
+def _message_class_factory(pool):
+    """The factory descriptor -> message class, with whichever API this protobuf has.
+
+    ``GetMessageClass`` arrived in protobuf 4.22 (Python 4.22 / C++ 22.x) and
+    ``MessageFactory.GetPrototype`` left in 5.x; Ubuntu 24.04 ships 3.21
+    (PyPI 4.21), which has only the latter.
+    """
+    get_message_class = getattr(message_factory, 'GetMessageClass', None)
+    if get_message_class is not None:
+        return get_message_class
+    return message_factory.MessageFactory(pool).GetPrototype
+
+
 def _build_classes():
     pool = descriptor_pool.DescriptorPool()
     pool.Add(egm_file_descriptor())
-    return {name: message_factory.GetMessageClass(pool.FindMessageTypeByName(f'{PACKAGE}.{name}'))
-            for name in _MESSAGES}
+    make_class = _message_class_factory(pool)
+    return {name: make_class(pool.FindMessageTypeByName(f'{PACKAGE}.{name}')) for name in _MESSAGES}
 
 
 _CLASSES = _build_classes()
@@ -177,7 +192,8 @@ EgmHeader = _CLASSES['EgmHeader']
 
 # ---------------------------------------------------------------- decoding
 
-DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count', 'out_of_order')
+DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count', 'out_of_order',
+                'joint_out_of_bounds', 'stale_time')
 
 
 class EgmDecodeError(ValueError):
@@ -435,53 +451,52 @@ class SequenceTracker:
         return 'restart'
 
 
-# ---------------------------------------------------------------- stream
+# ---------------------------------------------------------------- the kernel's count of lost datagrams
 
-STAMPING_MODES = ('robot_clock', 'receive_time')
-
-
-def parse_address(key, text, allow_empty=False):
-    """Return the IPv4/IPv6 address ``text`` normalised, '' if allowed; ValueError naming key."""
-    if allow_empty and text == '':
-        return ''
-    try:
-        return str(ipaddress.ip_address(text))
-    except ValueError:
-        empty = ' or empty for any' if allow_empty else ''
-        raise ValueError(f'{key}={text!r}; expected an IP address such as 127.0.0.1{empty}') from None
+# Linux's SO_RXQ_OVFL (asm-generic/socket.h); Python's socket module does not always name it.
+SO_RXQ_OVFL = getattr(socket, 'SO_RXQ_OVFL', 40)
+# Its ancillary data is one native __u32.
+RXQ_OVFL_FORMAT = '=I'
+ANCILLARY_BYTES = socket.CMSG_SPACE(struct.calcsize(RXQ_OVFL_FORMAT))
+# /proc/net/udp(6) columns (after splitting on blanks) of the socket's inode and its drop count.
+PROC_INODE_COLUMN = 9
+PROC_DROPS_COLUMN = 12
 
 
-@dataclass(frozen=True)
-class EgmInputParams:
-    """How a bridge accepts an EGM stream; checked on creation.
+def receive_buffer_drops(ancdata):
+    """Datagrams the socket lost so far to a full receive buffer, from recvmsg's ancillary data.
 
-    allowed_sender: the controller's address, '' to accept any sender.
-    stamping: 'robot_clock' (controller time mapped onto ROS time) or
-    'receive_time'. clock_window_s: minimum-delay window of the clock tracker.
+    ancdata: the list of (level, type, bytes) of ``socket.recvmsg`` on a
+    socket with SO_RXQ_OVFL set; the kernel attaches its running count
+    (sk_drops, since the socket was opened) to each datagram. Returns the
+    count, or None when the datagram carries none.
     """
+    size = struct.calcsize(RXQ_OVFL_FORMAT)
+    for level, kind, data in ancdata:
+        if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(data) >= size:
+            return struct.unpack(RXQ_OVFL_FORMAT, data[:size])[0]
+    return None
 
-    expected_joints: int = 6
-    allowed_sender: str = ''
-    stamping: str = 'robot_clock'
-    clock_window_s: float = 2.0
-    reorder_window: int = 16
 
-    def __post_init__(self):
-        if isinstance(self.expected_joints, bool) or not 1 <= self.expected_joints <= 64:
-            raise ValueError(f'expected_joints={self.expected_joints}; expected 1 <= expected_joints <= 64')
-        object.__setattr__(self, 'allowed_sender',
-                           parse_address('allowed_sender', self.allowed_sender, allow_empty=True))
-        if self.stamping not in STAMPING_MODES:
-            raise ValueError(f'stamping={self.stamping!r}; expected one of {", ".join(STAMPING_MODES)}')
-        if not 0.1 <= self.clock_window_s <= 60.0:
-            raise ValueError(f'clock_window_s={self.clock_window_s}; expected 0.1 <= clock_window_s <= 60')
-        if not 1 <= self.reorder_window <= 1000:
-            raise ValueError(f'reorder_window={self.reorder_window}; expected 1 <= reorder_window <= 1000')
+def proc_udp_drops(inode, ipv6=False, proc_net='/proc/net'):
+    """The ``drops`` column of /proc/net/udp (udp6) for the socket with this inode; None if not listed."""
+    try:
+        lines = Path(proc_net, 'udp6' if ipv6 else 'udp').read_text().splitlines()[1:]
+    except OSError:
+        return None
+    for line in lines:
+        columns = line.split()
+        if len(columns) > PROC_DROPS_COLUMN and columns[PROC_INODE_COLUMN] == str(inode):
+            return int(columns[PROC_DROPS_COLUMN])
+    return None
 
+
+# ---------------------------------------------------------------- stream
 
 @dataclass
 class _Period:
     start_ns: int
+    lost_before: int
     received: int = 0
     dropped: int = 0
     gaps: int = 0
@@ -490,29 +505,63 @@ class _Period:
 class EgmInput:
     """Every datagram a bridge receives goes through :meth:`feed`, and is counted.
 
-    params: EgmInputParams; start_ns: ROS time [ns] at which the first
-    reporting period starts.
-    received == published + sum(dropped.values()) at all times; late
-    datagrams are dropped (reason out_of_order) so that reordering never
-    makes stamps run backwards.
+    settings: slip_monitor.settings.EgmBridgeSettings (allowed_sender,
+    joint_names, stamping, max_abs_joint, reorder_window, clock_window);
+    start_ns: ROS time [ns] at which the first reporting period starts.
+    received == published + sum(dropped.values()) at all times. Datagrams
+    the kernel dropped before the bridge could read them are counted apart
+    (``lost_receive_buffer``, from :meth:`note_receive_buffer_drops`).
+
+    The stamps it returns strictly increase: a datagram whose stamp would
+    not be later than the last published one is dropped as ``stale_time``.
+    With robot_clock that is a feedBack.time that does not advance (a
+    controller resending old feedback under a new seqno; its positions
+    cannot be placed in time), or a clock-offset correction larger than the
+    sample interval (a first datagram that was delayed); late seqnos are
+    dropped before (``out_of_order``), so reordering never makes stamps run
+    backwards either.
     """
 
-    def __init__(self, params=None, start_ns=0):
-        self.params = params or EgmInputParams()
+    def __init__(self, settings, start_ns=0):
+        self.settings = settings
         self.received = 0
         self.published = 0
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
+        self.lost_receive_buffer = None
         self.last_error = ''
         self.last_sender = ''
         self.last_receive_ns = None
-        self.sequence = SequenceTracker(self.params.reorder_window)
-        self.clock = ClockOffsetTracker(window_s=self.params.clock_window_s)
-        self._period = _Period(start_ns=start_ns)
+        self.last_stamp_ns = None
+        self._last_robot_ns = None
+        self.sequence = SequenceTracker(settings.reorder_window)
+        self.clock = ClockOffsetTracker(window_s=settings.clock_window)
+        self._period = _Period(start_ns=start_ns, lost_before=0)
 
     def _drop(self, reason, detail):
         self.dropped[reason] += 1
         self.last_error = detail
         self._period.dropped += 1
+
+    def note_receive_buffer_drops(self, total):
+        """The kernel's running count of datagrams lost to a full receive buffer (None: not known)."""
+        if total is not None:
+            self.lost_receive_buffer = max(total, self.lost_receive_buffer or 0)
+
+    def _out_of_bounds(self, sample):
+        beyond = np.flatnonzero(np.abs(sample.q) > self.settings.max_abs_joint)
+        if beyond.size == 0:
+            return None
+        j = int(beyond[0])
+        return (f'seqno {sample.seqno}: joint {j + 1} = {np.degrees(sample.q[j]):.6g} deg beyond the sanity bound '
+                f'+-{self.settings.max_abs_joint:g} rad (max_abs_joint)')
+
+    def _stale(self, sample, stamp_ns):
+        if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
+            return None
+        if self.settings.stamping == 'robot_clock' and sample.robot_time_ns <= self._last_robot_ns:
+            return (f'seqno {sample.seqno}: feedBack.time {sample.robot_time_ns * 1e-9:.6f} s does not advance past '
+                    f'the last published datagram\'s {self._last_robot_ns * 1e-9:.6f} s')
+        return f'seqno {sample.seqno}: stamp {stamp_ns} ns not after the last published {self.last_stamp_ns} ns'
 
     def feed(self, data, sender, receive_ns):
         """Handle one datagram received at ``receive_ns`` (ROS time) from ``sender`` (address, port).
@@ -524,11 +573,12 @@ class EgmInput:
         self.last_receive_ns = receive_ns
         self._period.received += 1
         address = sender[0] if sender else ''
-        if self.params.allowed_sender and address != self.params.allowed_sender:
-            self._drop('foreign_sender', f'datagram from {address}, allowed {self.params.allowed_sender}')
+        allowed = self.settings.allowed_sender
+        if allowed and address != allowed:
+            self._drop('foreign_sender', f'datagram from {address}, allowed {allowed}')
             return None
         try:
-            sample = decode_egm_robot(data, self.params.expected_joints, sender)
+            sample = decode_egm_robot(data, len(self.settings.joint_names), sender)
         except EgmDecodeError as err:
             self._drop(err.reason, f'from {address}: {err}')
             return None
@@ -537,29 +587,42 @@ class EgmInput:
             self._drop('out_of_order', f'seqno {sample.seqno} after {self.sequence.newest}')
             return None
         self._period.gaps += self.sequence.gaps - gaps_before
+        beyond = self._out_of_bounds(sample)
+        if beyond:
+            self._drop('joint_out_of_bounds', beyond)
+            return None
         self.clock.update(sample.robot_time_ns, receive_ns)
+        stamp_ns = self.clock.to_ros_ns(sample.robot_time_ns) if self.settings.stamping == 'robot_clock' else receive_ns
+        stale = self._stale(sample, stamp_ns)
+        if stale:
+            self._drop('stale_time', stale)
+            return None
+        self.last_stamp_ns = stamp_ns
+        self._last_robot_ns = sample.robot_time_ns
         self.last_sender = address
         self.published += 1
-        if self.params.stamping == 'robot_clock':
-            return self.clock.to_ros_ns(sample.robot_time_ns), sample
-        return receive_ns, sample
+        return stamp_ns, sample
 
     def report(self, now_ns):
         """Close a reporting period: (level, message, values) for a diagnostic status.
 
-        level is 'OK', 'WARN' (waiting for a first datagram, or drops or
-        sequence gaps in the period) or 'ERROR' (the stream stopped: nothing in
-        a whole period after datagrams had arrived). values: counters and the
-        input rate over the period [Hz], the clock offset [s].
+        level is 'OK', 'WARN' (waiting for a first datagram, or drops,
+        sequence gaps or datagrams lost in the receive buffer in the period)
+        or 'ERROR' (the stream stopped: nothing in a whole period after
+        datagrams had arrived). values: counters and the input rate over the
+        period [Hz], the clock offset [s].
         """
         period = self._period
-        self._period = _Period(start_ns=now_ns)
+        lost = self.lost_receive_buffer or 0
+        self._period = _Period(start_ns=now_ns, lost_before=lost)
+        lost_now = lost - period.lost_before
         span_s = (now_ns - period.start_ns) * 1e-9
         rate = period.received / span_s if span_s > 0 else 0.0
         values = {
             'received': self.received,
             'published': self.published,
             **{f'dropped_{reason}': count for reason, count in self.dropped.items()},
+            'lost_receive_buffer': 'unknown' if self.lost_receive_buffer is None else self.lost_receive_buffer,
             'sequence_gaps': self.sequence.gaps,
             'sequence_missing': self.sequence.missing,
             'sequence_reorders': self.sequence.reorders,
@@ -568,7 +631,7 @@ class EgmInput:
             'clock_offset_s': math.nan if self.clock.offset_ns is None else self.clock.offset_ns * 1e-9,
             'clock_delay_s': self.clock.delay_ns * 1e-9,
             'clock_resets': self.clock.resets,
-            'stamping': self.params.stamping,
+            'stamping': self.settings.stamping,
             'last_sender': self.last_sender,
             'last_error': self.last_error,
         }
@@ -577,7 +640,7 @@ class EgmInput:
         if period.received == 0:
             silent_s = (now_ns - self.last_receive_ns) * 1e-9
             return 'ERROR', f'no EGM datagram for {silent_s:.1f} s', values
-        if period.dropped or period.gaps:
-            return 'WARN', (f'{period.dropped} dropped, {period.gaps} sequence gaps in the last '
-                            f'{span_s:.1f} s; {rate:.0f} Hz'), values
+        if period.dropped or period.gaps or lost_now:
+            return 'WARN', (f'{period.dropped} dropped, {period.gaps} sequence gaps, {lost_now} lost in the receive '
+                            f'buffer in the last {span_s:.1f} s; {rate:.0f} Hz'), values
         return 'OK', f'streaming at {rate:.0f} Hz', values

@@ -3,12 +3,13 @@
 Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
 declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
-The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
-``replay``, and ``demo`` for ``slip-monitor demo``), installed beside the
+The defaults live in ``config/nodes.yaml`` (sections ``monitor``,
+``replay`` and ``egm_bridge``, and ``demo`` for ``slip-monitor demo``), installed beside the
 model's parameter file; a user's parameter file may override any of the
 nodes' settings in the same sections.
 """
 
+import ipaddress
 import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -18,6 +19,7 @@ import yaml
 from slip_monitor.model.params import check_choice, check_range, default_params_path, ros_parameters
 
 RELIABILITY = ('best_effort', 'reliable')
+STAMPING_MODES = ('robot_clock', 'receive_time')
 
 
 def setting(doc, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False, choices=(), dynamic=False):
@@ -145,13 +147,55 @@ class DemoSettings:
         _validate(self, 'demo')
 
 
+def ip_address(key, text, allow_empty=False):
+    """The IPv4/IPv6 address ``text`` normalised ('' if allowed); ValueError naming key otherwise."""
+    if allow_empty and text == '':
+        return ''
+    try:
+        return str(ipaddress.ip_address(text))
+    except ValueError:
+        empty = " or '' for any" if allow_empty else ''
+        raise ValueError(f'{key}={text!r}; expected an IP address such as 127.0.0.1{empty}') from None
+
+
+@dataclass(frozen=True)
+class EgmBridgeSettings:
+    """The ``egm_bridge`` section: what ``irc5_egm_bridge`` reads (all at start-up)."""
+
+    bind_address: str = setting('local address to listen on; 0.0.0.0 listens on every interface')
+    port: int = setting('UDP port the controller sends to (its UDPUC Remote Port Number)', 1, 65535)
+    allowed_sender: str = setting("the controller's address; datagrams from any other are dropped; '' accepts all")
+    joint_names: tuple = setting('JointState names of feedBack.joints, in order; a datagram with another number '
+                                 'of joints is dropped (wrong_joint_count)')
+    stamping: str = setting("robot_clock: feedBack.time mapped onto ROS time; receive_time: the arrival time",
+                            choices=STAMPING_MODES)
+    topic: str = setting('JointState topic')
+    qos_depth: int = setting('queue depth of the reliable JointState publisher [messages]', 1, 10000)
+    max_abs_joint: float = setting('[rad] sanity bound: a datagram holding a joint beyond +-max_abs_joint is dropped '
+                                   '(joint_out_of_bounds), never published', 0.0, 1e6, lo_open=True)
+    receive_buffer: int = setting('[bytes] kernel receive buffer (SO_RCVBUF) to ask for; the OS caps it at '
+                                  'net.core.rmem_max; 0 keeps the OS default (net.core.rmem_default)', 0, 2 ** 31 - 1)
+    reorder_window: int = setting('a seqno up to this far behind the newest is late (dropped, out_of_order); '
+                                  'further behind, the controller restarted its count', 1, 1000)
+    diagnostics_period: float = setting('wall time [s] between /diagnostics reports', 0.1, 60.0)
+    clock_window: float = setting('[s] of robot time the clock-offset minimum filter looks back', 0.1, 60.0)
+
+    def __post_init__(self):
+        _validate(self, 'egm_bridge')
+        object.__setattr__(self, 'bind_address', ip_address('egm_bridge.bind_address', self.bind_address))
+        object.__setattr__(self, 'allowed_sender',
+                           ip_address('egm_bridge.allowed_sender', self.allowed_sender, allow_empty=True))
+        if not self.topic:
+            raise ValueError("egm_bridge.topic=''; expected a topic name such as joint_states")
+
+
 def nodes_config_path():
     """config/nodes.yaml, the nodes' default settings, beside the model's parameter file."""
     return Path(default_params_path()).with_name('nodes.yaml')
 
 
 def node_defaults(section):
-    """The default values of one section (``monitor``, ``replay``, ``demo``) from :func:`nodes_config_path`."""
+    """The default values of one section (``monitor``, ``replay``, ``egm_bridge``, ``demo``) of nodes.yaml."""
     path = nodes_config_path()
     try:
         raw = ros_parameters(yaml.safe_load(path.read_text()), path)

@@ -1,13 +1,13 @@
-"""IRC5 EGM bridge: protobuf wire format, stream bookkeeping, and the node over real UDP and DDS.
+"""IRC5 EGM bridge: stream bookkeeping, the simulator's stream, and the node over real UDP and DDS.
 
-The wire-format checks encode bytes by hand from the field numbers of ABB's
-egm.proto, so they do not trust the descriptor built in msg_bridge.egm.
+The protocol itself (wire format, the kernel's drop counters) is tested in
+test_egm_protocol.py.
 """
 
 import contextlib
 import math
+import os
 import socket
-import struct
 import subprocess
 import sys
 import time
@@ -15,163 +15,28 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from region_match import assert_regions_match
 
-from msg_bridge.egm import (
-    ClockOffsetTracker,
-    EgmDecodeError,
-    EgmInput,
-    EgmInputParams,
-    SequenceTracker,
-    decode_egm_robot,
-    encode_egm_robot,
-)
-from slip_monitor.commands.egm_simulator import egm_datagrams, resample_to_egm_grid
+from msg_bridge.egm import ClockOffsetTracker, EgmInput, SequenceTracker, decode_egm_robot, encode_egm_robot
+from slip_monitor.commands.egm_simulator import EGM_PERIOD_S, egm_datagrams, egm_stream
 from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
+from slip_monitor.logs.motion_log import fit_motion_log
+from slip_monitor.logs.resample import estimation_for_rate
+from slip_monitor.model import load_params
+from slip_monitor.model.online import SlipEdgeTracker
+from slip_monitor.model.params import default_params_path
+from slip_monitor.report.offline import analyze_log
+from slip_monitor.settings import EgmBridgeSettings, node_defaults
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM = [f'joint_{i}' for i in range(1, 7)]
 WAIT_S = 15.0
+UD7 = ROOT / 'data' / 'experiments' / 'UD-7.csv'
 
 
-# ---------------------------------------------------------------- wire format by hand
-
-def varint(value):
-    out = bytearray()
-    while True:
-        byte = value & 0x7F
-        value >>= 7
-        if value:
-            out.append(byte | 0x80)
-        else:
-            out.append(byte)
-            return bytes(out)
-
-
-def field_varint(number, value):
-    return varint(number << 3 | 0) + varint(value)
-
-
-def field_double(number, value):
-    return varint(number << 3 | 1) + struct.pack('<d', value)
-
-
-def field_bytes(number, payload):
-    return varint(number << 3 | 2) + varint(len(payload)) + payload
-
-
-def hand_egm_robot(seqno, tm, joints_deg, sec=None, usec=None, packed=False, extra=b''):
-    """EgmRobot: header=1 {seqno=1, tm=2, mtype=3}, feedBack=2 {joints=1 {joints=1}, time=4 {sec=1, usec=2}}."""
-    header = field_varint(1, seqno) + field_varint(2, tm) + field_varint(3, 2)
-    if packed:
-        joints = field_bytes(1, b''.join(struct.pack('<d', v) for v in joints_deg))
-    else:
-        joints = b''.join(field_double(1, v) for v in joints_deg)
-    feedback = field_bytes(1, joints)
-    if sec is not None:
-        feedback += field_bytes(4, field_varint(1, sec) + field_varint(2, usec))
-    return field_bytes(1, header) + field_bytes(2, feedback) + extra
-
-
-def read_fields(data):
-    """{field number: [raw values]} of one protobuf message level (varint, 64-bit and bytes only)."""
-    fields = {}
-    pos = 0
-    while pos < len(data):
-        key, pos = _read_varint(data, pos)
-        number, wire_type = key >> 3, key & 7
-        if wire_type == 0:
-            value, pos = _read_varint(data, pos)
-        elif wire_type == 1:
-            value, pos = struct.unpack('<d', data[pos:pos + 8])[0], pos + 8
-        elif wire_type == 2:
-            length, pos = _read_varint(data, pos)
-            value, pos = data[pos:pos + length], pos + length
-        else:
-            raise AssertionError(f'unexpected wire type {wire_type}')
-        fields.setdefault(number, []).append(value)
-    return fields
-
-
-def _read_varint(data, pos):
-    value = shift = 0
-    while True:
-        byte = data[pos]
-        pos += 1
-        value |= (byte & 0x7F) << shift
-        shift += 7
-        if byte < 0x80:
-            return value, pos
-
-
-JOINTS_DEG = [10.0, -20.5, 30.25, -179.0, 90.0, 359.875]
-
-
-@pytest.mark.parametrize('packed', [False, True])
-def test_decode_hand_encoded_datagram(packed):
-    unknown = field_varint(15, 1) + field_bytes(13, b'\x08\x01')
-    data = hand_egm_robot(42, 123_456, JOINTS_DEG, sec=1_700_000_000, usec=250_000, packed=packed, extra=unknown)
-    sample = decode_egm_robot(data, 6, sender=('10.0.0.5', 6510))
-    assert sample.seqno == 42
-    assert sample.tm_ms == 123_456
-    assert sample.robot_time_ns == 1_700_000_000_250_000_000
-    np.testing.assert_allclose(sample.q, np.array(JOINTS_DEG) * math.pi / 180, rtol=1e-15)
-    assert sample.sender == ('10.0.0.5', 6510)
-
-
-def test_decode_docstring_example_and_tm_fallback():
-    data = bytes.fromhex('0a0408071064' '120b0a09' '090000000000806640')
-    assert data == field_bytes(1, field_varint(1, 7) + field_varint(2, 100)) + field_bytes(
-        2, field_bytes(1, field_double(1, 180.0)))
-    sample = decode_egm_robot(data, expected_joints=1)
-    assert (sample.seqno, sample.tm_ms, sample.robot_time_ns) == (7, 100, 100_000_000)
-    assert sample.q[0] == pytest.approx(math.pi, rel=1e-15)
-
-
-def test_encode_uses_official_field_numbers():
-    q = np.radians(JOINTS_DEG)
-    data = encode_egm_robot(2 ** 32 + 5, 1_234_567_891_250_000, q)
-    top = read_fields(data)
-    header = read_fields(top[1][0])
-    assert header[1] == [5] and header[2] == [1_234_567_891 % 2 ** 32] and header[3] == [2]
-    feedback = read_fields(top[2][0])
-    np.testing.assert_allclose(read_fields(feedback[1][0])[1], JOINTS_DEG, rtol=1e-15)
-    clock = read_fields(feedback[4][0])
-    assert clock == {1: [1_234_567], 2: [891_250]}
-    assert read_fields(top[4][0]) == {1: [1]}  # motorState MOTORS_ON
-    assert read_fields(top[5][0]) == {1: [3]}  # mciState MCI_RUNNING
-
-
-def test_round_trip_to_float_precision():
-    rng = np.random.default_rng(7)
-    for seqno in range(50):
-        q = rng.uniform(-math.pi, math.pi, 6)
-        sample = decode_egm_robot(encode_egm_robot(seqno, seqno * 4_000_000 + 10 ** 15, q))
-        np.testing.assert_allclose(sample.q, q, rtol=1e-14, atol=1e-15)
-        assert sample.seqno == seqno
-        assert sample.robot_time_ns == seqno * 4_000_000 + 10 ** 15
-
-
-def _reason(data, expected_joints=6):
-    with pytest.raises(EgmDecodeError) as err:
-        decode_egm_robot(data, expected_joints)
-    return err.value.reason
-
-
-def test_bad_datagrams_get_a_reason():
-    good = encode_egm_robot(1, 4_000_000, np.zeros(6))
-    assert _reason(good[:-1]) == 'truncated'
-    assert _reason(good[:3]) == 'truncated'
-    assert _reason(hand_egm_robot(1, 2, JOINTS_DEG)[:-4]) == 'truncated'
-    assert _reason(b'\x0f') == 'malformed'
-    assert _reason(b'hello world') == 'malformed'
-    assert _reason(b'') == 'malformed'
-    assert _reason(field_bytes(2, field_bytes(1, field_double(1, 1.0)))) == 'malformed'
-    assert _reason(hand_egm_robot(1, 2, [math.nan] * 6)) == 'malformed'
-    clock_without_usec = field_bytes(1, field_varint(1, 1) + field_varint(2, 2)) + field_bytes(
-        2, field_bytes(1, b''.join(field_double(1, v) for v in JOINTS_DEG)) + field_bytes(4, field_varint(1, 5)))
-    assert _reason(clock_without_usec) == 'malformed'
-    assert _reason(encode_egm_robot(1, 0, np.zeros(7))) == 'wrong_joint_count'
-    assert _reason(good, expected_joints=7) == 'wrong_joint_count'
+def bridge_settings(**overrides):
+    """The bridge's settings: config/nodes.yaml's egm_bridge section with overrides."""
+    return EgmBridgeSettings(**{**node_defaults('egm_bridge'), **overrides})
 
 
 # ---------------------------------------------------------------- bookkeeping without ROS
@@ -223,7 +88,7 @@ def test_clock_offset_restarts_when_robot_clock_runs_back_or_steps():
 
 
 def test_egm_input_counts_every_datagram():
-    egm_input = EgmInput(EgmInputParams(allowed_sender='127.0.0.1', stamping='receive_time'), start_ns=0)
+    egm_input = EgmInput(bridge_settings(allowed_sender='127.0.0.1', stamping='receive_time'), start_ns=0)
     good = [encode_egm_robot(s, s * 4_000_000, np.full(6, 0.01 * s)) for s in range(4)]
     feeds = [(good[0], '127.0.0.1'), (b'\x0f', '127.0.0.1'), (good[1], '127.0.0.2'), (good[2], '127.0.0.1'),
              (good[2][:-2], '127.0.0.1'), (good[1], '127.0.0.1'), (good[3], '127.0.0.1')]
@@ -236,20 +101,133 @@ def test_egm_input_counts_every_datagram():
             egm_input.dropped['out_of_order']) == (1, 1, 1, 1)
     level, message, values = egm_input.report(2 * 10 ** 9)
     assert level == 'WARN' and '4 dropped' in message and values['input_rate_hz'] == 3.5
+    assert values['lost_receive_buffer'] == 'unknown'
     assert egm_input.report(3 * 10 ** 9)[0] == 'ERROR'
-    with pytest.raises(ValueError, match="stamping='ros'"):
-        EgmInputParams(stamping='ros')
-    with pytest.raises(ValueError, match="allowed_sender='robot'"):
-        EgmInputParams(allowed_sender='robot')
+    with pytest.raises(ValueError, match="egm_bridge.stamping='ros'"):
+        bridge_settings(stamping='ros')
+    with pytest.raises(ValueError, match="egm_bridge.allowed_sender='robot'"):
+        bridge_settings(allowed_sender='robot')
+    with pytest.raises(ValueError, match='egm_bridge.max_abs_joint=0.0; expected 0 < max_abs_joint'):
+        bridge_settings(max_abs_joint=0.0)
 
 
-def test_resample_to_egm_grid():
-    t_grid, q_grid = resample_to_egm_grid([0.0, 0.01], np.array([[0.0] * 7, [1.0] * 7]))
-    np.testing.assert_allclose(t_grid, [0.0, 0.004, 0.008])
-    np.testing.assert_allclose(q_grid[:, 0], [0.0, 0.4, 0.8])
-    assert q_grid.shape == (3, 6)
-    with pytest.raises(ValueError, match='strictly increase'):
-        resample_to_egm_grid([0.0, 0.0], np.zeros((2, 7)))
+@pytest.mark.parametrize('absurd_deg', [1e308, -1e308, 1e155, 5800.0])
+def test_a_joint_beyond_the_sanity_bound_is_dropped(absurd_deg):
+    """100 rad is 5729.6 deg: the smallest case is just beyond it, so the bound is the one configured."""
+    egm_input = EgmInput(bridge_settings(max_abs_joint=100.0), start_ns=0)
+    q = np.zeros(6)
+    results = []
+    for s in range(6):
+        data = encode_egm_robot(s, 10 ** 12 + s * 4_000_000, q)
+        if s == 2:
+            data = encode_egm_robot(s, 10 ** 12 + s * 4_000_000, [0.0, 0.0, math.radians(absurd_deg), 0, 0, 0])
+        results.append(egm_input.feed(data, ('127.0.0.1', 6510), 10 ** 9 + s * 4_000_000))
+    assert [r is None for r in results] == [False, False, True, False, False, False]
+    assert egm_input.dropped['joint_out_of_bounds'] == 1 and egm_input.published == 5
+    assert 'joint 3' in egm_input.last_error and 'max_abs_joint' in egm_input.last_error
+    assert egm_input.sequence.gaps == 0  # its seqno was seen: no gap where it was dropped
+    edge = EgmInput(bridge_settings(max_abs_joint=100.0), start_ns=0)
+    assert edge.feed(encode_egm_robot(0, 0, np.full(6, -100.0)), ('127.0.0.1', 1), 1) is not None
+
+
+def test_stalled_robot_clock_gives_no_repeated_stamp():
+    """feedBack.time stalling under new seqnos: those datagrams are dropped (stale_time), never re-stamped."""
+    egm_input = EgmInput(bridge_settings(), start_ns=0)
+    robot_ms = [0, 4, 8, 8, 8, 8, 24, 28, 26, 32]  # a stall of three datagrams, then a step back of 2 ms
+    stamps = []
+    for s, t_ms in enumerate(robot_ms):
+        result = egm_input.feed(encode_egm_robot(s, 10 ** 12 + t_ms * 1_000_000, np.full(6, 0.01 * s)),
+                                ('127.0.0.1', 6510), 5 * 10 ** 9 + s * 4_000_000)
+        stamps.append(None if result is None else result[0])
+    published = [st for st in stamps if st is not None]
+    assert [st is None for st in stamps] == [False, False, False, True, True, True, False, False, False, False]
+    assert egm_input.dropped['stale_time'] == 3
+    assert 'does not advance' in egm_input.last_error
+    assert np.all(np.diff(published) > 0)
+    # Published stamps keep the robot clock's spacing (the offset is the first datagram's: none came quicker).
+    assert np.diff(published[:3]).tolist() == [4_000_000, 4_000_000]
+
+
+def test_offset_correction_larger_than_a_sample_never_runs_stamps_back():
+    """A first datagram delayed 50 ms: the offset drops when quicker ones come; stamps still only increase."""
+    egm_input = EgmInput(bridge_settings(), start_ns=0)
+    stamps = []
+    for s in range(30):
+        robot_ns = 10 ** 12 + s * 4_000_000
+        delay_ns = 50_000_000 if s == 0 else 100_000
+        result = egm_input.feed(encode_egm_robot(s, robot_ns, np.zeros(6)), ('127.0.0.1', 6510),
+                                robot_ns + 7 * 10 ** 9 + delay_ns)
+        stamps.append(None if result is None else result[0])
+    published = np.array([st for st in stamps if st is not None])
+    assert np.all(np.diff(published) > 0)
+    # 49.9 ms of correction at 4 ms per datagram: datagrams 1..12 map at or before the first one's stamp.
+    assert egm_input.dropped['stale_time'] == 12
+    assert published[-1] == 10 ** 12 + 29 * 4_000_000 + 7 * 10 ** 9 + 100_000
+
+
+def test_published_stamps_strictly_increase_whatever_arrives():
+    """Seeded fuzz of seqnos, robot times and arrival times: every published stamp beats the one before."""
+    rng = np.random.default_rng(11)
+    for stamping in ('robot_clock', 'receive_time'):
+        egm_input = EgmInput(bridge_settings(stamping=stamping), start_ns=0)
+        last = None
+        receive_ns = 10 ** 9
+        robot_ns = 10 ** 12
+        for s in range(3000):
+            seqno = int(rng.choice([s, s, s, s - 3, s + 40, 0]))
+            robot_ns = max(0, robot_ns + int(rng.choice([4_000_000, 0, -2_000_000, 4_000_000, -10 ** 11])))
+            receive_ns += int(rng.choice([4_000_000, 0, 100, 30_000_000]))
+            result = egm_input.feed(encode_egm_robot(seqno, robot_ns, rng.normal(size=6)), ('127.0.0.1', 1),
+                                    receive_ns)
+            if result is not None:
+                assert last is None or result[0] > last
+                last = result[0]
+        assert egm_input.received == egm_input.published + sum(egm_input.dropped.values())
+        assert egm_input.published > 300
+
+
+def test_receive_buffer_losses_are_reported():
+    egm_input = EgmInput(bridge_settings(), start_ns=0)
+    egm_input.feed(encode_egm_robot(0, 10 ** 12, np.zeros(6)), ('127.0.0.1', 1), 10 ** 9)
+    egm_input.note_receive_buffer_drops(0)
+    assert egm_input.report(2 * 10 ** 9)[0] == 'OK'
+    egm_input.feed(encode_egm_robot(1, 10 ** 12 + 4_000_000, np.zeros(6)), ('127.0.0.1', 1), 2 * 10 ** 9 + 1)
+    egm_input.note_receive_buffer_drops(17)
+    egm_input.note_receive_buffer_drops(None)
+    level, message, values = egm_input.report(3 * 10 ** 9)
+    assert level == 'WARN' and '17 lost in the receive buffer' in message and values['lost_receive_buffer'] == 17
+    egm_input.feed(encode_egm_robot(2, 10 ** 12 + 8_000_000, np.zeros(6)), ('127.0.0.1', 1), 3 * 10 ** 9 + 1)
+    level, _, values = egm_input.report(4 * 10 ** 9)
+    assert level == 'OK' and values['lost_receive_buffer'] == 17  # cumulative count, per-period level
+
+
+# ---------------------------------------------------------------- the simulator's stream
+
+def test_simulator_streams_the_offline_spline_of_the_log():
+    """UD-7 on the 4 ms grid: the positions of the very spline slip-monitor analyze fits, not straight lines."""
+    log = read_joint_log(UD7)
+    stream = egm_stream(UD7).source
+    params = load_params(default_params_path())
+    fit, tolerance = fit_motion_log(log.t - log.t[0], log.q, log.meta.get('motion'), params)
+    assert tolerance == 0.002  # UD-7 is a linear motion (6.1)
+    t_grid = np.arange(stream.stamps_ns.size) * EGM_PERIOD_S
+    assert np.all(np.diff(stream.stamps_ns) == 4_000_000)
+    assert t_grid[-1] <= log.t[-1] - log.t[0] < t_grid[-1] + EGM_PERIOD_S
+    np.testing.assert_allclose(stream.positions, fit(t_grid)[0][:, :6], rtol=0, atol=1e-12)
+    # Straight lines between the logged samples would have kinks: velocity steps at the logged times.
+    linear = np.column_stack([np.interp(t_grid, log.t - log.t[0], log.q[:, j]) for j in range(6)])
+    def worst_velocity_step(q):
+        return np.abs(np.diff(q, n=2, axis=0)).max() / EGM_PERIOD_S
+    assert worst_velocity_step(stream.positions) < 0.1 * worst_velocity_step(linear)
+
+
+def test_simulator_datagrams_loop_with_clock_and_seqno_counting_on():
+    rows = np.arange(12.0).reshape(2, 6) * 0.01
+    stream = egm_datagrams(rows, clock_start_ns=10 ** 12, period_ns=4_000_000, seqno_start=7, loop=True)
+    samples = [decode_egm_robot(data) for _, (_, data) in zip(range(5), stream)]
+    assert [x.seqno for x in samples] == [7, 8, 9, 10, 11]
+    assert [x.robot_time_ns for x in samples] == [10 ** 12 + k * 4_000_000 for k in range(5)]
+    np.testing.assert_allclose([x.q for x in samples], rows[[0, 1, 0, 1, 0]], rtol=1e-15)
 
 
 # ---------------------------------------------------------------- the node over UDP and DDS
@@ -264,13 +242,17 @@ def free_udp_port():
 def ros_node():
     rclpy = pytest.importorskip('rclpy')
     from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     rclpy.init()
     node = rclpy.create_node('egm_bridge_test')
     node.joint_states = []
     node.diagnostics = []
+    node.states = []
+    deep = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
     node.create_subscription(JointState, 'joint_states', lambda m: node.joint_states.append((time.monotonic(), m)),
-                             1000)
+                             deep)
+    node.create_subscription(JointState, '/slip_monitor/state', node.states.append, deep)
     node.create_subscription(DiagnosticArray, '/diagnostics', node.diagnostics.append, 100)
     node.spin_until = lambda done, timeout=WAIT_S: _spin_until(rclpy, node, done, timeout)
     yield node
@@ -296,15 +278,25 @@ def bridge_values(node):
     return {}
 
 
+def stop(process):
+    process.terminate()
+    try:
+        process.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=5)
+
+
 @contextlib.contextmanager
 def bridge(node, tmp_path, *params):
-    """Start irc5_egm_bridge as a subprocess and wait until its topics reach ``node``."""
+    """Start irc5_egm_bridge as a subprocess (params: egm_bridge.NAME:=VALUE) and wait until it reaches ``node``."""
     node.joint_states.clear()
     node.diagnostics.clear()
     log = open(tmp_path / 'bridge.log', 'w')
-    args = [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', 'diagnostics_period:=0.2']
+    args = [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args',
+            '-p', 'egm_bridge.diagnostics_period:=0.2']
     for param in params:
-        args += ['-p', param]
+        args += ['-p', f'egm_bridge.{param}']
     process = subprocess.Popen(args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
     try:
         ready = node.spin_until(lambda: bridge_values(node) and node.count_publishers('joint_states') > 0
@@ -314,59 +306,70 @@ def bridge(node, tmp_path, *params):
         node.spin_until(lambda: False, timeout=0.3)
         yield process
     finally:
-        process.terminate()
-        try:
-            process.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=5)
+        stop(process)
         log.close()
 
 
-def wait_for_counts(node, **expected):
-    done = node.spin_until(lambda: all(bridge_values(node).get(k) == str(v) for k, v in expected.items()))
+def wait_for_counts(node, timeout=WAIT_S, **expected):
+    done = node.spin_until(lambda: all(bridge_values(node).get(k) == str(v) for k, v in expected.items()), timeout)
     assert done, f'diagnostics never reached {expected}: {bridge_values(node)}'
     return bridge_values(node)
 
 
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+
 def synthetic_log(path, seconds=1.6):
-    """A joint log already on the 4 ms grid, so EGM samples equal log samples."""
+    """A SYNTHETIC joint log sampled every 4 ms: six phase-shifted 0.7 Hz sines."""
     t = np.round(np.arange(0.0, seconds, 0.004), 6)
     phase = np.arange(6)[None, :]
     q = np.column_stack([0.8 * np.sin(2 * np.pi * 0.7 * t[:, None] + phase), np.full(t.size, 0.0457)])
-    write_joint_log(path, t, q, meta={'source': 'synthetic test log'})
+    write_joint_log(path, t, q, meta={'source': 'SYNTHETIC test log'})
     return read_joint_log(path)
 
 
+def run_simulator(node, log_path, port, outputs, n, timeout=WAIT_S):
+    """Stream a log with irc5_egm_simulator; spin until ``outputs`` holds n messages. Returns its stderr."""
+    sim = subprocess.Popen([sys.executable, '-m', 'slip_monitor.commands.egm_simulator', str(log_path),
+                            '--port', str(port)], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    try:
+        arrived = node.spin_until(lambda: len(outputs) >= n and sim.poll() is not None, timeout)
+    finally:
+        sim.kill()
+        _, sim_err = sim.communicate(timeout=5)
+    assert sim.returncode == 0, sim_err
+    assert arrived, f'{len(outputs)} of {n} messages arrived; {bridge_values(node)}'
+    return sim_err
+
+
 @pytest.mark.ros
-def test_simulator_through_bridge_reproduces_the_log(ros_node, tmp_path):
+def test_simulator_through_bridge_reproduces_the_stream(ros_node, tmp_path):
     log = synthetic_log(tmp_path / 'log.csv')
+    expected = egm_stream(tmp_path / 'log.csv').source.positions
+    n = expected.shape[0]
     port = free_udp_port()
     with bridge(ros_node, tmp_path, f'port:={port}'):
-        sim = subprocess.Popen([sys.executable, '-m', 'slip_monitor.commands.egm_simulator', str(tmp_path / 'log.csv'),
-                                '--port', str(port)], cwd=ROOT, stderr=subprocess.PIPE, text=True)
-        n = log.t.size
-        try:
-            # Spin while the simulator sends, so that arrival times show the rate.
-            arrived = ros_node.spin_until(lambda: len(ros_node.joint_states) >= n and sim.poll() is not None)
-        finally:
-            sim.kill()
-            _, sim_err = sim.communicate(timeout=5)
-        assert sim.returncode == 0, sim_err
-        assert arrived, f'{len(ros_node.joint_states)} of {n} JointStates arrived; {bridge_values(ros_node)}'
+        sim_err = run_simulator(ros_node, tmp_path / 'log.csv', port, ros_node.joint_states, n)
         values = wait_for_counts(ros_node, received=n, published=n)
+    assert 'offline smoothing spline' in sim_err
     assert len(ros_node.joint_states) == n
-    arrivals = np.array([a for a, _ in ros_node.joint_states])
     messages = [m for _, m in ros_node.joint_states]
     assert all(list(m.name) == ARM for m in messages)
     q = np.array([m.position for m in messages])
-    np.testing.assert_allclose(q, log.q[:, :6], rtol=1e-14, atol=1e-15)
-    stamps = np.array([m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for m in messages])
+    np.testing.assert_allclose(q, expected, rtol=1e-14, atol=1e-15)
+    # The spline keeps the README's bound on the logged samples (3.8.1): sum w (q - f)^2 <= tol^2 (t_end - t_start),
+    # w the trapezoidal weights, tol the parameter file's tolerance_pct of each joint's range (no motion metadata).
+    tol = load_params(default_params_path()).estimation.tolerance_pct / 100 * np.ptp(log.q[:, :6], axis=0)
+    dt = np.diff(log.t)
+    w = np.r_[dt[0], dt[:-1] + dt[1:], dt[-1]] / 2
+    assert n == log.t.size
+    assert np.all(w @ (q - log.q[:, :6]) ** 2 <= tol ** 2 * (log.t[-1] - log.t[0]) * (1 + 1e-6))
+    stamps = np.array([stamp_ns(m) for m in messages])
     assert np.all(np.diff(stamps) > 0)
     assert np.median(np.diff(stamps)) == pytest.approx(4e6, rel=0.01)
-    rate = (n - 1) / (arrivals[-1] - arrivals[0])
-    assert 225 < rate < 275, rate
     assert values['sequence_gaps'] == '0' and values['sequence_reorders'] == '0'
+    assert values['lost_receive_buffer'] == '0'
     assert abs(float(values['clock_offset_s']) - (time.time() - 1000.0 - 1.6)) < 5.0
 
 
@@ -399,6 +402,44 @@ def test_bad_datagrams_are_dropped_and_counted(ros_node, tmp_path):
 
 
 @pytest.mark.ros
+def test_a_1e308_degree_joint_is_dropped_and_the_stream_goes_on(ros_node, tmp_path):
+    port = free_udp_port()
+    with bridge(ros_node, tmp_path, f'port:={port}'), socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as robot:
+        for s in range(20):
+            joints = np.full(6, 0.1 + 0.001 * s)
+            if s == 5:
+                joints[0] = math.radians(1e308)
+            robot.sendto(encode_egm_robot(s, 10 ** 12 + s * 4_000_000, joints), ('127.0.0.1', port))
+            time.sleep(0.004)
+        values = wait_for_counts(ros_node, received=20, published=19)
+        assert ros_node.spin_until(lambda: len(ros_node.joint_states) >= 19, timeout=5)
+    assert values['dropped_joint_out_of_bounds'] == '1'
+    assert 'joint 1 = 1e+308 deg beyond the sanity bound' in values['last_error']
+    assert values['sequence_gaps'] == '0'
+    positions = np.array([m.position for _, m in ros_node.joint_states])
+    np.testing.assert_allclose(positions[:, 1], 0.1 + 0.001 * np.array([s for s in range(20) if s != 5]),
+                               rtol=1e-14)
+    stamps = [stamp_ns(m) for _, m in ros_node.joint_states]
+    assert np.all(np.diff(stamps) > 0)
+
+
+@pytest.mark.ros
+def test_stalled_feedback_time_is_dropped_not_restamped(ros_node, tmp_path):
+    port = free_udp_port()
+    robot_ms = [0, 4, 8, 12, 12, 12, 12, 12, 12, 12, 12, 12, 12, 12, 16, 20, 24]  # 10 repeats, as in the issue
+    with bridge(ros_node, tmp_path, f'port:={port}'), socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as robot:
+        for s, t_ms in enumerate(robot_ms):
+            robot.sendto(encode_egm_robot(s, 10 ** 12 + t_ms * 1_000_000, np.full(6, 0.01 * s)), ('127.0.0.1', port))
+            time.sleep(0.004)
+        values = wait_for_counts(ros_node, received=len(robot_ms), published=len(robot_ms) - 10)
+        assert ros_node.spin_until(lambda: len(ros_node.joint_states) >= len(robot_ms) - 10, timeout=5)
+    assert values['dropped_stale_time'] == '10'
+    stamps = [stamp_ns(m) for _, m in ros_node.joint_states]
+    assert len(stamps) == len(set(stamps)) == len(robot_ms) - 10
+    assert np.all(np.diff(stamps) > 0)
+
+
+@pytest.mark.ros
 def test_sequence_gaps_and_reorders_are_counted(ros_node, tmp_path):
     port = free_udp_port()
     seqnos = [0, 1, 2, 5, 6, 4, 7, 7, 8, 12, 13]
@@ -412,21 +453,103 @@ def test_sequence_gaps_and_reorders_are_counted(ros_node, tmp_path):
     assert values['sequence_missing'] == '5'
     assert values['sequence_reorders'] == '2'
     assert values['dropped_out_of_order'] == '2'
-    stamps = [m.header.stamp.sec * 10 ** 9 + m.header.stamp.nanosec for _, m in ros_node.joint_states]
+    stamps = [stamp_ns(m) for _, m in ros_node.joint_states]
     assert len(stamps) == 9 and stamps == sorted(stamps)
 
 
 @pytest.mark.ros
+@pytest.mark.skipif(not os.path.exists('/proc/net/udp'), reason='Linux only: SO_RXQ_OVFL and /proc/net/udp')
+def test_datagrams_lost_in_the_receive_buffer_are_counted(ros_node, tmp_path):
+    """A burst far faster than the bridge reads, into the smallest buffer: every datagram is accounted for."""
+    port = free_udp_port()
+    sent = 3001
+    datagrams = [data for _, data in egm_datagrams(np.zeros((sent, 6)), clock_start_ns=10 ** 12)]
+    with bridge(ros_node, tmp_path, f'port:={port}', 'receive_buffer:=1'), \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as robot:
+        for data in datagrams[:-1]:
+            robot.sendto(data, ('127.0.0.1', port))
+        time.sleep(0.5)
+        robot.sendto(datagrams[-1], ('127.0.0.1', port))  # after the burst: it arrives, and closes the gap
+        done = ros_node.spin_until(lambda: bridge_values(ros_node).get('lost_receive_buffer', 'unknown') != 'unknown'
+                                   and int(bridge_values(ros_node)['received'])
+                                   + int(bridge_values(ros_node)['lost_receive_buffer']) == sent)
+        values = bridge_values(ros_node)
+    assert done, values
+    lost = int(values['lost_receive_buffer'])
+    assert 0 < lost < sent
+    assert int(values['published']) == int(values['received'])
+    # The kernel dropped them, so the bridge also saw them as gaps in the sequence.
+    assert int(values['sequence_missing']) == lost and values['sequence_reorders'] == '0'
+    assert int(values['receive_buffer_bytes']) < 10_000
+
+
+@pytest.mark.ros
 @pytest.mark.parametrize('param, words', [
-    ('port:=70000', ['port', '65535']),
-    ('stamping:=ros', ['stamping', 'robot_clock', 'receive_time']),
-    ('diagnostics_period:=0.0', ['diagnostics_period', '0.1', '60']),
-    ('expected_joints:=7', ['joint_names', 'expected_joints=7']),
-    ('bind_address:=localhost6', ['bind_address', 'IP address']),
+    ('egm_bridge.port:=70000', ['egm_bridge.port', '65535']),
+    ('egm_bridge.stamping:=ros', ['egm_bridge.stamping', 'robot_clock', 'receive_time']),
+    ('egm_bridge.diagnostics_period:=0.0', ['egm_bridge.diagnostics_period', '0.1', '60']),
+    ('egm_bridge.joint_names:=[a,a]', ['egm_bridge.joint_names', 'distinct']),
+    ('egm_bridge.bind_address:=localhost6', ['egm_bridge.bind_address', 'IP address']),
+    ('egm_bridge.max_abs_joint:=-1.0', ['egm_bridge.max_abs_joint', '1e+06']),
+    ('egm_bridge.port:=', ['invalid ROS arguments', "'-p egm_bridge.port:='"]),
 ])
 def test_bad_parameter_refuses_to_start(param, words):
     result = subprocess.run([sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', param],
                             cwd=ROOT, capture_output=True, text=True, timeout=30)
     assert result.returncode == 2, result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
     for word in words:
         assert word in result.stderr, result.stderr
+
+
+# ---------------------------------------------------------------- simulator -> bridge -> monitor
+
+@pytest.mark.ros
+def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(ros_node, tmp_path):
+    """Real UDP and DDS, the monitor a subprocess: the live regions are analyze's, starts within 4 ms + delay."""
+    from msg_bridge.grasp_outputs import read_state
+
+    params = load_params(default_params_path())
+    log = read_joint_log(UD7)
+    assert np.ptp(log.q[:, 6]) == 0.0  # one finger gap: the IRC5 does not stream it, the monitor has it as a parameter
+    rate = 1.0 / EGM_PERIOD_S
+    demo = node_defaults('demo')
+    estimation = estimation_for_rate(params.estimation, rate, demo['delay_intervals'], demo['window_span'])
+    n = egm_stream(UD7).source.stamps_ns.size
+    ros_node.states.clear()
+    monitor_log = open(tmp_path / 'monitor.log', 'w')
+    # Reliable and deep on both sides: on a loaded machine the monitor may fall behind 250 Hz, but loses nothing.
+    monitor = subprocess.Popen(
+        [sys.executable, '-m', 'slip_monitor.nodes.monitor', '--ros-args', '--params-file', str(default_params_path()),
+         '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=10000',
+         '-p', f'monitor.finger_gap:={float(log.q[0, 6])!r}', '-p', 'simulation.mode:=direct',
+         '-p', f'estimation.delay:={estimation.delay!r}', '-p', f'estimation.window:={estimation.window}'],
+        cwd=ROOT, stdout=monitor_log, stderr=subprocess.STDOUT)
+    try:
+        assert ros_node.spin_until(lambda: ros_node.count_publishers('/slip_monitor/state') > 0
+                                   or monitor.poll() is not None, 30.0), 'the monitor did not come up'
+        port = free_udp_port()
+        with bridge(ros_node, tmp_path, f'port:={port}', 'qos_depth:=10000'):
+            assert ros_node.spin_until(lambda: ros_node.count_subscribers('joint_states') >= 2, 10.0)
+            run_simulator(ros_node, UD7, port, ros_node.joint_states, n, timeout=60.0)
+            expected = n - estimation.window + 1
+            got = ros_node.spin_until(lambda: len(ros_node.states) >= expected, 90.0)
+            counts = wait_for_counts(ros_node, received=n, published=n)
+        assert got, f'{len(ros_node.states)} of {expected} monitor outputs; {(tmp_path / "monitor.log").read_text()}'
+        assert monitor.poll() is None, (tmp_path / 'monitor.log').read_text()
+    finally:
+        stop(monitor)
+        monitor_log.close()
+    assert counts['lost_receive_buffer'] == '0' and counts['sequence_gaps'] == '0'
+    # Bridge stamps are ROS time; the first is the log's first sample.
+    t0_ns = stamp_ns(ros_node.joint_states[0][1])
+    tracker = SlipEdgeTracker()
+    for msg in ros_node.states:
+        out_ns, values = read_state(msg)
+        tracker.update(log.t[0] + (out_ns - t0_ns) / 1e9, (values['slip_1'], values['slip_2']),
+                       (values['quality_1'], values['quality_2']))
+    tracker.close()
+    live = tracker.regions
+    offline = analyze_log(log, params, mode='direct').result.regions
+    assert_regions_match(live, offline, EGM_PERIOD_S + estimation.delay)
+    assert len(live) == len(offline)

@@ -3,10 +3,14 @@
 It sends what a controller running ``EGMStreamStart`` sends: one encoded
 ``EgmRobot`` every 4 ms (250 Hz) to host:port, joints in degrees, the
 controller clock in feedBack.time and header.tm, header.seqno counting up.
-The log's arm joints are linearly interpolated onto a 4 ms grid first, since
-the IRC5's own logs are irregular (0.01-0.16 s). No ROS needed.
+The IRC5's own logs are irregular (0.01-0.16 s), so the log is first
+resampled onto the 4 ms grid exactly as ``slip_replay_node`` does for
+``replay.resample_rate``: positions of its offline smoothing spline at the
+tolerance ``slip-monitor analyze`` picks (slip_monitor.logs.resample). A
+robot's feedback is that smooth; straight lines between the logged samples
+would show the monitor kinks no robot makes. No ROS needed.
 
-    irc5_egm_simulator data/ud5.csv --port 6510 --loop --duration 60
+    irc5_egm_simulator data/experiments/UD-7.csv --port 6510 --loop --duration 60
 
 ``--rate-factor 2`` plays the motion twice as fast: a datagram still holds
 the next 4 ms grid sample, but datagrams go out every 2 ms and the
@@ -18,11 +22,16 @@ import argparse
 import socket
 import sys
 import time
-
-import numpy as np
+from pathlib import Path
 
 from msg_bridge.egm import encode_egm_robot
-from slip_monitor.logs.joint_log import N_ARM_JOINTS, LogFormatError, read_joint_log
+from slip_monitor.logs.joint_log import N_ARM_JOINTS
+from slip_monitor.logs.replay_schedule import load_replay_source
+from slip_monitor.logs.resample import resample_source
+from slip_monitor.model import load_params
+from slip_monitor.model.params import default_params_path
+from slip_monitor.settings import node_defaults
+from slip_monitor.units import NS_PER_S
 
 EGM_PERIOD_S = 0.004
 # Past this much lateness the sender starts its schedule afresh instead of
@@ -30,30 +39,17 @@ EGM_PERIOD_S = 0.004
 MAX_LATENESS_S = 0.1
 
 
-def resample_to_egm_grid(t, q, period_s=EGM_PERIOD_S):
-    """Arm joints of a log on the EGM grid t0, t0 + period, ... <= t[-1].
+def egm_stream(path, params=None):
+    """The arm joints of a joint log (CSV or bag) as the controller streams them: a ResampledSource.
 
-    t: (T,) strictly increasing [s]; q: (T, 7) or (T, 6), only the first six
-    columns (the arm, rad) are used. Returns t_grid (K,) [s] and q_grid (K, 6)
-    [rad], each joint interpolated linearly.
-
-    Example: t [0, 0.01], q1 [0, 1] -> t_grid [0, 0.004, 0.008],
-    q_grid[:, 0] [0, 0.4, 0.8].
+    Its source holds stamps_ns (K,) on the 4 ms grid from the log's first
+    sample and positions (K, 6) [rad], the offline spline's, as
+    slip_monitor.logs.resample.resample_source makes them (params: model
+    Params for the tolerance of a log without ``motion`` metadata; default
+    the package's parameter file). Raises ValueError naming the file.
     """
-    t = np.asarray(t, dtype=float)
-    q = np.asarray(q, dtype=float)
-    if t.ndim != 1 or t.size < 1 or q.ndim != 2 or q.shape[0] != t.size or q.shape[1] < N_ARM_JOINTS:
-        raise ValueError(f'resample_to_egm_grid: t.shape={t.shape}, q.shape={q.shape}; '
-                         f'expected (T,) and (T, >= {N_ARM_JOINTS}) with T >= 1')
-    if not period_s > 0:
-        raise ValueError(f'resample_to_egm_grid: period_s={period_s}; expected > 0')
-    if np.any(np.diff(t) <= 0):
-        raise ValueError('resample_to_egm_grid: t must strictly increase')
-    # The small allowance keeps a grid point that lands on t[-1] despite rounding.
-    steps = int(np.floor((t[-1] - t[0]) / period_s + 1e-9))
-    t_grid = t[0] + period_s * np.arange(steps + 1)
-    q_grid = np.column_stack([np.interp(t_grid, t, q[:, j]) for j in range(N_ARM_JOINTS)])
-    return t_grid, q_grid
+    names = node_defaults('replay')['joint_names'][:N_ARM_JOINTS]
+    return resample_source(load_replay_source(path, names), 1.0 / EGM_PERIOD_S, params)
 
 
 def egm_datagrams(q_grid, clock_start_ns=0, period_ns=4_000_000, seqno_start=0, loop=False):
@@ -102,7 +98,10 @@ def build_parser():
     parser = argparse.ArgumentParser(
         prog='irc5_egm_simulator',
         description='Stream a joint log as ABB EGM EgmRobot datagrams over UDP, as an IRC5 does.')
-    parser.add_argument('log', help='joint log (CSV, see data/README.md)')
+    parser.add_argument('log', type=Path, help='joint log (CSV, see data/README.md, or a rosbag2 bag)')
+    parser.add_argument('--params', type=Path, default=None,
+                        help='parameter file whose estimation.tolerance_pct fits a log without motion metadata '
+                             '(default the thesis set-up, as slip-monitor analyze)')
     parser.add_argument('--host', default='127.0.0.1', help='bridge address (default %(default)s)')
     parser.add_argument('--port', type=int, default=6510, help='bridge UDP port (default %(default)s)')
     parser.add_argument('--source', default='', help='local address to send from (default: any)')
@@ -137,14 +136,15 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         _check_args(args)
-        log = read_joint_log(args.log)
-        _, q_grid = resample_to_egm_grid(log.t, log.q)
-    except (ValueError, LogFormatError) as err:
+        resampled = egm_stream(args.log, load_params(args.params or default_params_path()))
+    except ValueError as err:
         print(f'irc5_egm_simulator: {err}', file=sys.stderr)
         return 2
+    print(f'irc5_egm_simulator: {args.log}: {resampled.describe()}', file=sys.stderr)
     period_s = EGM_PERIOD_S / args.rate_factor
     datagrams = (data for _, data in egm_datagrams(
-        q_grid, clock_start_ns=int(args.clock_start * 1e9), period_ns=int(round(period_s * 1e9)),
+        resampled.source.positions, clock_start_ns=int(args.clock_start * NS_PER_S),
+        period_ns=int(round(period_s * NS_PER_S)),
         seqno_start=args.seqno_start, loop=args.loop))
     try:
         family = socket.getaddrinfo(args.host, args.port, type=socket.SOCK_DGRAM)[0][0]
