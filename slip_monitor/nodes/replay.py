@@ -44,9 +44,9 @@ class ReplayNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
+        values = declare_section(self, 'replay', ReplaySettings, node_defaults('replay'))
         try:
-            self._settings = settings = ReplaySettings(
-                **declare_section(self, 'replay', ReplaySettings, node_defaults('replay')))
+            self._settings = settings = ReplaySettings(**values)
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         self._source = load_replay_source(settings.log, settings.joint_names, settings.gripper_joint,
