@@ -49,9 +49,19 @@ class JointBag:
 
 
 def is_bag(path):
-    """True for a rosbag2 folder (with metadata.yaml) or a .mcap / .db3 file."""
+    """True for a folder (only a rosbag2 bag can be one) or a .mcap / .db3 file."""
     path = Path(path)
-    return path.suffix in BAG_SUFFIXES or (path.is_dir() and (path / METADATA_FILE).exists())
+    return path.suffix in BAG_SUFFIXES or path.is_dir()
+
+
+def _check_bag_folder(path):
+    """A folder must hold metadata.yaml to be a bag; else one line saying what it holds instead."""
+    if not path.is_dir() or (path / METADATA_FILE).exists():
+        return
+    storage = sorted(p.name for p in path.iterdir() if p.suffix in BAG_SUFFIXES)
+    hint = (f'give its storage file instead ({", ".join(storage)})' if storage
+            else f'it holds no {" or ".join(BAG_SUFFIXES)} file either')
+    raise BagFormatError(f'{path}: a folder without {METADATA_FILE}, so not a rosbag2 bag; {hint}')
 
 
 def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', storage='mcap', meta=None):
@@ -104,6 +114,7 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
     message missing a joint or holding a non-finite value.
     """
     path = Path(path)
+    _check_bag_folder(path)
     stamps, rows, names = [], [], None
     try:
         with Reader(path) as reader:

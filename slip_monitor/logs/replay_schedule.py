@@ -49,9 +49,9 @@ def load_replay_source(path, joint_names, gripper_joint='', bag_topic='/joint_st
     its metadata is its custom_data (slip_monitor.logs.bag).
     Raises ValueError (LogFormatError, BagFormatError) naming the file.
     """
+    if not str(path).strip():
+        raise ValueError(f"replay.log={str(path)!r}; expected a CSV joint log or a rosbag2 bag")
     path = Path(path)
-    if not str(path):
-        raise ValueError("replay.log=''; expected a CSV joint log or a rosbag2 bag")
     if is_bag(path):
         bag = read_joint_bag(path, joint_names, bag_topic, optional=(gripper_joint,) if gripper_joint else ())
         stamps_ns, names, positions, meta = bag.stamps_ns, bag.names, bag.positions, bag.meta

@@ -1,15 +1,35 @@
 """The ``main()`` every node of this package shares.
 
-As STYLE asks: strip the ROS arguments, then argparse; KeyboardInterrupt and
-ExternalShutdownException end it quietly; ``finally`` try_shutdown.
+Strip the ROS arguments, then argparse; ROS arguments rcl cannot parse and
+settings a node refuses end it with one line and exit 2; KeyboardInterrupt
+and ExternalShutdownException end it quietly; ``finally`` try_shutdown.
 """
 
 import argparse
+import re
 import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.utilities import remove_ros_args
+
+# rcl appends the C source location of each layer of an error (", at /path/file.c:123").
+_SOURCE_LOCATION = re.compile(r',? at \S+\.c:\d+')
+_ROS_ARGS_PREFIX = 'Failed to parse ROS arguments: '
+# What rcl says when it has nothing to add.
+_EMPTY_DETAIL = '. Error: error not set'
+
+
+def ros_args_error(err):
+    """The message rcl gives for unparsable ROS arguments, as one line without its C source locations.
+
+    >>> ros_args_error(RuntimeError("Failed to parse ROS arguments: Couldn't parse remap rule: '-r bad'. "
+    ...                             "Error: Expected lexeme, at /src/rcl/lexer.c:239, at /src/rcl/arguments.c:380"))
+    "invalid ROS arguments: Couldn't parse remap rule: '-r bad'. Error: Expected lexeme"
+    """
+    text = _SOURCE_LOCATION.sub('', ' '.join(str(err).split())).removeprefix(_ROS_ARGS_PREFIX)
+    return 'invalid ROS arguments: ' + text.replace(_EMPTY_DETAIL, '')
 
 
 def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
@@ -17,10 +37,17 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
 
     make_node: () -> Node, raising ValueError for bad settings (printed,
     exit 2); spin: (node) -> None, rclpy.spin unless the node ends itself.
-    Returns the exit code.
+    Returns the exit code: 0, or 2 for ROS arguments rcl cannot parse (an
+    empty ``-p name:=``, a missing or malformed ``--params-file``) or a
+    refused setting, each told in one line on stderr.
     """
     args = sys.argv if args is None else args
-    argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(remove_ros_args(args)[1:])
+    try:
+        non_ros = remove_ros_args(args)[1:]
+    except rclpy_implementation.RCLInvalidROSArgsError as err:
+        print(f'{prog}: {ros_args_error(err)}', file=sys.stderr)
+        return 2
+    argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(non_ros)
     rclpy.init(args=args)
     try:
         node = make_node()
