@@ -17,7 +17,10 @@ and every other key survive, and written atomically after validation.
 
 import io
 import os
+import signal
 import tempfile
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,7 +31,7 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
 
-from slip_monitor.logs.joint_log import LENGTH_UNITS
+from slip_monitor.logs.joint_log import LENGTH_UNITS, quoted, read_text_lines
 from slip_monitor.model.calibration import polynomial_force
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 
@@ -46,6 +49,8 @@ QUANTITIES = {
 OUR_SECTIONS = ('robot', 'gripper', 'object', 'friction')
 PROVENANCE = 'calibrated from '
 SIGNIFICANT_DIGITS = 8
+# Signals that would otherwise end the program in the middle of replacing a parameter file.
+DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class MeasurementFormatError(ValueError):
@@ -73,13 +78,13 @@ def _parse_header(path, lineno, header, wanted):
         quantity, _, unit = column.rpartition('_')
         if quantity not in wanted:
             if column in wanted:
-                raise MeasurementFormatError(f'{path}:{lineno}: column {column!r} has no unit; '
+                raise MeasurementFormatError(f'{path}:{lineno}: column {quoted(column)} has no unit; '
                                              f'expected {_unit_names(column)}')
-            raise MeasurementFormatError(f'{path}:{lineno}: unknown column {column!r}; expected '
+            raise MeasurementFormatError(f'{path}:{lineno}: unknown column {quoted(column)}; expected '
                                          f'{", ".join(_unit_names(q) for q in wanted)}')
         units = QUANTITIES[quantity][0]
         if unit not in units:
-            raise MeasurementFormatError(f'{path}:{lineno}: column {column!r} has unknown unit {unit!r}; '
+            raise MeasurementFormatError(f'{path}:{lineno}: column {quoted(column)} has unknown unit {quoted(unit)}; '
                                          f'expected {_unit_names(quantity)}')
         if quantity in (q for q, _ in columns.values()):
             raise MeasurementFormatError(f'{path}:{lineno}: quantity {quantity!r} appears twice')
@@ -97,7 +102,7 @@ def _parse_row(path, lineno, line, columns):
         try:
             value = float(cell)
         except ValueError:
-            raise MeasurementFormatError(f'{path}:{lineno}: {cell.strip()!r} is not a number') from None
+            raise MeasurementFormatError(f'{path}:{lineno}: {quoted(cell.strip())} is not a number') from None
         _, lo, inclusive = QUANTITIES[quantity]
         if not np.isfinite(value) or value < lo or (value == lo and not inclusive):
             raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={cell.strip()}; expected a finite '
@@ -115,10 +120,7 @@ def read_measurements(path, required, optional=(), increasing=()):
     :return: Measurements; MeasurementFormatError naming file and line on anything malformed
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise MeasurementFormatError(f'{path}:0: cannot read ({err})') from None
+    lines = read_text_lines(path, 'a calibration measurement CSV', MeasurementFormatError)
     wanted = tuple(required) + tuple(optional)
     meta, columns, rows, numbers = {}, None, [], []
     for lineno, line in enumerate(lines, start=1):
@@ -227,20 +229,54 @@ def _set(section, key, value):
         section[key] = float(value)
 
 
-def _atomic_write(path, text):
-    """Replace path by text so a reader sees the old file or the new one, never half of one."""
-    mode = path.stat().st_mode & 0o7777
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
+@contextmanager
+def _signals_deferred(signals=DEFERRED_SIGNALS):
+    """Hold back the given signals until the block is done, then deliver them with their own handling.
+
+    So a Ctrl-C or a ``kill`` during the write ends the program after it, with
+    the file replaced and no temporary file left. Signal handlers belong to
+    the main thread: elsewhere the block runs unguarded.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+    previous = {}
+    for signum in signals:
+        handler = signal.getsignal(signum)
+        if handler in (signal.SIG_IGN, None):
+            continue  # ignored stays ignored (nohup); None: set outside Python, left alone
+        previous[signum] = handler
+        signal.signal(signum, lambda number, _frame: caught.append(number))
     try:
-        with os.fdopen(handle, 'w') as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.chmod(temp, mode)
-        os.replace(temp, path)
-    except BaseException:
-        os.unlink(temp)
-        raise
+        yield
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(caught):
+            signal.raise_signal(signum)
+
+
+def _atomic_write(path, text):
+    """Replace path by text so a reader sees the old file or the new one, never half of one.
+
+    The temporary file beside it (``.<name>.*.tmp``) is removed on any
+    exception, and SIGINT, SIGTERM and SIGHUP wait until the write is over,
+    so only SIGKILL or a crash of the machine can leave one behind.
+    """
+    mode = path.stat().st_mode & 0o7777
+    with _signals_deferred():
+        handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
+        try:
+            with os.fdopen(handle, 'w') as stream:
+                stream.write(text)
+                stream.flush()
+                os.fsync(stream.fileno())
+            os.chmod(temp, mode)
+            os.replace(temp, path)
+        except BaseException:
+            os.unlink(temp)
+            raise
 
 
 def _load_ours(path, handler):
