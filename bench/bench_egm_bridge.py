@@ -167,7 +167,7 @@ def run_rate(listener, rate, duration, receive_buffer):
             wall = time.perf_counter() - wall_start
         values = wait_for_final_counts(listener, count)
         cpu = cpu_seconds(bridge.pid) - cpu_start
-        granted = values.get('receive_buffer_bytes', '?')
+        booked = values.get('receive_buffer_bytes', '?')
     finally:
         stop(bridge)
     arrivals = list(listener.arrivals)
@@ -179,7 +179,7 @@ def run_rate(listener, rate, duration, receive_buffer):
           f'lost in buffer {values.get("lost_receive_buffer"):>5}  published {values.get("published"):>6}  '
           f'arrived {len(set(index.tolist())):6d}  send->receipt {percentiles_ms(receipt)}  '
           f'bridge CPU {1e3 * cpu / max(received, 1):.3f} ms/datagram, {100 * cpu / wall:5.1f} % of a core '
-          f'(buffer {granted} B)', flush=True)
+          f'(receive buffer {booked} B booked)', flush=True)
 
 
 def idle_cpu(listener, seconds):

@@ -1,7 +1,8 @@
 """ABB IRC5 Externally Guided Motion (EGM): protobuf messages and stream bookkeeping.
 
 No ROS here: this module turns UDP datagrams into plain records and keeps the
-counts a bridge reports; :mod:`slip_monitor.nodes.egm_bridge` does the sockets
+counts a bridge reports (including the kernel's count of datagrams lost to a
+full receive buffer); :mod:`slip_monitor.nodes.egm_bridge` does the sockets
 and publishing, :mod:`slip_monitor.commands.egm_simulator` the sending side.
 
 The message classes are built at import time from a ``FileDescriptorProto``
@@ -167,9 +168,9 @@ def egm_file_descriptor():
 def _message_class_factory(pool):
     """The factory descriptor -> message class, with whichever API this protobuf has.
 
-    ``GetMessageClass`` arrived in protobuf 4.22 (Python 4.22 / C++ 22.x) and
-    ``MessageFactory.GetPrototype`` left in 5.x; Ubuntu 24.04 ships 3.21
-    (PyPI 4.21), which has only the latter.
+    ``message_factory.GetMessageClass`` is missing from protobuf 3.21
+    (Ubuntu 24.04's; PyPI 4.21.12), which has only
+    ``MessageFactory.GetPrototype``; today's releases have only the former.
     """
     get_message_class = getattr(message_factory, 'GetMessageClass', None)
     if get_message_class is not None:

@@ -43,7 +43,10 @@ SHUTDOWN_POLL_S = 0.2
 
 
 def open_socket(settings):
-    """The bound UDP socket: (socket, SO_RXQ_OVFL set, receive buffer the kernel granted [bytes] (SO_RCVBUF)).
+    """The bound UDP socket: (socket, SO_RXQ_OVFL set, receive buffer the kernel booked [bytes] (SO_RCVBUF)).
+
+    Linux books twice the size asked for (half of it for its own overhead),
+    and SO_RCVBUF reads back what it booked.
 
     Raises ValueError naming bind_address and port if it cannot listen there.
     """
@@ -63,8 +66,7 @@ def open_socket(settings):
         raise ValueError(f'egm_bridge.bind_address={settings.bind_address}, egm_bridge.port={settings.port}: '
                          f'cannot listen there ({err.strerror})') from None
     sock.settimeout(SHUTDOWN_POLL_S)
-    # Linux books twice the size asked for (half of it for its own overhead) and reads back the doubled value.
-    return sock, overflow_counted, sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF) // 2
+    return sock, overflow_counted, sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
 
 
 class EgmBridgeNode(Node):
@@ -87,12 +89,12 @@ class EgmBridgeNode(Node):
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         self._joint_names = list(settings.joint_names)
-        self._socket, self._overflow_counted, granted = open_socket(settings)
+        self._socket, self._overflow_counted, booked = open_socket(settings)
         self._inode = os.fstat(self._socket.fileno()).st_ino
         self._ipv6 = self._socket.family == socket.AF_INET6
         self._where = f'{settings.bind_address}:{settings.port}'
         self._hardware_id = f'IRC5 EGM {settings.allowed_sender or "any sender"} -> {self._where}'
-        self._granted_buffer = granted
+        self._booked_buffer = booked
 
         self._input = EgmInput(settings, start_ns=self.get_clock().now().nanoseconds)
         self._joint_states = self.create_publisher(
@@ -103,11 +105,11 @@ class EgmBridgeNode(Node):
         self.create_timer(settings.diagnostics_period, self._report)
         self._receiver = threading.Thread(target=self._receive, name='egm_receive', daemon=True)
         self._receiver.start()
-        if settings.receive_buffer and granted < settings.receive_buffer:
+        if settings.receive_buffer and booked < 2 * settings.receive_buffer:
             self.get_logger().warn(f'egm_bridge.receive_buffer={settings.receive_buffer}: the kernel granted '
-                                   f'{granted} bytes (net.core.rmem_max caps it)')
+                                   f'{booked // 2} bytes (net.core.rmem_max caps it)')
         self.get_logger().info(f'listening for EGM on {self._where}, publishing {settings.topic} '
-                               f'({settings.stamping} stamps, receive buffer {granted} bytes)')
+                               f'({settings.stamping} stamps, receive buffer {booked} bytes booked)')
 
     def _receive(self):
         """Socket thread: receive, stamp, decode, count and publish each datagram."""
@@ -143,7 +145,7 @@ class EgmBridgeNode(Node):
         with self._input_lock:
             self._input.note_receive_buffer_drops(lost)
             level, message, values = self._input.report(now_ns)
-        values = {'listen': self._where, 'receive_buffer_bytes': self._granted_buffer, **values}
+        values = {'listen': self._where, 'receive_buffer_bytes': self._booked_buffer, **values}
         status = diagnostic_status(f'{NODE_NAME}: EGM input', level, message, values, hardware_id=self._hardware_id)
         self._diagnostics.publish(diagnostic_array(now_ns, [status]))
         if level != 'OK':
