@@ -1,7 +1,8 @@
 """The ``main()`` every node of this package shares.
 
-Strip the ROS arguments, then argparse; ROS arguments rcl cannot parse and
-settings a node refuses end it with one line and exit 2; KeyboardInterrupt
+Strip the ROS arguments, then argparse; ROS arguments rcl cannot parse (an
+empty ``-p name:=``, a missing or malformed ``--params-file``) and settings
+a node refuses end it with one line on stderr and exit 2; KeyboardInterrupt
 and ExternalShutdownException end it quietly; ``finally`` try_shutdown.
 """
 
@@ -37,9 +38,7 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
 
     make_node: () -> Node, raising ValueError for bad settings (printed,
     exit 2); spin: (node) -> None, rclpy.spin unless the node ends itself.
-    Returns the exit code: 0, or 2 for ROS arguments rcl cannot parse (an
-    empty ``-p name:=``, a missing or malformed ``--params-file``) or a
-    refused setting, each told in one line on stderr.
+    Returns the exit code.
     """
     args = sys.argv if args is None else args
     try:
