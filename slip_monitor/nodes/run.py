@@ -15,24 +15,6 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.utilities import remove_ros_args
 
-# rcl appends the C source location of each layer of an error (", at /path/file.c:123").
-_SOURCE_LOCATION = re.compile(r',? at \S+\.c:\d+')
-_ROS_ARGS_PREFIX = 'Failed to parse ROS arguments: '
-# What rcl says when it has nothing to add.
-_EMPTY_DETAIL = '. Error: error not set'
-
-
-def ros_args_error(err):
-    """The message rcl gives for unparsable ROS arguments, as one line without its C source locations.
-
-    >>> ros_args_error(RuntimeError("Failed to parse ROS arguments: Couldn't parse remap rule: '-r bad'. "
-    ...                             "Error: Expected lexeme, at /src/rcl/lexer.c:239, at /src/rcl/arguments.c:380"))
-    "invalid ROS arguments: Couldn't parse remap rule: '-r bad'. Error: Expected lexeme"
-    """
-    text = _SOURCE_LOCATION.sub('', ' '.join(str(err).split())).removeprefix(_ROS_ARGS_PREFIX)
-    return 'invalid ROS arguments: ' + text.replace(_EMPTY_DETAIL, '')
-
-
 def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     """Parse the non-ROS arguments (only --help), build the node and spin it.
 
@@ -62,3 +44,21 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+# rcl appends the C source location of each layer of an error (", at /path/file.c:123").
+_SOURCE_LOCATION = re.compile(r',? at \S+\.c:\d+')
+_ROS_ARGS_PREFIX = 'Failed to parse ROS arguments: '
+# What rcl says when it has nothing to add.
+_EMPTY_DETAIL = '. Error: error not set'
+
+
+def ros_args_error(err):
+    """The message rcl gives for unparsable ROS arguments, as one line without its C source locations.
+
+    >>> ros_args_error(RuntimeError("Failed to parse ROS arguments: Couldn't parse remap rule: '-r bad'. "
+    ...                             "Error: Expected lexeme, at /src/rcl/lexer.c:239, at /src/rcl/arguments.c:380"))
+    "invalid ROS arguments: Couldn't parse remap rule: '-r bad'. Error: Expected lexeme"
+    """
+    text = _SOURCE_LOCATION.sub('', ' '.join(str(err).split())).removeprefix(_ROS_ARGS_PREFIX)
+    return 'invalid ROS arguments: ' + text.replace(_EMPTY_DETAIL, '')
