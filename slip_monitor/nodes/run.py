@@ -12,7 +12,6 @@ import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.impl.implementation_singleton import rclpy_implementation
 from rclpy.utilities import remove_ros_args
 
 def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
@@ -25,7 +24,7 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     args = sys.argv if args is None else args
     try:
         non_ros = remove_ros_args(args)[1:]
-    except rclpy_implementation.RCLInvalidROSArgsError as err:
+    except RuntimeError as err:  # rclpy's RCLInvalidROSArgsError, a RuntimeError
         print(f'{prog}: {ros_args_error(err)}', file=sys.stderr)
         return 2
     argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(non_ros)
