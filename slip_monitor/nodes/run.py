@@ -14,6 +14,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
+
 def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     """Parse the non-ROS arguments (only --help), build the node and spin it.
 
