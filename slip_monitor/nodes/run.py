@@ -1,9 +1,7 @@
 """The ``main()`` every node of this package shares.
 
-Strip the ROS arguments, then argparse; ROS arguments rcl cannot parse (an
-empty ``-p name:=``, a missing or malformed ``--params-file``) and settings
-a node refuses end it with one line on stderr and exit 2; KeyboardInterrupt
-and ExternalShutdownException end it quietly; ``finally`` try_shutdown.
+As STYLE asks: strip the ROS arguments, then argparse; KeyboardInterrupt and
+ExternalShutdownException end it quietly; ``finally`` try_shutdown.
 """
 
 import argparse
@@ -55,6 +53,10 @@ _EMPTY_DETAIL = '. Error: error not set'
 
 def ros_args_error(err):
     """The message rcl gives for unparsable ROS arguments, as one line without its C source locations.
+
+    run_node prints it and exits 2 for an empty ``-p name:=``, a missing or
+    malformed ``--params-file``, a bad remap: rcl's own error would be a
+    traceback.
 
     >>> ros_args_error(RuntimeError("Failed to parse ROS arguments: Couldn't parse remap rule: '-r bad'. "
     ...                             "Error: Expected lexeme, at /src/rcl/lexer.c:239, at /src/rcl/arguments.c:380"))
