@@ -31,7 +31,8 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
 
-from slip_monitor.logs.joint_log import LENGTH_UNITS, quoted, read_text_lines
+from slip_monitor.logs.joint_log import LENGTH_UNITS
+from slip_monitor.logs.text_file import quoted, read_text_lines
 from slip_monitor.model.calibration import polynomial_force
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 

@@ -22,57 +22,17 @@ from pathlib import Path
 
 import numpy as np
 
+from slip_monitor.logs.text_file import quoted, quoted_list, read_text_lines
+
 N_ARM_JOINTS = 6
 ANGLE_UNITS = {'deg': np.pi / 180.0, 'rad': 1.0}
 LENGTH_UNITS = {'mm': 1e-3, 'm': 1.0}
 ARM_COLUMNS = tuple(f'q{i}' for i in range(1, N_ARM_JOINTS + 1))
 GAP_COLUMN = 'q7'
-# Longest piece of a file an error message quotes [characters]: a binary or foreign file stays one short line.
-QUOTE_CHARS = 40
-# Columns an error message lists at most.
-QUOTE_COLUMNS = 10
 
 
 class LogFormatError(ValueError):
     """A malformed joint log; the message starts with ``file:line:``."""
-
-
-def quoted(text, limit=QUOTE_CHARS):
-    """The repr of text, cut to ``limit`` characters with the full length said, for one-line errors.
-
-    >>> quoted('t_s'), quoted('x' * 100, limit=5)
-    ("'t_s'", "'xxxxx'... (100 characters)")
-    """
-    if len(text) <= limit:
-        return repr(text)
-    return f'{text[:limit]!r}... ({len(text)} characters)'
-
-
-def read_text_lines(path, expected, error=LogFormatError):
-    """The lines of a text file, or ``error`` in one line (``file:0: ...``) for anything that is not one.
-
-    expected: what the file should be, for the message (e.g. 'a CSV joint log'):
-    a folder, an unreadable file, bytes that are not UTF-8 and binary data
-    (NUL bytes) are each refused naming the file.
-    """
-    path = Path(path)
-    if path.is_dir():
-        raise error(f'{path}:0: a folder; expected {expected}')
-    try:
-        text = path.read_text()
-    except UnicodeDecodeError as err:
-        raise error(f'{path}:0: not a text file (byte {err.object[err.start]:#04x} at offset {err.start} is not '
-                    f'UTF-8); expected {expected}') from None
-    except OSError as err:
-        raise error(f'{path}:0: cannot read ({err.strerror}); expected {expected}') from None
-    if '\0' in text:
-        raise error(f'{path}:0: binary data (NUL bytes); expected {expected}')
-    return text.splitlines()
-
-
-def _listed(columns):
-    shown = ', '.join(quoted(c) for c in columns[:QUOTE_COLUMNS])
-    return shown + (f', ... ({len(columns)} columns)' if len(columns) > QUOTE_COLUMNS else '')
 
 
 @dataclass(frozen=True)
@@ -106,7 +66,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
     Raises LogFormatError naming the file and line on anything malformed.
     """
     path = Path(path)
-    lines = read_text_lines(path, 'a CSV joint log')
+    lines = read_text_lines(path, 'a CSV joint log', LogFormatError)
     meta = {}
     lineno = 0
     for lineno, line in enumerate(lines, start=1):  # noqa: B007 (lineno is the header's line after the loop)
@@ -137,7 +97,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
         scale[name] = (len(scale), factor)
     for needed in ('t',) + ARM_COLUMNS:
         if needed not in scale:
-            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} (have {_listed(columns)})')
+            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} (have {quoted_list(columns)})')
     gap = None
     if GAP_COLUMN not in scale:
         for unit, factor in LENGTH_UNITS.items():
