@@ -1,5 +1,5 @@
-# Default settings of slip_monitor_node (monitor), slip_replay_node (replay),
-# irc5_egm_bridge (egm_bridge) and slip-monitor demo (demo); the model's parameters are in
+# Default settings of slip_monitor_node (monitor), slip_replay_node (replay)
+# and slip-monitor demo (demo); the model's parameters are in
 # irb140_pg70_ball.yaml. Each node reads these first, then the files given
 # with --ros-args --params-file, then -p overrides. Descriptions and allowed
 # ranges: slip_monitor/settings.py and the README's "ROS interface".
@@ -21,6 +21,19 @@
       marker_force_scale: 0.01          # 1 cm per N of f_t,max
       marker_torque_scale: 1.0          # 1 cm per 10 mN m of m_n,max
       log_throttle: 5.0
+    egm_bridge:                         # irc5_egm_bridge
+      bind_address: 127.0.0.1           # 0.0.0.0 to hear a controller on another machine
+      port: 6510
+      allowed_sender: ''                # the controller's address in production
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      stamping: robot_clock
+      topic: joint_states
+      qos_depth: 100                    # 0.4 s at 250 Hz
+      max_abs_joint: 100.0              # [rad], 16 turns: beyond any IRC5 axis range, far below absurd
+      receive_buffer: 0                 # [bytes]; 0 = net.core.rmem_default
+      reorder_window: 16
+      diagnostics_period: 1.0
+      clock_window: 2.0
     replay:
       log: ''
       rate: 1.0
@@ -38,19 +51,6 @@
       wait_timeout: 10.0
       linger: 1.0
       tick: 0.001                       # 1 ms timing jitter
-    egm_bridge:
-      bind_address: 127.0.0.1           # 0.0.0.0 to hear a controller on another machine
-      port: 6510
-      allowed_sender: ''                # the controller's address in production
-      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
-      stamping: robot_clock
-      topic: joint_states
-      qos_depth: 100                    # 0.4 s at 250 Hz
-      max_abs_joint: 100.0              # [rad], 16 turns: beyond any IRC5 axis range, far below absurd
-      receive_buffer: 0                 # [bytes]; 0 = net.core.rmem_default
-      reorder_window: 16
-      diagnostics_period: 1.0
-      clock_window: 2.0
     demo:
       # The IRC5 streams at 250 Hz, but at ~4 ms per sample the monitor would
       # take a whole core; at 100 Hz it takes under half of one.

@@ -3,8 +3,8 @@
 Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
 declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
-The defaults live in ``config/nodes.yaml`` (sections ``monitor``,
-``replay`` and ``egm_bridge``, and ``demo`` for ``slip-monitor demo``), installed beside the
+The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
+``replay``, and ``demo`` for ``slip-monitor demo``), installed beside the
 model's parameter file; a user's parameter file may override any of the
 nodes' settings in the same sections.
 """
@@ -132,21 +132,6 @@ class ReplaySettings:
         _validate(self, 'replay')
 
 
-@dataclass(frozen=True)
-class DemoSettings:
-    """The ``demo`` section: how ``slip-monitor demo`` streams the log and sizes the estimator for it."""
-
-    resample_rate: float = setting('[Hz] replay.resample_rate of the demo: kept low enough that the monitor has '
-                                   'CPU to spare on a shared machine; 0 = the logged samples', 0.0, 1000.0)
-    delay_intervals: float = setting('estimation.delay at least this many resampled intervals (the online '
-                                     'spline\'s end effect, README "Joint derivatives")', 0.0, 100.0, lo_open=True)
-    window_span: float = setting('[s] estimation.window at least this much time of resampled samples',
-                                 0.0, 10.0, lo_open=True)
-
-    def __post_init__(self):
-        _validate(self, 'demo')
-
-
 def ip_address(key, text, allow_empty=False):
     """The IPv4/IPv6 address ``text`` normalised ('' if allowed); ValueError naming key otherwise."""
     if allow_empty and text == '':
@@ -160,7 +145,7 @@ def ip_address(key, text, allow_empty=False):
 
 @dataclass(frozen=True)
 class EgmBridgeSettings:
-    """The ``egm_bridge`` section: what ``irc5_egm_bridge`` reads (all at start-up)."""
+    """The ``egm_bridge`` section (in config/nodes.yaml too): what ``irc5_egm_bridge`` reads, all at start-up."""
 
     bind_address: str = setting('local address to listen on; 0.0.0.0 listens on every interface')
     port: int = setting('UDP port the controller sends to (its UDPUC Remote Port Number)', 1, 65535)
@@ -189,13 +174,28 @@ class EgmBridgeSettings:
             raise ValueError("egm_bridge.topic=''; expected a topic name such as joint_states")
 
 
+@dataclass(frozen=True)
+class DemoSettings:
+    """The ``demo`` section: how ``slip-monitor demo`` streams the log and sizes the estimator for it."""
+
+    resample_rate: float = setting('[Hz] replay.resample_rate of the demo: kept low enough that the monitor has '
+                                   'CPU to spare on a shared machine; 0 = the logged samples', 0.0, 1000.0)
+    delay_intervals: float = setting('estimation.delay at least this many resampled intervals (the online '
+                                     'spline\'s end effect, README "Joint derivatives")', 0.0, 100.0, lo_open=True)
+    window_span: float = setting('[s] estimation.window at least this much time of resampled samples',
+                                 0.0, 10.0, lo_open=True)
+
+    def __post_init__(self):
+        _validate(self, 'demo')
+
+
 def nodes_config_path():
     """config/nodes.yaml, the nodes' default settings, beside the model's parameter file."""
     return Path(default_params_path()).with_name('nodes.yaml')
 
 
 def node_defaults(section):
-    """The default values of one section (``monitor``, ``replay``, ``egm_bridge``, ``demo``) of nodes.yaml."""
+    """The default values of one section (``monitor``, ``replay``, ``demo``) from :func:`nodes_config_path`."""
     path = nodes_config_path()
     try:
         raw = ros_parameters(yaml.safe_load(path.read_text()), path)
