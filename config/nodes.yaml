@@ -29,7 +29,7 @@
       stamping: robot_clock
       topic: joint_states
       qos_depth: 100                    # 0.4 s at 250 Hz
-      max_abs_joint: 100.0              # [rad], 16 turns: beyond any IRC5 axis range, far below absurd
+      joint_bound: 12.6                 # [rad], two turns, as monitor.joint_bound (IRB 140 axis 6: +-400 deg)
       receive_buffer: 0                 # [bytes]; 0 = net.core.rmem_default
       reorder_window: 16
       diagnostics_period: 1.0

@@ -194,7 +194,7 @@ EgmHeader = _CLASSES['EgmHeader']
 # ---------------------------------------------------------------- decoding
 
 DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count', 'out_of_order',
-                'joint_out_of_bounds', 'stale_time')
+                'out_of_range', 'stale_time')
 
 
 class EgmDecodeError(ValueError):
@@ -507,7 +507,7 @@ class EgmInput:
     """Every datagram a bridge receives goes through :meth:`feed`, and is counted.
 
     settings: slip_monitor.settings.EgmBridgeSettings (allowed_sender,
-    joint_names, stamping, max_abs_joint, reorder_window, clock_window);
+    joint_names, stamping, joint_bound, reorder_window, clock_window);
     start_ns: ROS time [ns] at which the first reporting period starts.
     received == published + sum(dropped.values()) at all times. Datagrams
     the kernel dropped before the bridge could read them are counted apart
@@ -549,12 +549,12 @@ class EgmInput:
             self.lost_receive_buffer = max(total, self.lost_receive_buffer or 0)
 
     def _out_of_bounds(self, sample):
-        beyond = np.flatnonzero(np.abs(sample.q) > self.settings.max_abs_joint)
+        beyond = np.flatnonzero(np.abs(sample.q) > self.settings.joint_bound)
         if beyond.size == 0:
             return None
         j = int(beyond[0])
         return (f'seqno {sample.seqno}: joint {j + 1} = {np.degrees(sample.q[j]):.6g} deg beyond the sanity bound '
-                f'+-{self.settings.max_abs_joint:g} rad (max_abs_joint)')
+                f'+-{self.settings.joint_bound:g} rad (joint_bound)')
 
     def _stale(self, sample, stamp_ns):
         if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
@@ -590,7 +590,7 @@ class EgmInput:
         self._period.gaps += self.sequence.gaps - gaps_before
         beyond = self._out_of_bounds(sample)
         if beyond:
-            self._drop('joint_out_of_bounds', beyond)
+            self._drop('out_of_range', beyond)
             return None
         self.clock.update(sample.robot_time_ns, receive_ns)
         stamp_ns = self.clock.to_ros_ns(sample.robot_time_ns) if self.settings.stamping == 'robot_clock' else receive_ns

@@ -156,8 +156,9 @@ class EgmBridgeSettings:
                             choices=STAMPING_MODES)
     topic: str = setting('JointState topic')
     qos_depth: int = setting('queue depth of the reliable JointState publisher [messages]', 1, 10000)
-    max_abs_joint: float = setting('[rad] sanity bound: a datagram holding a joint beyond +-max_abs_joint is dropped '
-                                   '(joint_out_of_bounds), never published', 0.0, 1e6, lo_open=True)
+    joint_bound: float = setting('[rad] sanity bound: a datagram holding a joint beyond +-joint_bound is dropped '
+                                 '(out_of_range), never published; the monitor\'s monitor.joint_bound', 0.0, 1e6,
+                                 lo_open=True)
     receive_buffer: int = setting('[bytes] kernel receive buffer (SO_RCVBUF) to ask for; the OS caps it at '
                                   'net.core.rmem_max; 0 keeps the OS default (net.core.rmem_default)', 0, 2 ** 31 - 1)
     reorder_window: int = setting('a seqno up to this far behind the newest is late (dropped, out_of_order); '
