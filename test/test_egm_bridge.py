@@ -568,8 +568,9 @@ def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(r
     tracker = SlipEdgeTracker()
     for msg in ros_node.states:
         out_ns, values = read_state(msg)
-        tracker.update(log.t[0] + (out_ns - t0_ns) / 1e9, (values['slip_1'], values['slip_2']),
-                       (values['quality_1'], values['quality_2']))
+        # Q_i is friction_use_i in ~/state (the monitor's branch that renames it from quality_i may land first).
+        use = [values.get(f'friction_use_{i}', values.get(f'quality_{i}')) for i in (1, 2)]
+        tracker.update(log.t[0] + (out_ns - t0_ns) / 1e9, (values['slip_1'], values['slip_2']), use)
     tracker.close()
     live = tracker.regions
     offline = analyze_log(log, params, mode='direct').result.regions
