@@ -19,6 +19,7 @@ from region_match import assert_regions_match
 
 from msg_bridge.egm import ClockOffsetTracker, EgmInput, SequenceTracker, decode_egm_robot, encode_egm_robot
 from slip_monitor.commands.egm_simulator import EGM_PERIOD_S, egm_datagrams, egm_stream
+from slip_monitor.logs.bag import write_joint_bag
 from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
 from slip_monitor.logs.motion_log import fit_motion_log
 from slip_monitor.logs.resample import estimation_for_rate
@@ -219,6 +220,17 @@ def test_simulator_streams_the_offline_spline_of_the_log():
     def worst_velocity_step(q):
         return np.abs(np.diff(q, n=2, axis=0)).max() / EGM_PERIOD_S
     assert worst_velocity_step(stream.positions) < 0.1 * worst_velocity_step(linear)
+
+
+def test_simulator_streams_a_bag_as_its_csv(tmp_path):
+    """A bag written from UD-7 (its metadata as custom_data) gives the very stream of the CSV."""
+    log = read_joint_log(UD7)
+    stamps_ns = np.round(log.t * 1e9).astype(np.int64) + 5 * 10 ** 9
+    write_joint_bag(tmp_path / 'ud7', stamps_ns, ARM, log.q[:, :6], meta=log.meta)
+    from_bag = egm_stream(tmp_path / 'ud7')
+    from_csv = egm_stream(UD7)
+    assert from_bag.tolerance_pct == from_csv.tolerance_pct == 0.002
+    np.testing.assert_allclose(from_bag.source.positions, from_csv.source.positions, rtol=0, atol=1e-9)
 
 
 def test_simulator_datagrams_loop_with_clock_and_seqno_counting_on():

@@ -204,3 +204,21 @@ def test_kernel_counts_datagrams_lost_to_a_full_receive_buffer():
         assert receive_buffer_drops(ancdata) == lost
     assert receive_buffer_drops([]) is None
     assert proc_udp_drops(inode) is None  # closed: no longer listed
+
+
+def _ipv6_loopback():
+    try:
+        with socket.socket(socket.AF_INET6, socket.SOCK_DGRAM) as sock:
+            sock.bind(('::1', 0))
+        return True
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not (os.path.exists('/proc/net/udp6') and _ipv6_loopback()), reason='needs IPv6 loopback')
+def test_ipv6_sockets_are_found_in_proc_net_udp6():
+    with socket.socket(socket.AF_INET6, socket.SOCK_DGRAM) as bridge:
+        bridge.bind(('::1', 0))
+        inode = os.fstat(bridge.fileno()).st_ino
+        assert proc_udp_drops(inode, ipv6=True) == 0
+        assert proc_udp_drops(inode, ipv6=False) is None
