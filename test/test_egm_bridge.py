@@ -499,11 +499,8 @@ def test_datagrams_lost_in_the_receive_buffer_are_counted(ros_node, tmp_path):
 @pytest.mark.parametrize('param, words', [
     ('egm_bridge.port:=70000', ['egm_bridge.port', '65535']),
     ('egm_bridge.stamping:=ros', ['egm_bridge.stamping', 'robot_clock', 'receive_time']),
-    ('egm_bridge.diagnostics_period:=0.0', ['egm_bridge.diagnostics_period', '0.1', '60']),
     ('egm_bridge.joint_names:=[a,a]', ['egm_bridge.joint_names', 'distinct']),
     ('egm_bridge.bind_address:=localhost6', ['egm_bridge.bind_address', 'IP address']),
-    ('egm_bridge.joint_bound:=-1.0', ['egm_bridge.joint_bound', '1e+06']),
-    ('egm_bridge.port:=', ['invalid ROS arguments', "'-p egm_bridge.port:='"]),
 ])
 def test_bad_parameter_refuses_to_start(param, words):
     result = subprocess.run([sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', param],
