@@ -38,9 +38,9 @@ def generate_launch_description():
         Node(package='slip_monitor', executable='irc5_egm_bridge', name='irc5_egm_bridge', output='screen',
              condition=IfCondition(LaunchConfiguration('egm')),
              parameters=[{
-                 'bind_address': '0.0.0.0',
-                 'port': ParameterValue(LaunchConfiguration('egm_port'), value_type=int),
-                 'allowed_sender': ParameterValue(LaunchConfiguration('controller_address'), value_type=str),
-                 'topic': ParameterValue(joint_states, value_type=str),
+                 'egm_bridge.bind_address': '0.0.0.0',
+                 'egm_bridge.port': ParameterValue(LaunchConfiguration('egm_port'), value_type=int),
+                 'egm_bridge.allowed_sender': ParameterValue(LaunchConfiguration('controller_address'), value_type=str),
+                 'egm_bridge.topic': ParameterValue(joint_states, value_type=str),
              }]),
     ])

@@ -2,7 +2,7 @@
 
 Every Node must name an executable setup.py installs, every parameter it
 sets must be one that executable declares (the model's parameter file and
-the settings tables of slip_monitor.settings and the EGM bridge), with the
+the settings tables of slip_monitor.settings), with the
 declared type (ROS refuses an int for a double; a substituted launch
 argument needs ParameterValue's value_type, or it is guessed from its text),
 every file it points into share/slip_monitor must exist and be installed,
@@ -18,7 +18,7 @@ import yaml
 from test_packaging import setup_arguments
 
 from slip_monitor.model.params import default_params_path, ros_parameters
-from slip_monitor.settings import MonitorSettings, ReplaySettings
+from slip_monitor.settings import EgmBridgeSettings, MonitorSettings, ReplaySettings
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILES = sorted((ROOT / 'launch').glob('*.launch.py'))
@@ -38,13 +38,12 @@ def _flatten(tree, prefix=''):
 
 def declared_parameters():
     """executable -> {parameter name: Python type}, from the tables the nodes declare them from."""
-    from slip_monitor.nodes.egm_bridge import PARAMETERS as EGM_PARAMETERS
     path = default_params_path()
     model = dict(_flatten(ros_parameters(yaml.safe_load(path.read_text()), path)))
     return {
         'slip_monitor_node': NODE_PARAMETERS | model | {f'monitor.{f.name}': f.type for f in fields(MonitorSettings)},
         'slip_replay_node': NODE_PARAMETERS | {f'replay.{f.name}': f.type for f in fields(ReplaySettings)},
-        'irc5_egm_bridge': NODE_PARAMETERS | {name: type(spec[0]) for name, spec in EGM_PARAMETERS.items()},
+        'irc5_egm_bridge': NODE_PARAMETERS | {f'egm_bridge.{f.name}': f.type for f in fields(EgmBridgeSettings)},
     }
 
 
