@@ -44,3 +44,31 @@
       resample_rate: 100.0
       delay_intervals: 3.0              # 30 ms at 100 Hz (> 0.7 / online_cutoff = 14 ms)
       window_span: 0.3                  # [s]: 32 samples (the parameter file's window) cover 0.32 s
+    cell:
+      # The MuJoCo physics cell (slip_monitor.sim): the palm follows the arm's
+      # flange pose, two force-driven pads squeeze the ball with F_ob(q7).
+      timestep: 0.0005                  # [s]
+      palm_mass: 1.4                    # [kg], about a Schunk PG 70
+      palm_inertia: 0.002               # [kg m^2]
+      pad_mass: 0.05                    # [kg] each
+      pad_half_size: 0.015              # [m]
+      pad_half_thickness: 0.003         # [m]
+      tracking_frequency: 40.0          # [Hz] palm pose PD around the feed-forward
+      tracking_damping: 1.0
+      # MuJoCo's own contact law is not F_ob: the pads push with F_ob, the
+      # contact only has to hold. A stiff one loses a sliding ball within
+      # ~10 um (sliding pushes the surfaces apart); 15 ms holds for mm.
+      contact_timeconst: 0.015          # [s]
+      contact_dampratio: 1.0
+      contact_impedance: 0.95
+      impratio: 100.0                   # with the no-slip solver: no creep under gravity
+      noslip_iterations: 50
+      noslip_tolerance: 1.0e-15
+      min_gap: 0.0                      # [m] the PG 70's stroke
+      max_gap: 0.068
+      gripper_speed: 0.05               # [m/s] of the finger gap
+      gripper_force: 200.0              # [N] per pad, the PG 70's largest grip force
+      settle_time: 0.3                  # [s]
+      # Before slip the no-slip solver leaves < 1e-9 m/s; at onset the slip speed
+      # grows as the excess acceleration times t, so 1e-5 m/s is reached within ~0.5 ms.
+      slide_speed: 1.0e-5               # [m/s] slip speed at a contact that counts as sliding

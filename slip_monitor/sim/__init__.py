@@ -1,0 +1,7 @@
+"""The physics cell: a MuJoCo simulation of the palm, the pads and the ball, free of ROS.
+
+Cell (slip_monitor.sim.cell) steps the physics; simulate and palm_poses
+(slip_monitor.sim.motion) run a commanded joint motion through it;
+CellSettings (slip_monitor.sim.settings) holds the ``cell`` section of
+config/nodes.yaml.
+"""

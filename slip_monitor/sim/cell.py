@@ -1,0 +1,319 @@
+"""The MuJoCo cell: a palm carried along the arm's flange pose, two force-driven pads, the ball.
+
+The arm itself is kinematic: its commanded joints give, through the model's
+forward kinematics, the pose of link frame n - 1 (O_6, the finger axis of
+3.8.2), which the palm, a free body, follows with inverse-dynamics
+feed-forward on the commanded pose's second difference plus a PD on the
+pose error. (A mocap weld would move the palm exactly but reports zero
+velocity at the contacts, so friction would not see the motion.)
+
+Palm frame = link frame n - 1: z is the closing axis, pad 1 sits on +z
+(finger 1, frame n), pad 2 on -z, -y is the approach direction, and the
+ball's centre sits between the contacts, d_c along -y.
+
+Normal force. MuJoCo's contact law is not F_ob(dd) (4.3), so each pad is a
+slide joint pushed by a force actuator with F_ob(q7), q7 the gripper's gap;
+the contact only has to hold. The ball's collision radius follows
+q7 / 2 + F_ob(q7) / k, k the contact's static stiffness measured once at
+start-up, so the pads settle at the gap q7. Squeeze-axis loads: an equality
+constraint keeps the two pad joints equal, as a centring gripper's linkage
+does, so a load L along the closing axis adds +L/2 to one pad's normal
+force and takes L/2 from the other's: the minimum-norm split of the model's
+QP (3.15) while both normals stay positive.
+
+Friction: elliptic cones, condim 4 (two tangential forces and the torsion
+about the normal, the ellipsoid of 3.22), mu from the parameter file and a
+torsional coefficient m_n,max / N = kappa_k mu a(N) (3.18, 3.20) at the
+pads' normal force, updated as the gap changes.
+"""
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from slip_monitor.model.dynamics import principal_inertia
+from slip_monitor.model.friction import contact_radius, object_force, torsion_coefficient
+
+PADS = ('pad_1', 'pad_2')
+CLOSING_SIGN = (1.0, -1.0)   # pad 1 on +z of the palm, pad 2 on -z
+
+
+def cell_xml(params, settings, palm_pose, gap):
+    """MJCF of the cell with the palm at palm_pose (4, 4) and the pads at gap q7 [m]."""
+    s = settings
+    obj = params.object
+    offset = params.gripper.contact_offset
+    across, _, squeezed = principal_inertia(gap, obj.diameter, obj.mass)
+    ball_pos = palm_pose[:3, :3] @ np.array([0.0, -offset, 0.0]) + palm_pose[:3, 3]
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, palm_pose[:3, :3].flatten())
+    stroke = 0.5 * (s.max_gap - s.min_gap)
+    pads = ''
+    for name, sign in zip(PADS, CLOSING_SIGN):
+        pads += f'''
+      <body name="{name}" pos="0 {-offset} 0">
+        <joint name="{name}" type="slide" axis="0 0 {-sign}" range="0 {stroke}" limited="true"/>
+        <geom name="{name}" type="box" size="{s.pad_half_size} {s.pad_half_size} {s.pad_half_thickness}"
+              pos="0 0 {sign * (0.5 * s.max_gap + s.pad_half_thickness)}" mass="{s.pad_mass}"
+              contype="0" conaffinity="0"/>
+      </body>'''
+    contact = f'solref="{s.contact_timeconst} {s.contact_dampratio}" ' \
+              f'solimp="{s.contact_impedance} {s.contact_impedance} 0.001 0.5 2"'
+    pairs = ''.join(f'\n    <pair geom1="ball" geom2="{name}" condim="4" friction="{params.friction.mu} '
+                    f'{params.friction.mu} 0 0 0" {contact}/>' for name in PADS)
+    motors = ''.join(f'\n    <motor name="{name}" joint="{name}" gear="1"/>' for name in PADS)
+    g = params.robot.gravity
+    return f'''<mujoco model="slip_cell">
+  <option timestep="{s.timestep}" gravity="{g[0]} {g[1]} {g[2]}" cone="elliptic" impratio="{s.impratio}"
+          noslip_iterations="{s.noslip_iterations}" noslip_tolerance="{s.noslip_tolerance}"/>
+  <worldbody>
+    <body name="palm" pos="{' '.join(map(str, palm_pose[:3, 3]))}" quat="{' '.join(map(str, quat))}">
+      <freejoint name="palm"/>
+      <inertial pos="0 0 0" mass="{s.palm_mass}" diaginertia="{s.palm_inertia} {s.palm_inertia} {s.palm_inertia}"/>
+      {pads}
+    </body>
+    <body name="ball" pos="{' '.join(map(str, ball_pos))}" quat="{' '.join(map(str, quat))}">
+      <freejoint name="ball"/>
+      <inertial pos="0 0 0" mass="{obj.mass}" diaginertia="{across} {across} {squeezed}"/>
+      <geom name="ball" type="sphere" size="{0.5 * gap}" contype="0" conaffinity="0" mass="0"/>
+    </body>
+  </worldbody>
+  <equality>
+    <joint joint1="pad_1" joint2="pad_2" polycoef="0 1 0 0 0" solref="{4 * s.timestep} 1"/>
+  </equality>
+  <contact>{pairs}
+  </contact>
+  <actuator>{motors}
+  </actuator>
+</mujoco>'''
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Ground truth at one instant, relative to the fingers (the palm frame) since the grasp settled.
+
+    displacement (3,): the ball's centre [m] in the palm frame (z = closing
+    axis); slip_distance: its part across the closing axis [m];
+    rotation: angle of the ball's turn relative to the palm [rad];
+    slip_speed (2,): slip speed at each contact [m/s] (sliding plus the spin
+    about the normal times the contact radius); sliding: either exceeds
+    cell.slide_speed.
+    """
+
+    t: float
+    displacement: np.ndarray
+    slip_distance: float
+    rotation: float
+    slip_speed: np.ndarray
+    sliding: bool
+
+
+def _rotvec(R):
+    """Rotation vector of R (3, 3) [rad]."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(R).flatten())
+    vel = np.zeros(3)
+    mujoco.mju_quat2Vel(vel, quat, 1.0)
+    return vel
+
+
+class Cell:
+    """The cell, stepped one physics step at a time.
+
+    params: the model's Params (robot gravity, gripper d_c, object, friction);
+    settings: CellSettings; palm_pose (4, 4): the commanded palm pose at the
+    start; gap: the gripper's finger gap q7 [m] at the start (it closes on the
+    ball there). The cell settles for settings.settle_time with the palm held,
+    then t = 0 and ground truth start.
+    """
+
+    def __init__(self, params, settings, palm_pose, gap):
+        self.params, self.settings = params, settings
+        self.gap = float(np.clip(gap, self._closest_gap(), settings.max_gap))
+        self.gap_target = self.gap
+        palm_pose = np.asarray(palm_pose, dtype=float)
+        self._stiffness = np.inf
+        self._build(palm_pose)
+        self._stiffness = self._measure_stiffness(palm_pose)
+        self._build(palm_pose)
+        self._settle(palm_pose)
+
+    # --- construction -----------------------------------------------------------------------------------
+    def _closest_gap(self):
+        """Smallest gap the gripper reaches: cell.min_gap, or where F_ob meets cell.gripper_force."""
+        obj = self.params.object
+        gaps = np.linspace(self.settings.min_gap, obj.diameter, 4097)
+        reachable = gaps[object_force(gaps, obj.diameter, obj.force_poly) <= self.settings.gripper_force]
+        return float(reachable[0])
+
+    def _build(self, palm_pose):
+        self.model = mujoco.MjModel.from_xml_string(cell_xml(self.params, self.settings, palm_pose, self.gap))
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._palm = m.body('palm').id
+        self._ball = m.body('ball').id
+        self._ball_geom = m.geom('ball').id
+        self._pad_geoms = [m.geom(name).id for name in PADS]
+        self._pad_joints = [m.joint(name).qposadr[0] for name in PADS]
+        self._pairs = list(range(m.npair))
+        self._palm_dof = int(m.joint('palm').dofadr[0])
+        self._ball_dof = int(m.joint('ball').dofadr[0])
+        self._mass = float(m.body_subtreemass[self._palm] + self.params.object.mass)
+        for adr in self._pad_joints:
+            self.data.qpos[adr] = 0.5 * (self.settings.max_gap - self.gap)
+        self._apply_gripper()
+        mujoco.mj_forward(m, self.data)
+        self._poses = [palm_pose, palm_pose]
+        self.t = -self.settings.settle_time
+        self._reference = None
+        self.first_slide = None
+
+    def _measure_stiffness(self, palm_pose):
+        """Static normal stiffness of one contact [N/m], from the pads' gap after settling with radius q7 / 2."""
+        self._settle(palm_pose)
+        separation = self.pad_gap()
+        return self.pad_force() / max(0.5 * (self.gap - separation), np.finfo(float).tiny)
+
+    def _settle(self, palm_pose):
+        for _ in range(int(round(self.settings.settle_time / self.settings.timestep))):
+            self.step(palm_pose)
+        self.t = 0.0
+        self._reference = self._relative_pose()
+        self.first_slide = None
+
+    # --- gripper ----------------------------------------------------------------------------------------
+    def command_gap(self, gap):
+        """Set the gap the gripper moves to [m] (at cell.gripper_speed, within its stroke and force)."""
+        self.gap_target = float(gap)
+
+    def pad_force(self):
+        """Force each pad pushes with now, F_ob(q7) (4.3) [N]."""
+        obj = self.params.object
+        return float(object_force(self.gap, obj.diameter, obj.force_poly))
+
+    def _apply_gripper(self):
+        force = self.pad_force()
+        self.data.ctrl[:] = force
+        friction = self.params.friction
+        radius = contact_radius(force, friction.contact_radius_c, friction.contact_radius_gamma)
+        torsion = torsion_coefficient(friction.pressure_exponent) * friction.mu * radius
+        self.model.pair_friction[self._pairs, 2] = torsion
+        size = 0.5 * self.gap + force / self._stiffness
+        self.model.geom_size[self._ball_geom, 0] = size
+        self.model.geom_rbound[self._ball_geom] = size
+
+    def _move_gripper(self):
+        s = self.settings
+        target = float(np.clip(self.gap_target, self._closest_gap(), s.max_gap))
+        self.gap += float(np.clip(target - self.gap, -s.gripper_speed * s.timestep, s.gripper_speed * s.timestep))
+        self._apply_gripper()
+
+    def pad_gap(self):
+        """Distance between the pad faces [m]."""
+        p = self.data.geom_xpos[self._pad_geoms]
+        z = self.data.xmat[self._palm].reshape(3, 3)[:, 2]
+        return float(np.dot(p[0] - p[1], z)) - 2.0 * self.settings.pad_half_thickness
+
+    # --- palm -------------------------------------------------------------------------------------------
+    def palm_pose(self):
+        """Actual palm pose (4, 4)."""
+        T = np.eye(4)
+        T[:3, :3] = self.data.xmat[self._palm].reshape(3, 3)
+        T[:3, 3] = self.data.xpos[self._palm]
+        return T
+
+    def _drive_palm(self, pose_next):
+        """Palm wrench: inverse dynamics of the commanded second difference, plus PD on the pose error.
+
+        With MuJoCo's semi-implicit Euler step, v_k = (p_k - p_{k-1}) / h and
+        a_k = (p_{k+1} - 2 p_k + p_{k-1}) / h^2 reproduce the commanded
+        samples exactly when the feed-forward is exact.
+        """
+        s, h = self.settings, self.settings.timestep
+        before, now = self._poses
+        R_prev, R_now, R_next = before[:3, :3], now[:3, :3], pose_next[:3, :3]
+        v_cmd = (now[:3, 3] - before[:3, 3]) / h
+        a_cmd = (pose_next[:3, 3] - 2.0 * now[:3, 3] + before[:3, 3]) / h**2
+        w_now = _rotvec(R_prev.T @ R_now) / h        # body frame, as MuJoCo's free joint
+        w_next = _rotvec(R_now.T @ R_next) / h
+        alpha = (w_next - w_now) / h
+        omega_n = 2.0 * np.pi * s.tracking_frequency
+        kp, kd = omega_n**2, 2.0 * s.tracking_damping * omega_n
+        p, R = self.data.xpos[self._palm], self.data.xmat[self._palm].reshape(3, 3)
+        v, w_body = self._velocity(self._palm_dof)
+        gravity = np.asarray(self.params.robot.gravity)
+        force = self._mass * (a_cmd - gravity + kp * (now[:3, 3] - p) + kd * (v_cmd - v))
+        inertia = s.palm_inertia
+        torque_body = inertia * (alpha + kp * (R.T @ _rotvec(R_now @ R.T)) + kd * (R.T @ R_now @ w_now - w_body))
+        torque_body += np.cross(w_body, inertia * w_body)
+        self.data.xfrc_applied[self._palm, :3] = force
+        self.data.xfrc_applied[self._palm, 3:] = R @ torque_body
+
+    # --- stepping ---------------------------------------------------------------------------------------
+    def step(self, pose_next):
+        """One physics step towards the commanded palm pose at t + h, pose_next (4, 4). Returns Truth or None.
+
+        None while settling.
+        """
+        self._move_gripper()
+        self._drive_palm(np.asarray(pose_next, dtype=float))
+        mujoco.mj_step(self.model, self.data)
+        self._poses = [self._poses[1], np.asarray(pose_next, dtype=float)]
+        self.t += self.settings.timestep
+        if self._reference is None:
+            return None
+        truth = self.truth()
+        if truth.sliding and self.first_slide is None:
+            self.first_slide = truth.t
+        return truth
+
+    def _velocity(self, dof):
+        """A free body's linear velocity (world) and angular velocity (body frame), as MuJoCo keeps them."""
+        return self.data.qvel[dof:dof + 3], self.data.qvel[dof + 3:dof + 6]
+
+    # --- ground truth -----------------------------------------------------------------------------------
+    def _relative_pose(self):
+        R_p, p_p = self.data.xmat[self._palm].reshape(3, 3), self.data.xpos[self._palm]
+        R_b, p_b = self.data.xmat[self._ball].reshape(3, 3), self.data.xpos[self._ball]
+        return R_p.T @ (p_b - p_p), R_p.T @ R_b
+
+    def truth(self):
+        """Ground truth now (Truth)."""
+        d = self.data
+        offset, turn = self._relative_pose()
+        offset0, turn0 = self._reference
+        displacement = offset - offset0
+        R_p, p_p = d.xmat[self._palm].reshape(3, 3), d.xpos[self._palm]
+        R_b, p_b = d.xmat[self._ball].reshape(3, 3), d.xpos[self._ball]
+        v_p, w_p = self._velocity(self._palm_dof)
+        v_b, w_b = self._velocity(self._ball_dof)
+        w_p, w_b = R_p @ w_p, R_b @ w_b
+        normal = R_p[:, 2]
+        friction = self.params.friction
+        radius = float(contact_radius(self.pad_force(), friction.contact_radius_c, friction.contact_radius_gamma))
+        spin = abs(float(np.dot(w_b - w_p, normal))) * radius
+        speeds = []
+        for sign in CLOSING_SIGN:
+            c = p_b + sign * 0.5 * self.gap * normal
+            slip = (v_b + np.cross(w_b, c - p_b)) - (v_p + np.cross(w_p, c - p_p))
+            slip -= np.dot(slip, normal) * normal
+            speeds.append(float(np.linalg.norm(slip)) + spin)
+        speeds = np.array(speeds)
+        return Truth(t=self.t, displacement=displacement, slip_distance=float(np.hypot(*displacement[:2])),
+                     rotation=float(np.linalg.norm(_rotvec(turn @ turn0.T))), slip_speed=speeds,
+                     sliding=bool(np.any(speeds > self.settings.slide_speed)))
+
+    def contact_forces(self):
+        """Per pad, (normal, tangential) contact force on the ball [N], from MuJoCo's contact solution."""
+        result = np.zeros((2, 2))
+        wrench = np.zeros(6)
+        for i in range(self.data.ncon):
+            contact = self.data.contact[i]
+            pad = [g for g in (contact.geom1, contact.geom2) if g in self._pad_geoms]
+            if not pad:
+                continue
+            mujoco.mj_contactForce(self.model, self.data, i, wrench)
+            k = self._pad_geoms.index(pad[0])
+            result[k] += (wrench[0], np.hypot(wrench[1], wrench[2]))
+        return result

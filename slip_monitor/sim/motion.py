@@ -1,0 +1,57 @@
+"""Running a commanded joint motion through the cell, and what it records."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_monitor.model.kinematics import forward_kinematics
+
+
+def palm_poses(q, robot):
+    """Poses T_0,n-1 (T, 4, 4) of the palm (link frame n - 1, the finger axis) for joints q (T, n) (2.20)."""
+    return forward_kinematics(np.asarray(q, dtype=float), robot)[:, -2]
+
+
+@dataclass(frozen=True)
+class CellRun:
+    """What the cell did, one row per physics step after settling (t (T,) [s] from the motion's start).
+
+    slip_distance (T,) [m], rotation (T,) [rad], slip_speed (T, 2) [m/s],
+    sliding (T,) bool: the ball against the fingers (cell.Truth);
+    tracking_error (T,): distance between the palm and its commanded
+    position [m]; gap (T,): the gripper's finger gap q7 [m], pad_gap (T,):
+    the pad faces' distance [m]; first_slide: first t sliding, or None.
+    """
+
+    t: np.ndarray
+    slip_distance: np.ndarray
+    rotation: np.ndarray
+    slip_speed: np.ndarray
+    sliding: np.ndarray
+    tracking_error: np.ndarray
+    gap: np.ndarray
+    pad_gap: np.ndarray
+    first_slide: object
+
+
+def simulate(cell, poses, gap_command=None, until=None):
+    """Step the cell along commanded palm poses (T, 4, 4), one per physics step from the current one.
+
+    poses[0] is the pose now; each step k drives towards poses[k].
+    gap_command: optional (T,) finger gap commands [m]; until: stop after
+    this time [s] of the motion. Returns CellRun.
+    """
+    rows = []
+    for k in range(1, len(poses)):
+        if gap_command is not None:
+            cell.command_gap(gap_command[k])
+        truth = cell.step(poses[k])
+        tracking = float(np.linalg.norm(cell.palm_pose()[:3, 3] - poses[k][:3, 3]))
+        rows.append((truth.t, truth.slip_distance, truth.rotation, *truth.slip_speed, truth.sliding, tracking,
+                     cell.gap, cell.pad_gap()))
+        if until is not None and truth.t >= until:
+            break
+    table = np.array(rows, dtype=float).reshape(-1, 9)
+    return CellRun(t=table[:, 0], slip_distance=table[:, 1], rotation=table[:, 2], slip_speed=table[:, 3:5],
+                   sliding=table[:, 5] > 0.5, tracking_error=table[:, 6], gap=table[:, 7], pad_gap=table[:, 8],
+                   first_slide=cell.first_slide)
