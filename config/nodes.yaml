@@ -72,3 +72,16 @@
       # Before slip the no-slip solver leaves < 1e-9 m/s; at onset the slip speed
       # grows as the excess acceleration times t, so 1e-5 m/s is reached within ~0.5 ms.
       slide_speed: 1.0e-5               # [m/s] slip speed at a contact that counts as sliding
+    grip_controller:
+      # grip_controller_node: the monitor's ~/grip_advice in, a finger-gap command out.
+      nominal_gap: 0.04765              # [m] Table 5.1's gap for experiments 6-9
+      min_gap: 0.035                    # [m]
+      max_gap: 0.068                    # [m] the PG 70's stroke
+      max_force: 20.0                   # [N] of F_ob: a soft ball, not the gripper's 200 N
+      speed: 0.05                       # [m/s] the PG 70 closes about this fast
+      close_margin: 0.0005              # [m] past the advised gap
+      open_hysteresis: 0.0005           # [m]
+      hold_time: 1.0                    # [s] a motion's next peak usually comes within a second
+      advice_timeout: 0.2               # [s] 10 advice periods of the monitor
+      period: 0.01                      # [s]
+      gripper_joint: gripper_finger_gap
