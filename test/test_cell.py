@@ -11,7 +11,7 @@ from slip_monitor.model.params import default_params_path
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses, simulate
 from slip_monitor.sim.settings import CellSettings
-from slip_monitor.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 
 PARAMS = load_params(default_params_path())
 SETTINGS = CellSettings.defaults()
