@@ -53,7 +53,7 @@
       pad_mass: 0.05                    # [kg] each
       pad_half_size: 0.015              # [m]
       pad_half_thickness: 0.003         # [m]
-      tracking_frequency: 40.0          # [Hz] palm pose PD around the feed-forward
+      tracking_frequency: 80.0          # [Hz] palm pose PD around the feed-forward (omega h = 0.25)
       tracking_damping: 1.0
       # MuJoCo's own contact law is not F_ob: the pads push with F_ob, the
       # contact only has to hold. A stiff one loses a sliding ball within

@@ -75,7 +75,6 @@ def test_bad_settings_are_named(key, value, words):
         replace(SETTINGS, **{key: value})
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize('gap', [0.04570, 0.04765, 0.04875])
 def test_slide_onset_matches_the_model_on_a_vertical_sine(gap):
     """Cell vs model: 0.1 m sine of the level gripper, 0.5 -> 3 Hz over 12 s; onsets within 2 ms."""
@@ -90,7 +89,9 @@ def test_slide_onset_matches_the_model_on_a_vertical_sine(gap):
     cell, _ = level_cell(gap)
     run = simulate(cell, palm_poses(q, PARAMS.robot), until=predicted + 0.01)
     assert run.first_slide is not None
+    print(f'q7 = {gap * 1e3:.2f} mm: model first Q_i >= 1 at {predicted:.4f} s, cell slides at '
+          f'{run.first_slide:.4f} s, palm tracking error before it {run.tracking_error[run.t < predicted].max():.2e} m')
     assert abs(run.first_slide - predicted) <= 2e-3, (run.first_slide, predicted)
     before = run.t < predicted - 0.01
-    assert run.tracking_error[before].max() < 1e-4
+    assert run.tracking_error[before].max() < 5e-5
     assert math.isfinite(run.slip_distance[-1])

@@ -28,6 +28,7 @@ pads' normal force, updated as the gap changes.
 """
 
 from dataclasses import dataclass
+import math
 
 import mujoco
 import numpy as np
@@ -109,6 +110,11 @@ class Truth:
     sliding: bool
 
 
+def _cross(a, b):
+    """a x b of two 3-vectors, without np.cross's per-call overhead."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _rotvec(R):
     """Rotation vector of R (3, 3) [rad]."""
     quat = np.zeros(4)
@@ -130,7 +136,8 @@ class Cell:
 
     def __init__(self, params, settings, palm_pose, gap):
         self.params, self.settings = params, settings
-        self.gap = float(np.clip(gap, self._closest_gap(), settings.max_gap))
+        self.closest_gap = self._closest_gap()
+        self.gap = float(np.clip(gap, self.closest_gap, settings.max_gap))
         self.gap_target = self.gap
         palm_pose = np.asarray(palm_pose, dtype=float)
         self._stiffness = np.inf
@@ -160,6 +167,7 @@ class Cell:
         self._palm_dof = int(m.joint('palm').dofadr[0])
         self._ball_dof = int(m.joint('ball').dofadr[0])
         self._mass = float(m.body_subtreemass[self._palm] + self.params.object.mass)
+        self._gravity = np.asarray(self.params.robot.gravity)
         for adr in self._pad_joints:
             self.data.qpos[adr] = 0.5 * (self.settings.max_gap - self.gap)
         self._apply_gripper()
@@ -199,15 +207,17 @@ class Cell:
         radius = contact_radius(force, friction.contact_radius_c, friction.contact_radius_gamma)
         torsion = torsion_coefficient(friction.pressure_exponent) * friction.mu * radius
         self.model.pair_friction[self._pairs, 2] = torsion
+        self._contact_radius = float(radius)
         size = 0.5 * self.gap + force / self._stiffness
         self.model.geom_size[self._ball_geom, 0] = size
         self.model.geom_rbound[self._ball_geom] = size
 
     def _move_gripper(self):
         s = self.settings
-        target = float(np.clip(self.gap_target, self._closest_gap(), s.max_gap))
-        self.gap += float(np.clip(target - self.gap, -s.gripper_speed * s.timestep, s.gripper_speed * s.timestep))
-        self._apply_gripper()
+        target = min(max(self.gap_target, self.closest_gap), s.max_gap)
+        if target != self.gap:
+            self.gap += min(max(target - self.gap, -s.gripper_speed * s.timestep), s.gripper_speed * s.timestep)
+            self._apply_gripper()
 
     def pad_gap(self):
         """Distance between the pad faces [m]."""
@@ -242,11 +252,9 @@ class Cell:
         kp, kd = omega_n**2, 2.0 * s.tracking_damping * omega_n
         p, R = self.data.xpos[self._palm], self.data.xmat[self._palm].reshape(3, 3)
         v, w_body = self._velocity(self._palm_dof)
-        gravity = np.asarray(self.params.robot.gravity)
-        force = self._mass * (a_cmd - gravity + kp * (now[:3, 3] - p) + kd * (v_cmd - v))
-        inertia = s.palm_inertia
-        torque_body = inertia * (alpha + kp * (R.T @ _rotvec(R_now @ R.T)) + kd * (R.T @ R_now @ w_now - w_body))
-        torque_body += np.cross(w_body, inertia * w_body)
+        force = self._mass * (a_cmd - self._gravity + kp * (now[:3, 3] - p) + kd * (v_cmd - v))
+        # The palm's inertia is isotropic, so w x I w vanishes.
+        torque_body = s.palm_inertia * (alpha + kp * (R.T @ _rotvec(R_now @ R.T)) + kd * (R.T @ R_now @ w_now - w_body))
         self.data.xfrc_applied[self._palm, :3] = force
         self.data.xfrc_applied[self._palm, 3:] = R @ torque_body
 
@@ -284,25 +292,24 @@ class Cell:
         offset, turn = self._relative_pose()
         offset0, turn0 = self._reference
         displacement = offset - offset0
-        R_p, p_p = d.xmat[self._palm].reshape(3, 3), d.xpos[self._palm]
-        R_b, p_b = d.xmat[self._ball].reshape(3, 3), d.xpos[self._ball]
+        R_p, R_b = d.xmat[self._palm].reshape(3, 3), d.xmat[self._ball].reshape(3, 3)
         v_p, w_p = self._velocity(self._palm_dof)
         v_b, w_b = self._velocity(self._ball_dof)
         w_p, w_b = R_p @ w_p, R_b @ w_b
         normal = R_p[:, 2]
-        friction = self.params.friction
-        radius = float(contact_radius(self.pad_force(), friction.contact_radius_c, friction.contact_radius_gamma))
-        spin = abs(float(np.dot(w_b - w_p, normal))) * radius
-        speeds = []
-        for sign in CLOSING_SIGN:
-            c = p_b + sign * 0.5 * self.gap * normal
-            slip = (v_b + np.cross(w_b, c - p_b)) - (v_p + np.cross(w_p, c - p_p))
-            slip -= np.dot(slip, normal) * normal
-            speeds.append(float(np.linalg.norm(slip)) + spin)
-        speeds = np.array(speeds)
-        return Truth(t=self.t, displacement=displacement, slip_distance=float(np.hypot(*displacement[:2])),
+        # Ball point minus pad point at c_i = p_b +- (q7 / 2) n: u +- (q7 / 2) (w_b - w_p) x n.
+        u = v_b - v_p - _cross(w_p, d.xpos[self._ball] - d.xpos[self._palm])
+        spin = w_b - w_p
+        turning = 0.5 * self.gap * _cross(spin, normal)
+        radius = self._contact_radius
+        speeds = np.empty(2)
+        for k, sign in enumerate(CLOSING_SIGN):
+            slip = u + sign * turning
+            slip -= (slip @ normal) * normal
+            speeds[k] = math.sqrt(slip @ slip) + abs(spin @ normal) * radius
+        return Truth(t=self.t, displacement=displacement, slip_distance=math.hypot(displacement[0], displacement[1]),
                      rotation=float(np.linalg.norm(_rotvec(turn @ turn0.T))), slip_speed=speeds,
-                     sliding=bool(np.any(speeds > self.settings.slide_speed)))
+                     sliding=bool(speeds.max() > self.settings.slide_speed))
 
     def contact_forces(self):
         """Per pad, (normal, tangential) contact force on the ball [N], from MuJoCo's contact solution."""
