@@ -111,7 +111,7 @@ class Truth:
 
 
 def _cross(a, b):
-    """a x b of two 3-vectors, without np.cross's per-call overhead."""
+    """Cross product a x b of two 3-vectors, without the per-call overhead of np.cross."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
