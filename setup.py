@@ -26,6 +26,8 @@ setup(
             'irc5_egm_simulator = slip_monitor.commands.egm_simulator:main',
             'slip_monitor_node = slip_monitor.nodes.monitor:main',
             'slip_replay_node = slip_monitor.nodes.replay:main',
+            'sim_cell_node = slip_monitor.nodes.sim_cell:main',
+            'grip_controller_node = slip_monitor.nodes.grip_controller:main',
         ],
     },
 )

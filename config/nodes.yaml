@@ -85,3 +85,14 @@
       advice_timeout: 0.2               # [s] 10 advice periods of the monitor
       period: 0.01                      # [s]
       gripper_joint: gripper_finger_gap
+    sim_cell:
+      # sim_cell_node: the cell played in time, as a robot driver would.
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      gripper_joint: gripper_finger_gap
+      initial_joints_deg: [0.0, 0.0, 0.0, 0.0, 0.0, -26.0]   # level gripper (q6 reads -26 deg at its zero)
+      initial_gap: 0.04765              # [m]
+      rate: 1.0
+      publish_rate: 250.0               # [Hz] as EGM
+      publish_clock: true
+      clock_start: 1.0                  # [s]
+      tick: 0.002                       # [s] wall

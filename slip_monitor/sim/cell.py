@@ -233,6 +233,10 @@ class Cell:
         T[:3, 3] = self.data.xpos[self._palm]
         return T
 
+    def tracking_error(self):
+        """Distance [m] between the palm and the position it was commanded to reach by now."""
+        return float(np.linalg.norm(self.data.xpos[self._palm] - self._poses[1][:3, 3]))
+
     def _drive_palm(self, pose_next):
         """Palm wrench: inverse dynamics of the commanded second difference, plus PD on the pose error.
 

@@ -46,8 +46,8 @@ def simulate(cell, poses, gap_command=None, until=None):
         if gap_command is not None:
             cell.command_gap(gap_command[k])
         truth = cell.step(poses[k])
-        tracking = float(np.linalg.norm(cell.palm_pose()[:3, 3] - poses[k][:3, 3]))
-        rows.append((truth.t, truth.slip_distance, truth.rotation, *truth.slip_speed, truth.sliding, tracking,
+        rows.append((truth.t, truth.slip_distance, truth.rotation, *truth.slip_speed, truth.sliding,
+                     cell.tracking_error(),
                      cell.gap, cell.pad_gap()))
         if until is not None and truth.t >= until:
             break

@@ -2,6 +2,9 @@
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from slip_monitor.model.params import check_vector
 from slip_monitor.settings import _validate, node_defaults, setting
 
 
@@ -47,3 +50,35 @@ class CellSettings:
     def defaults(cls):
         """The package's defaults from config/nodes.yaml."""
         return cls(**node_defaults('cell'))
+
+
+@dataclass(frozen=True)
+class SimCellSettings:
+    """The ``sim_cell`` section: what ``sim_cell_node`` reads besides the cell and the model.
+
+    The section's ``initial_joints_deg`` (a list of numbers, which these
+    string-or-scalar settings do not hold) is read by :func:`initial_joints`.
+    """
+
+    joint_names: tuple = setting('JointState / JointTrajectory names of the six arm joints q1..q6, in DH order')
+    gripper_joint: str = setting('joint name of the finger gap q7 [m] in joint_states and gripper commands')
+    initial_gap: float = setting('finger gap q7 [m] the gripper holds the ball with at the start', 0.0, 1.0,
+                                 lo_open=True)
+    rate: float = setting('simulated seconds per wall second: 1 = real time, 2 = twice as fast', 0.0, 100.0,
+                          lo_open=True)
+    publish_rate: float = setting('[Hz] of simulated time for joint_states and ~/object (EGM: 250)', 0.0, 10000.0,
+                                  lo_open=True)
+    publish_clock: bool = setting('publish /clock (simulated time, starting at clock_start) and stamp with it; '
+                                  'otherwise stamps are wall time from the start')
+    clock_start: float = setting('/clock at the start of the motion [s] (ROS time 0 means "now" in plans)',
+                                 0.0, 1e9)
+    tick: float = setting('wall period [s] of the loop that steps the physics up to the wall clock', 0.0, 1.0,
+                          lo_open=True)
+
+    def __post_init__(self):
+        _validate(self, 'sim_cell')
+
+
+def initial_joints(value, count):
+    """sim_cell.initial_joints_deg checked: count finite numbers [deg] -> (count,) [rad]."""
+    return np.radians(check_vector('sim_cell.initial_joints_deg', value, count))
