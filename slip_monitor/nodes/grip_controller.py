@@ -56,7 +56,8 @@ class GripControllerNode(Node):
             raise ValueError(f'parameter {err}') from None
         self._joint = JointNameMap([self._settings.gripper_joint])
         self._command = self.create_publisher(JointTrajectory, 'gripper/joint_trajectory', DEPTH)
-        self.create_subscription(JointState, 'grip_advice', self._on_advice, DEPTH)
+        # Only the newest advice counts: none waits behind older ones.
+        self.create_subscription(JointState, 'grip_advice', self._on_advice, 1)
         self.create_timer(self._settings.period, self._update)
         self.get_logger().info(f'nominal gap {self._settings.nominal_gap:g} m, narrowest '
                                f'{self._controller.floor:g} m (min_gap or F_ob <= {self._settings.max_force:g} N)')

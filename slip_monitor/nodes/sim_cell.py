@@ -9,7 +9,7 @@ finger joint; the last point's position is the gap the gripper moves to at
 ``cell.gripper_speed``). Publishes ``joint_states`` (the six arm joints and
 the finger gap) and ``~/object`` (sensor_msgs/JointState, names
 slip_monitor.sim.player.OBJECT_FIELDS in ``position``: the ball's slip
-against the fingers) every 1 / ``sim_cell.publish_rate`` of simulated time,
+against the fingers; first_slide in ROS time [s], -1 before it) every 1 / ``sim_cell.publish_rate`` of simulated time,
 and ``/clock`` when ``sim_cell.publish_clock``. The physics (slip_monitor.sim)
 steps on a wall timer up to ``sim_cell.rate`` times the wall time elapsed.
 """
@@ -74,7 +74,9 @@ class SimCellNode(Node):
         self._clock = self.create_publisher(ClockMsg, '/clock', DEPTH) if s.publish_clock else None
         reliable = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointTrajectory, 'joint_trajectory', self._on_plan, reliable)
-        self.create_subscription(JointTrajectory, 'gripper/joint_trajectory', self._on_gripper, reliable)
+        # A gripper command is a state, not an event: only the newest counts, and none waits behind others.
+        self.create_subscription(JointTrajectory, 'gripper/joint_trajectory', self._on_gripper,
+                                 QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         self._wall_start = time.monotonic()
         self.create_timer(s.tick, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'cell settled: ball held at q7 = {s.initial_gap:g} m, pads at '
@@ -109,7 +111,10 @@ class SimCellNode(Node):
             if self._clock is not None:
                 self._clock.publish(clock_message(stamp_ns))
             self._joint_states.publish(joint_state_from_arrays(stamp_ns, self._names, [*sample.q, sample.gap]))
-            self._object.publish(joint_state_from_arrays(stamp_ns, OBJECT_FIELDS, sample.values))
+            values = sample.values.copy()
+            if values[-1] >= 0.0:
+                values[-1] += self._origin_ns / NS_PER_S      # first_slide as a ROS time, like the stamps
+            self._object.publish(joint_state_from_arrays(stamp_ns, OBJECT_FIELDS, values))
 
 
 def main(args=None):

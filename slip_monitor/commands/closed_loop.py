@@ -1,0 +1,307 @@
+"""``slip-monitor closed-loop``: one motion that loses the ball at the nominal grip, open loop and closed loop.
+
+Each run starts its own processes over DDS, in namespace
+/closed_loop_<run>: ``sim_cell_node`` (the physics, driving /clock),
+``slip_monitor_node`` (on sim time, reading the finger gap from
+joint_states) and, in run (b), ``grip_controller_node`` on the monitor's
+``~/grip_advice``. This process sends the motion to the cell as a
+JointTrajectory and records the cell's joint_states and ground truth, the
+monitor's ``~/state`` and the gripper commands.
+
+The motion: the level gripper moved up and down at ``--frequency`` with an
+amplitude that ramps up, holds and ramps down (slip_monitor.experiments.
+synthetic's up-down motion). At the nominal gap its upward accelerations
+exceed what friction holds, so in run (a) the ball slides and drops. In run
+(b) the advice narrows the gap while the amplitude is still growing, long
+before the peaks that would make the ball slip.
+
+Runs (c), the plan forecast, and (d), the slip-safe retimed plan, need the
+plan guard node, which this package does not have yet.
+"""
+
+from dataclasses import dataclass
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from msg_bridge.grasp_outputs import read_state
+from msg_bridge.trajectory import joint_trajectory_message
+from slip_monitor.commands.demo import _ros_env, _start, _stop
+from slip_monitor.control.grip import GripSettings
+from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.joints import stamp_to_ns
+from slip_monitor.model import load_params
+from slip_monitor.model.params import default_params_path
+from slip_monitor.settings import node_defaults
+from slip_monitor.sim.settings import CellSettings, SimCellSettings
+from slip_monitor.units import NS_PER_S
+
+RUNS = {'a': 'open loop: the nominal grip throughout',
+        'b': 'closed loop: slip_monitor_node + grip_controller_node on ~/grip_advice'}
+# Slip bound of the closed loop [m]: a held ball moves < 1e-6 m against the pads (the cell's creep is
+# ~1e-9 m/s); any real slide under a Q_i > 1 peak of this motion moves it by millimetres within one peak.
+SLIP_BOUND = 1e-4
+# Spacing of the plan's points [s]: quintic between them, with the motion's own derivatives.
+PLAN_STEP = 0.01
+# Wall-time limits [s]: start-up and discovery; beyond the motion's own duration.
+STARTUP_TIMEOUT = 60.0
+RUN_MARGIN = 60.0
+SPIN_STEP = 0.01
+DEPTH = 5000
+# The plan starts this long after it is sent, in sim time [s]: longer than its delivery takes.
+PLAN_LEAD = 0.5
+# Sim time recorded after the motion's end [s].
+AFTER = 0.5
+
+
+def register(subparsers):
+    parser = subparsers.add_parser('closed-loop', help='a ball-dropping motion in the physics cell, open and '
+                                   'closed loop (ROS)', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--runs', default='ab', help='which runs: a (open loop), b (monitor + grip controller); '
+                                                     'default ab')
+    parser.add_argument('--gap', type=float, default=None, help='nominal finger gap [m] (default '
+                                                                 'grip_controller.nominal_gap)')
+    parser.add_argument('--frequency', type=float, default=2.5, help='up-down frequency [Hz] (default 2.5)')
+    parser.add_argument('--amplitude', type=float, default=0.1,
+                        help='peak-to-peak height [m] at full amplitude (default 0.1: 12 m/s^2 peaks at 2.5 Hz)')
+    parser.add_argument('--rate', type=float, default=0.5,
+                        help='cell speed: 1 real time; default 0.5, so that the monitor answers most samples at '
+                             '250 Hz on a shared 2-core machine (README "Physics cell and closed loop")')
+    parser.add_argument('--json', type=Path, help='write every run (motion, gaps, slip, predictions) here')
+    parser.add_argument('--plot', type=Path, help='PNG to write (default ./out/closed_loop.png)')
+    parser.set_defaults(func=run)
+
+
+def motion(gap, frequency, amplitude):
+    """(t (T,), q (T, 6), qd, qdd) of the run's motion on a PLAN_STEP grid.
+
+    The derivatives are central differences on a 20 times finer grid.
+    """
+    spec = UpDownMotion(amplitude=amplitude, f_start=frequency, f_end=frequency, oscillation=4.0, ramp=1.5,
+                        rest_before=0.5, rest_after=0.5, sample_period=PLAN_STEP / 20, finger_gap=gap)
+    t, q = updown_chirp(spec)
+    h = spec.sample_period
+    qd = np.gradient(q[:, :6], h, axis=0)
+    qdd = np.gradient(qd, h, axis=0)
+    return t[::20], q[::20, :6], qd[::20], qdd[::20]
+
+
+class _Recorder:
+    """The closed-loop run's rclpy side: sends the plan, records what comes back."""
+
+    def __init__(self, namespace, joint_names, gap_joint):
+        self.node = Node('closed_loop_recorder', namespace=namespace)
+        self.namespace, self.joint_names, self.gap_joint = namespace, joint_names, gap_joint
+        self.states, self.truth, self.monitor, self.commands = [], [], [], []
+        sub = self.node.create_subscription
+        sub(JointState, 'joint_states', self.states.append, DEPTH)
+        sub(JointState, 'sim_cell/object', self.truth.append, DEPTH)
+        sub(JointState, 'slip_monitor/state', self._on_state, DEPTH)
+        sub(JointTrajectory, 'gripper/joint_trajectory', self.commands.append, DEPTH)
+        self.plan = self.node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+        self.monitor_first_arrival = None
+
+    def _on_state(self, msg):
+        stamp_ns, values = read_state(msg)
+        self.monitor.append((stamp_ns / NS_PER_S, values['slip'], values['quality_1'], values['quality_2'],
+                             values['normal_1'], values['tangential_1']))
+        if values['slip'] and self.monitor_first_arrival is None and self.states:
+            # When the prediction was there to act on: the cell's sim time at its arrival.
+            self.monitor_first_arrival = self.now()
+
+    def now(self):
+        """The cell's sim time [s]: the newest joint state's stamp."""
+        return stamp_to_ns(self.states[-1].header.stamp) / NS_PER_S
+
+    def spin_until(self, predicate, timeout, what, processes):
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            for process in processes:
+                if process.poll() is not None:
+                    raise RuntimeError(f'a node exited while waiting for {what}:\n{_stop(process)}')
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'timed out waiting for {what}')
+            rclpy.spin_once(self.node, timeout_sec=SPIN_STEP)
+
+
+@dataclass
+class RunResult:
+    """One run's record; times are motion time [s] (0 = the plan's start in the cell).
+
+    t (T,), q (T, 6) [rad], gap_actual (T,) [m]: the cell's joint_states;
+    gap_command: (t, gap) of each gripper command; slip_distance: the
+    ball against the fingers [m] at each ground-truth sample, at slip_t; monitor:
+    (t, slip, Q_1, Q_2, N_1, f_t,1) of each ~/state, at its sample time.
+    first_slide: the cell's; monitor_first_slip: the monitor's first
+    predicted slip (its sample time) and monitor_first_arrival when it was
+    there (the cell's time at arrival); lead_time = first_slide -
+    monitor_first_arrival; lost: the ball left the pads.
+    """
+
+    name: str
+    t: list
+    q: list
+    gap_actual: list
+    gap_command: list
+    slip_t: list
+    slip_distance: list
+    max_slip: float
+    first_slide: object
+    monitor_first_slip: object
+    monitor_first_arrival: object
+    lead_time: object
+    motion_time: float
+    lost: bool
+    monitor: list
+
+    def summary(self):
+        def fmt(value, unit='s'):
+            return 'none' if value is None else f'{value:.3f} {unit}'
+        return (f'  ({self.name}) max slip {self.max_slip * 1e3:.4g} mm{" (ball lost)" if self.lost else ""}; '
+                f'cell first slide {fmt(self.first_slide)}; monitor first predicted slip '
+                f'{fmt(self.monitor_first_slip)} (available at {fmt(self.monitor_first_arrival)}); lead time '
+                f'{fmt(self.lead_time)}; motion took {self.motion_time:.3f} s; gap '
+                f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm')
+
+
+def _node(name):
+    """A node's console script: beside this interpreter (a venv, installed or not on PATH), else on PATH."""
+    beside = Path(sys.executable).parent / name
+    return str(beside) if beside.exists() else name
+
+
+def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
+    env = _ros_env()
+    os.environ.update(env)
+    namespace = f'/closed_loop_{name}_{os.getpid()}'
+    ros = ['--ros-args', '-r', f'__ns:={namespace}']
+    cell_defaults = SimCellSettings(**{k: v for k, v in node_defaults('sim_cell').items()
+                                       if k != 'initial_joints_deg'})
+    t_plan, q_plan, qd_plan, qdd_plan = plan_motion
+    processes = []
+    rclpy.init(args=[])
+    try:
+        recorder = _Recorder(namespace, cell_defaults.joint_names, cell_defaults.gripper_joint)
+        processes.append(_start([_node('sim_cell_node'), *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
+                                 '-p', f'sim_cell.rate:={float(rate)!r}'], env))
+        processes.append(_start([_node('slip_monitor_node'), *ros, '--params-file', str(params_path),
+                                 '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}'], env))
+        if name == 'b':
+            processes.append(_start([_node('grip_controller_node'), *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
+                                     '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'],
+                                    env))
+        recorder.spin_until(lambda: recorder.states and recorder.monitor and recorder.plan.get_subscription_count()
+                            and (name != 'b' or recorder.commands), STARTUP_TIMEOUT, 'the nodes', processes)
+        # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
+        start = recorder.now() + PLAN_LEAD
+        recorder.plan.publish(joint_trajectory_message(int(round(start * NS_PER_S)), cell_defaults.joint_names,
+                                                       t_plan[1:], q_plan[1:], qd_plan[1:], qdd_plan[1:]))
+        end = start + t_plan[-1] + AFTER
+        recorder.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + t_plan[-1] / rate, 'the motion to end',
+                            processes)
+    finally:
+        for process in processes:
+            _stop(process)
+        recorder.node.destroy_node()
+        rclpy.try_shutdown()
+    return _result(name, recorder, start, q_plan[0], pad_half_size)
+
+
+def _result(name, recorder, start, q0, pad_half_size):
+    states = [(stamp_to_ns(m.header.stamp) / NS_PER_S - start, dict(zip(m.name, m.position)))
+              for m in recorder.states]
+    states = [(t, values) for t, values in states if t >= 0.0]
+    t = [s[0] for s in states]
+    q = [[s[1][j] for j in recorder.joint_names] for s in states]
+    gaps = [s[1][recorder.gap_joint] for s in states]
+    truth = [(stamp_to_ns(m.header.stamp) / NS_PER_S - start, dict(zip(m.name, m.position)))
+             for m in recorder.truth]
+    truth = [(tt, values) for tt, values in truth if tt >= 0.0]
+    slip = [values['slip_distance'] for _, values in truth]
+    first = [values['first_slide'] for _, values in truth if values['first_slide'] >= 0.0]
+    first_slide = None if not first else first[0] - start
+    commands = [(stamp_to_ns(c.header.stamp) / NS_PER_S - start, c.points[-1].positions[0])
+                for c in recorder.commands]
+    predicted = [s[0] - start for s in recorder.monitor if s[1] and s[0] >= start]
+    monitor_first = predicted[0] if predicted else None
+    arrival = None if recorder.monitor_first_arrival is None else recorder.monitor_first_arrival - start
+    moving = [tt for tt, qq in zip(t, q) if np.max(np.abs(np.subtract(qq, q0))) > 1e-9]
+    motion_time = (moving[-1] - moving[0]) if moving else 0.0
+    lead = None if first_slide is None or arrival is None else first_slide - arrival
+    max_slip = max(slip) if slip else math.nan
+    return RunResult(name=name, t=t, q=q, gap_actual=gaps, gap_command=commands, slip_t=[tt for tt, _ in truth],
+                     slip_distance=slip,
+                     max_slip=max_slip, first_slide=first_slide, monitor_first_slip=monitor_first,
+                     monitor_first_arrival=arrival, lead_time=lead, motion_time=motion_time,
+                     lost=bool(max_slip > pad_half_size),
+                     monitor=[[row[0] - start, *row[1:]] for row in recorder.monitor if row[0] >= start])
+
+
+def plot_runs(path, results, bound):
+    """PNG: slip distance (log scale) and finger gap, commanded and actual, per run."""
+    # Imported here: matplotlib takes longer to load than the runs need.
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6))
+    for result, color in zip(results, ('tab:red', 'tab:green')):
+        top.semilogy(result.slip_t, np.maximum(result.slip_distance, 1e-12), color=color, label=f'({result.name}) slip')
+        if result.first_slide is not None:
+            top.axvline(result.first_slide, color=color, ls=':', lw=1.0)
+        if result.monitor_first_slip is not None:
+            top.axvline(result.monitor_first_slip, color=color, ls='--', lw=1.0)
+        bottom.plot(result.t, np.array(result.gap_actual) * 1e3, color=color, label=f'({result.name}) gap, actual')
+        if result.gap_command:
+            command = np.array(result.gap_command)
+            bottom.step(command[:, 0], command[:, 1] * 1e3, where='post', color=color, ls='--', lw=0.8,
+                        label=f'({result.name}) gap, commanded')
+    top.axhline(bound, color='k', lw=0.8, label=f'bound {bound * 1e3:g} mm')
+    top.set_ylabel('ball against fingers [m]')
+    top.set_title('closed loop in the cell: dotted = first slide (cell), dashed = first predicted slip (monitor)')
+    top.legend(loc='lower right', fontsize='small')
+    bottom.set_ylabel('finger gap [mm]')
+    bottom.set_xlabel('motion time [s]')
+    bottom.legend(loc='lower right', fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def run(args):
+    runs = [name for name in args.runs if name in RUNS]
+    if not runs or len(runs) != len(args.runs):
+        raise ValueError(f'--runs={args.runs!r}; expected letters of {"".join(RUNS)}')
+    gap = GripSettings.defaults().nominal_gap if args.gap is None else args.gap
+    params_path = default_params_path()
+    diameter = load_params(params_path).object.diameter
+    if not 0.0 < gap < diameter:
+        raise ValueError(f'--gap={gap!r}; expected 0 < gap < d_e = {diameter:g} m')
+    plan = motion(gap, args.frequency, args.amplitude)
+    pad_half_size = CellSettings.defaults().pad_half_size
+    print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
+          f'{plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm')
+    results = []
+    for name in runs:
+        print(f'run ({name}): {RUNS[name]} ...', flush=True)
+        results.append(_run_one(name, gap, plan, args.rate, params_path, pad_half_size))
+        print(results[-1].summary(), flush=True)
+    print('  (c) plan forecast, (d) slip-safe retimed plan: not available (no plan guard node yet)')
+    plot_path = args.plot or Path.cwd() / 'out' / 'closed_loop.png'
+    plot_path.parent.mkdir(parents=True, exist_ok=True)
+    plot_runs(plot_path, results, SLIP_BOUND)
+    print(f'  plot {plot_path}')
+    if args.json:
+        args.json.write_text(json.dumps({'slip_bound': SLIP_BOUND, 'nominal_gap': gap,
+                                         'runs': {r.name: vars(r) for r in results}}))
+        print(f'  json {args.json}')
+    return 0
