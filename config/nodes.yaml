@@ -69,9 +69,12 @@
       gripper_speed: 0.05               # [m/s] of the finger gap
       gripper_force: 200.0              # [N] per pad, the PG 70's largest grip force
       settle_time: 0.3                  # [s]
-      # Before slip the no-slip solver leaves < 1e-9 m/s; at onset the slip speed
-      # grows as the excess acceleration times t, so 1e-5 m/s is reached within ~0.5 ms.
-      slide_speed: 1.0e-5               # [m/s] slip speed at a contact that counts as sliding
+      # Held still, the ball creeps < 1e-9 m/s; turning loads make it creep up to
+      # ~4e-5 m/s at Q_i ~ 0.25 (a 1 Hz twist of joint 6). A slide passes 1e-4 m/s
+      # within a few ms of Q_i >= 1 and is dated from where it left 1e-5 m/s
+      # (~0.5 ms after the onset on the vertical sine).
+      slide_speed: 1.0e-4               # [m/s] slip speed at a contact that counts as sliding
+      onset_speed: 1.0e-5               # [m/s] creep level a slide is dated from
     grip_controller:
       # grip_controller_node: the monitor's ~/grip_advice in, a finger-gap command out.
       nominal_gap: 0.04765              # [m] Table 5.1's gap for experiments 6-9

@@ -18,6 +18,7 @@ COMMANDS = {
     'analyze': ('analyze', 'predict slip over a whole joint log (thesis Ch. 6)'),
     'evaluate': ('evaluate', 'run every experiment and compare with the thesis (Tables 6.1, 6.2)'),
     'closed-loop': ('closed_loop', 'a ball-dropping motion in the physics cell, open and closed loop (ROS)'),
+    'score': ('score', 'score the monitor against the physics cell over a set of motions'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
 }
 

@@ -99,7 +99,8 @@ class Truth:
     rotation: angle of the ball's turn relative to the palm [rad];
     slip_speed (2,): slip speed at each contact [m/s] (sliding plus the spin
     about the normal times the contact radius); sliding: either exceeds
-    cell.slide_speed.
+    cell.slide_speed. Cell.first_slide dates the first slide from the last
+    step at or below cell.onset_speed before it.
     """
 
     t: float
@@ -189,6 +190,7 @@ class Cell:
         self.t = 0.0
         self._reference = self._relative_pose()
         self.first_slide = None
+        self._quiet_at = 0.0
 
     # --- gripper ----------------------------------------------------------------------------------------
     def command_gap(self, gap):
@@ -276,8 +278,11 @@ class Cell:
         if self._reference is None:
             return None
         truth = self.truth()
+        if truth.slip_speed.max() <= self.settings.onset_speed:
+            self._quiet_at = truth.t
         if truth.sliding and self.first_slide is None:
-            self.first_slide = truth.t
+            # Dated from where this slide left the creep level, not from where it crossed slide_speed.
+            self.first_slide = self._quiet_at + self.settings.timestep
         return truth
 
     def _velocity(self, dof):

@@ -40,9 +40,14 @@ class CellSettings:
                                  'truth counts from its end', 0.0, 10.0)
     slide_speed: float = setting('the ball slides when the slip speed at a contact exceeds this [m/s]',
                                  0.0, 1.0, lo_open=True)
+    onset_speed: float = setting('a slide is dated from the last step whose slip speeds were all at or below '
+                                 'this [m/s] (creep level)', 0.0, 1.0, lo_open=True)
 
     def __post_init__(self):
         _validate(self, 'cell')
+        if self.onset_speed > self.slide_speed:
+            raise ValueError(f'cell.onset_speed={self.onset_speed!r}; expected onset_speed <= cell.slide_speed='
+                             f'{self.slide_speed!r}')
         if self.min_gap >= self.max_gap:
             raise ValueError(f'cell.min_gap={self.min_gap!r}; expected min_gap < cell.max_gap={self.max_gap!r}')
 
