@@ -61,8 +61,16 @@ def test_gripper_force_limit_stops_the_gap():
     cell.command_gap(0.040)
     for _ in range(400):
         cell.step(pose)
-    assert cell.pad_force() <= 3.0
-    assert cell.pad_force() == pytest.approx(3.0, rel=1e-2)
+    assert cell.pad_force() == pytest.approx(3.0, rel=1e-4) and cell.pad_force() <= 3.0
+    # A command's own limit counts below the gripper's, never above it.
+    cell.command_gap(0.040, max_force=2.5)
+    for _ in range(400):
+        cell.step(pose)
+    assert cell.pad_force() == pytest.approx(2.5, rel=1e-4) and cell.pad_force() <= 2.5
+    cell.command_gap(0.040, max_force=10.0)
+    for _ in range(400):
+        cell.step(pose)
+    assert cell.pad_force() == pytest.approx(3.0, rel=1e-4)
 
 
 @pytest.mark.parametrize('key, value, words', [

@@ -6,7 +6,8 @@ Takes plans as a joint_trajectory_controller does (``joint_trajectory``,
 trajectory_msgs/JointTrajectory; header stamp 0 starts on arrival) and
 gripper commands on ``gripper/joint_trajectory`` (a JointTrajectory for the
 finger joint; the last point's position is the gap the gripper moves to at
-``cell.gripper_speed``). Publishes ``joint_states`` (the six arm joints and
+``cell.gripper_speed``, its effort, when given, the force limit [N] under
+``cell.gripper_force``). Publishes ``joint_states`` (the six arm joints and
 the finger gap) and ``~/object`` (sensor_msgs/JointState, names
 slip_monitor.sim.player.OBJECT_FIELDS in ``position``: the ball's slip
 against the fingers; first_slide in ROS time [s], -1 before it) every 1 / ``sim_cell.publish_rate`` of simulated time,
@@ -102,7 +103,8 @@ class SimCellNode(Node):
         except ValueError as err:
             self.get_logger().error(f'gripper command refused: {err}')
             return
-        self._player.cell.command_gap(points.positions[-1, 0])
+        force = None if points.efforts is None else points.efforts[-1, 0]
+        self._player.cell.command_gap(points.positions[-1, 0], force)
 
     def _tick(self):
         target = (time.monotonic() - self._wall_start) * self._settings.rate

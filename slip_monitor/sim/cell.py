@@ -33,6 +33,7 @@ import math
 import mujoco
 import numpy as np
 
+from slip_monitor.control.grip import narrowest_gap
 from slip_monitor.model.dynamics import principal_inertia
 from slip_monitor.model.friction import contact_radius, object_force, torsion_coefficient
 
@@ -137,6 +138,7 @@ class Cell:
 
     def __init__(self, params, settings, palm_pose, gap):
         self.params, self.settings = params, settings
+        self._force_limit = settings.gripper_force
         self.closest_gap = self._closest_gap()
         self.gap = float(np.clip(gap, self.closest_gap, settings.max_gap))
         self.gap_target = self.gap
@@ -149,11 +151,10 @@ class Cell:
 
     # --- construction -----------------------------------------------------------------------------------
     def _closest_gap(self):
-        """Smallest gap the gripper reaches: cell.min_gap, or where F_ob meets cell.gripper_force."""
+        """Smallest gap the gripper reaches: cell.min_gap, or where F_ob meets the force limit."""
         obj = self.params.object
-        gaps = np.linspace(self.settings.min_gap, obj.diameter, 4097)
-        reachable = gaps[object_force(gaps, obj.diameter, obj.force_poly) <= self.settings.gripper_force]
-        return float(reachable[0])
+        return narrowest_gap(lambda gap: float(object_force(gap, obj.diameter, obj.force_poly)),
+                             self.settings.min_gap, self.settings.max_gap, self._force_limit)
 
     def _build(self, palm_pose):
         self.model = mujoco.MjModel.from_xml_string(cell_xml(self.params, self.settings, palm_pose, self.gap))
@@ -193,9 +194,17 @@ class Cell:
         self._quiet_at = 0.0
 
     # --- gripper ----------------------------------------------------------------------------------------
-    def command_gap(self, gap):
-        """Set the gap the gripper moves to [m] (at cell.gripper_speed, within its stroke and force)."""
+    def command_gap(self, gap, max_force=None):
+        """Set the gap the gripper moves to [m] (at cell.gripper_speed, within its stroke and force).
+
+        max_force: the command's force limit [N]; never above cell.gripper_force.
+        """
         self.gap_target = float(gap)
+        limit = self.settings.gripper_force if max_force is None else min(float(max_force),
+                                                                          self.settings.gripper_force)
+        if limit != self._force_limit:
+            self._force_limit = limit
+            self.closest_gap = self._closest_gap()
 
     def pad_force(self):
         """Force each pad pushes with now, F_ob(q7) (4.3) [N]."""

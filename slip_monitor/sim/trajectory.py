@@ -22,8 +22,8 @@ class TrajectoryPoints:
     """A trajectory's points in the caller's joint order.
 
     start: header stamp [s] (0 = start on arrival); times (P,): time from
-    start [s]; positions (P, n); velocities, accelerations (P, n) or None
-    when the points carry none.
+    start [s]; positions (P, n); velocities, accelerations, efforts (P, n)
+    or None when the points carry none.
     """
 
     start: float
@@ -31,6 +31,7 @@ class TrajectoryPoints:
     positions: np.ndarray
     velocities: object
     accelerations: object
+    efforts: object = None
 
 
 def _duration_s(duration):
@@ -47,7 +48,7 @@ def read_joint_trajectory(msg, joint_names):
     index = JointNameMap(joint_names).indices(msg.joint_names)
     if not msg.points:
         raise ValueError('trajectory has no points')
-    times, fields = [], {'positions': [], 'velocities': [], 'accelerations': []}
+    times, fields = [], {'positions': [], 'velocities': [], 'accelerations': [], 'effort': []}
     for k, point in enumerate(msg.points):
         times.append(_duration_s(point.time_from_start))
         if k and times[-1] <= times[-2]:
@@ -69,6 +70,7 @@ def read_joint_trajectory(msg, joint_names):
         if any(given) and not all(given):
             raise ValueError(f'point {given.index(not given[0])}: {field} given at some points only')
         arrays[field] = np.array(rows) if all(given) else None
+    arrays['efforts'] = arrays.pop('effort')
     return TrajectoryPoints(start=_duration_s(msg.header.stamp), times=np.array(times), **arrays)
 
 
