@@ -17,7 +17,8 @@ joint_states sample, of each ~/grip_advice (stamped with its sample's time
 minus estimation.delay) and of each gripper command. Leg 1: joint sample ->
 the advice it caused; leg 2: that advice -> the next gripper command (the
 controller answers each advice at once); end to end = leg 1 + leg 2, all
-measured on this reader's side (two or three DDS hops each).
+measured on this reader's side (two or three DDS hops each), over the advice
+that arrives after the motion was sent.
 """
 
 import argparse
@@ -116,6 +117,7 @@ def loop_latency():
             rclpy.spin_once(node, timeout_sec=0.01)
         t_plan, q_plan, qd_plan, qdd_plan = motion(gap, 2.5, 0.1)
         start = max(samples) + round(PLAN_LEAD * 1e9)
+        sent = time.perf_counter()
         plan.publish(joint_trajectory_message(start, [f'joint_{i}' for i in range(1, 7)], t_plan[1:], q_plan[1:],
                                               qd_plan[1:], qdd_plan[1:]))
         while max(samples) < start + round((t_plan[-1] + 0.5) * 1e9):
@@ -129,6 +131,8 @@ def loop_latency():
     leg1, leg2 = [], []
     for stamp_ns, arrival in advice:
         sample = samples.get(stamp_ns + delay_ns)
+        if arrival < sent:      # start-up: the controller may not have been listening yet
+            continue
         later = commands[commands >= arrival]
         if sample is None or not later.size:
             continue
