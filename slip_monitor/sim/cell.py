@@ -175,6 +175,9 @@ class Cell:
         self._apply_gripper()
         mujoco.mj_forward(m, self.data)
         self._poses = [palm_pose, palm_pose]
+        self._w_cmd = np.zeros(3)
+        omega_n = 2.0 * np.pi * self.settings.tracking_frequency
+        self._gains = omega_n**2, 2.0 * self.settings.tracking_damping * omega_n
         self.t = -self.settings.settle_time
         self._reference = None
         self.first_slide = None
@@ -192,6 +195,7 @@ class Cell:
         self._reference = self._relative_pose()
         self.first_slide = None
         self._quiet_at = 0.0
+        self.slip_speed, self.sliding = np.zeros(2), False
 
     # --- gripper ----------------------------------------------------------------------------------------
     def command_gap(self, gap, max_force=None):
@@ -257,14 +261,15 @@ class Cell:
         """
         s, h = self.settings, self.settings.timestep
         before, now = self._poses
-        R_prev, R_now, R_next = before[:3, :3], now[:3, :3], pose_next[:3, :3]
+        R_now = now[:3, :3]
         v_cmd = (now[:3, 3] - before[:3, 3]) / h
         a_cmd = (pose_next[:3, 3] - 2.0 * now[:3, 3] + before[:3, 3]) / h**2
-        w_now = _rotvec(R_prev.T @ R_now) / h        # body frame, as MuJoCo's free joint
-        w_next = _rotvec(R_now.T @ R_next) / h
+        # Body-frame rates, as MuJoCo's free joint keeps them; this step's w_next is the next one's w_now.
+        w_now = self._w_cmd
+        w_next = _rotvec(R_now.T @ pose_next[:3, :3]) / h
+        self._w_cmd = w_next
         alpha = (w_next - w_now) / h
-        omega_n = 2.0 * np.pi * s.tracking_frequency
-        kp, kd = omega_n**2, 2.0 * s.tracking_damping * omega_n
+        kp, kd = self._gains
         p, R = self.data.xpos[self._palm], self.data.xmat[self._palm].reshape(3, 3)
         v, w_body = self._velocity(self._palm_dof)
         force = self._mass * (a_cmd - self._gravity + kp * (now[:3, 3] - p) + kd * (v_cmd - v))
@@ -275,9 +280,9 @@ class Cell:
 
     # --- stepping ---------------------------------------------------------------------------------------
     def step(self, pose_next):
-        """One physics step towards the commanded palm pose at t + h, pose_next (4, 4). Returns Truth or None.
+        """One physics step towards the commanded palm pose at t + h, pose_next (4, 4).
 
-        None while settling.
+        Tracks sliding and the first slide; the full ground truth is truth().
         """
         self._move_gripper()
         self._drive_palm(np.asarray(pose_next, dtype=float))
@@ -285,14 +290,15 @@ class Cell:
         self._poses = [self._poses[1], np.asarray(pose_next, dtype=float)]
         self.t += self.settings.timestep
         if self._reference is None:
-            return None
-        truth = self.truth()
-        if truth.slip_speed.max() <= self.settings.onset_speed:
-            self._quiet_at = truth.t
-        if truth.sliding and self.first_slide is None:
+            return
+        self.slip_speed = self._slip_speeds()
+        fastest = self.slip_speed.max()
+        if fastest <= self.settings.onset_speed:
+            self._quiet_at = self.t
+        self.sliding = bool(fastest > self.settings.slide_speed)
+        if self.sliding and self.first_slide is None:
             # Dated from where this slide left the creep level, not from where it crossed slide_speed.
             self.first_slide = self._quiet_at + self.settings.timestep
-        return truth
 
     def _velocity(self, dof):
         """A free body's linear velocity (world) and angular velocity (body frame), as MuJoCo keeps them."""
@@ -304,12 +310,13 @@ class Cell:
         R_b, p_b = self.data.xmat[self._ball].reshape(3, 3), self.data.xpos[self._ball]
         return R_p.T @ (p_b - p_p), R_p.T @ R_b
 
-    def truth(self):
-        """Ground truth now (Truth)."""
+    def _slip_speeds(self):
+        """Slip speed at each contact (2,) [m/s].
+
+        The ball's point against the pad's, across the normal, plus the spin
+        about the normal times the contact radius.
+        """
         d = self.data
-        offset, turn = self._relative_pose()
-        offset0, turn0 = self._reference
-        displacement = offset - offset0
         R_p, R_b = d.xmat[self._palm].reshape(3, 3), d.xmat[self._ball].reshape(3, 3)
         v_p, w_p = self._velocity(self._palm_dof)
         v_b, w_b = self._velocity(self._ball_dof)
@@ -319,15 +326,22 @@ class Cell:
         u = v_b - v_p - _cross(w_p, d.xpos[self._ball] - d.xpos[self._palm])
         spin = w_b - w_p
         turning = 0.5 * self.gap * _cross(spin, normal)
-        radius = self._contact_radius
+        twist = abs(spin @ normal) * self._contact_radius
         speeds = np.empty(2)
         for k, sign in enumerate(CLOSING_SIGN):
             slip = u + sign * turning
             slip -= (slip @ normal) * normal
-            speeds[k] = math.sqrt(slip @ slip) + abs(spin @ normal) * radius
+            speeds[k] = math.sqrt(slip @ slip) + twist
+        return speeds
+
+    def truth(self):
+        """Ground truth after the last step (Truth)."""
+        offset, turn = self._relative_pose()
+        offset0, turn0 = self._reference
+        displacement = offset - offset0
         return Truth(t=self.t, displacement=displacement, slip_distance=math.hypot(displacement[0], displacement[1]),
-                     rotation=float(np.linalg.norm(_rotvec(turn @ turn0.T))), slip_speed=speeds,
-                     sliding=bool(speeds.max() > self.settings.slide_speed))
+                     rotation=float(np.linalg.norm(_rotvec(turn @ turn0.T))), slip_speed=self.slip_speed.copy(),
+                     sliding=self.sliding)
 
     def contact_forces(self):
         """Per pad, (normal, tangential) contact force on the ball [N], from MuJoCo's contact solution."""

@@ -45,7 +45,8 @@ def simulate(cell, poses, gap_command=None, until=None):
     for k in range(1, len(poses)):
         if gap_command is not None:
             cell.command_gap(gap_command[k])
-        truth = cell.step(poses[k])
+        cell.step(poses[k])
+        truth = cell.truth()
         rows.append((truth.t, truth.slip_distance, truth.rotation, *truth.slip_speed, truth.sliding,
                      cell.tracking_error(),
                      cell.gap, cell.pad_gap()))

@@ -73,9 +73,10 @@ class CellPlayer:
         poses = self._poses(q, self.cell.gap)
         samples = []
         for k in range(steps):
-            truth = self.cell.step(poses[k])
-            if truth.t >= self._next - 0.5 * h:
+            self.cell.step(poses[k])
+            if self.cell.t >= self._next - 0.5 * h:
                 self._next += self._period
+                truth = self.cell.truth()
                 first = -1.0 if self.cell.first_slide is None else self.cell.first_slide
                 values = np.array([truth.slip_distance, *truth.slip_speed, float(truth.sliding), truth.rotation,
                                    *truth.displacement, self.cell.gap, self.cell.pad_gap(),
