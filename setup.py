@@ -28,6 +28,7 @@ setup(
             'slip_replay_node = slip_monitor.nodes.replay:main',
             'sim_cell_node = slip_monitor.nodes.sim_cell:main',
             'grip_controller_node = slip_monitor.nodes.grip_controller:main',
+            'slip_guard_node = slip_monitor.nodes.guard:main',
         ],
     },
 )

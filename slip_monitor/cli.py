@@ -20,6 +20,7 @@ COMMANDS = {
     'closed-loop': ('closed_loop', 'a ball-dropping motion in the physics cell, open and closed loop (ROS)'),
     'score': ('score', 'score the monitor against the physics cell over a set of motions'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
+    'check-plan': ('check_plan', 'check a planned trajectory before it runs: slip, grip needed, slip-safe retiming'),
 }
 
 
