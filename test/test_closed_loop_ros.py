@@ -16,18 +16,21 @@ BIN = Path(sys.executable).parent
 @pytest.mark.ros
 @pytest.mark.slow
 def test_the_grip_controller_keeps_the_ball_that_the_open_loop_drops(tmp_path):
+    """Runs a, b, c; d depends on the guard finding a retiming (see the README)."""
     out = tmp_path / 'runs.json'
-    done = subprocess.run([str(BIN / 'slip-monitor'), 'closed-loop', '--json', str(out), '--plot',
-                           str(tmp_path / 'runs.png')], capture_output=True, text=True, timeout=600)
+    done = subprocess.run([str(BIN / 'slip-monitor'), 'closed-loop', '--runs', 'abc', '--json', str(out), '--plot',
+                           str(tmp_path / 'runs.png')], capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout + done.stderr
     runs = json.loads(out.read_text())['runs']
-    open_loop, closed_loop = runs['a'], runs['b']
+    open_loop, closed_loop, forecast = runs['a'], runs['b'], runs['c']
     # (a): the nominal grip cannot hold the motion's peaks; the monitor saw it coming.
     assert open_loop['max_slip'] > SLIP_BOUND and open_loop['first_slide'] is not None
     assert open_loop['monitor_first_slip'] is not None
     # (b): the advice closed the gripper in time, and the ball stayed put.
     assert closed_loop['max_slip'] < SLIP_BOUND and closed_loop['first_slide'] is None
     assert min(closed_loop['gap_actual']) < open_loop['gap_actual'][0] - 1e-3
+    # (c): the guard's forecast advice keeps it too.
+    assert forecast['max_slip'] < SLIP_BOUND and forecast['first_slide'] is None
     # The record replays elsewhere: the executed motion at the cell's 250 Hz, six joints.
     for run in runs.values():
         np.testing.assert_allclose(np.diff(run['t']), 0.004, atol=1e-6)

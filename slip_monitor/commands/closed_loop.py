@@ -15,8 +15,10 @@ exceed what friction holds, so in run (a) the ball slides and drops. In run
 (b) the advice narrows the gap while the amplitude is still growing, long
 before the peaks that would make the ball slip.
 
-Runs (c), the plan forecast, and (d), the slip-safe retimed plan, need the
-plan guard node, which this package does not have yet.
+Run (c) adds ``slip_guard_node`` tapping the plan, and the grip controller
+acts on the guard's early ``~/grip_advice`` (from its forecast) instead of
+the monitor's; in run (d) the plan goes to the guard with ``guard.retime``
+and the cell runs its ``~/plan_safe``, at the nominal grip.
 """
 
 from dataclasses import dataclass
@@ -46,7 +48,11 @@ from slip_monitor.sim.settings import CellSettings, SimCellSettings
 from slip_monitor.units import NS_PER_S
 
 RUNS = {'a': 'open loop: the nominal grip throughout',
-        'b': 'closed loop: slip_monitor_node + grip_controller_node on ~/grip_advice'}
+        'b': 'closed loop: slip_monitor_node + grip_controller_node on ~/grip_advice',
+        'c': "plan forecast: grip_controller_node on slip_guard_node's early ~/grip_advice",
+        'd': "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip"}
+# Where each run's grip controller takes its advice from (no controller in a and d).
+ADVICE = {'b': 'slip_monitor/grip_advice', 'c': 'slip_guard/grip_advice'}
 # Slip bound of the closed loop [m]: a held ball moves < 1e-6 m against the pads (the cell's creep is
 # ~1e-9 m/s); any real slide under a Q_i > 1 peak of this motion moves it by millimetres within one peak.
 SLIP_BOUND = 1e-4
@@ -57,8 +63,9 @@ STARTUP_TIMEOUT = 60.0
 RUN_MARGIN = 60.0
 SPIN_STEP = 0.01
 DEPTH = 5000
-# The plan starts this long after it is sent, in sim time [s]: longer than its delivery takes.
-PLAN_LEAD = 0.5
+# The plan starts this long after it is sent, in sim time [s]: longer than its delivery takes, and, with the
+# guard, than its check (c) or its check and retiming (d) take at the default rate.
+PLAN_LEAD = {'a': 0.5, 'b': 0.5, 'c': 2.0, 'd': 5.0}
 # Sim time recorded after the motion's end [s].
 AFTER = 0.5
 
@@ -66,8 +73,9 @@ AFTER = 0.5
 def register(subparsers):
     parser = subparsers.add_parser('closed-loop', help='a ball-dropping motion in the physics cell, open and '
                                    'closed loop (ROS)', description=__doc__.split('\n\n')[0])
-    parser.add_argument('--runs', default='ab', help='which runs: a (open loop), b (monitor + grip controller); '
-                                                     'default ab')
+    parser.add_argument('--runs', default='abcd', help='which runs: a (open loop), b (monitor + grip controller), '
+                                                       'c (forecast + grip controller), d (retimed plan); '
+                                                       'default abcd')
     parser.add_argument('--gap', type=float, default=None, help='nominal finger gap [m] (default '
                                                                  'grip_controller.nominal_gap)')
     parser.add_argument('--frequency', type=float, default=2.5, help='up-down frequency [Hz] (default 2.5)')
@@ -95,6 +103,10 @@ def motion(gap, frequency, amplitude):
     return t[::20], q[::20, :6], qd[::20], qdd[::20]
 
 
+class NoRetimedPlan(RuntimeError):
+    """Run (d) cannot run: the guard published no slip-safe retiming (its message is the reason)."""
+
+
 class _Recorder:
     """The closed-loop run's rclpy side: sends the plan, records what comes back."""
 
@@ -107,8 +119,17 @@ class _Recorder:
         sub(JointState, 'sim_cell/object', self.truth.append, DEPTH)
         sub(JointState, 'slip_monitor/state', self._on_state, DEPTH)
         sub(JointTrajectory, 'gripper/joint_trajectory', self.commands.append, DEPTH)
+        self.forecast, self.plan_safe = [], []
+        sub(JointState, 'slip_guard/forecast', self._on_forecast, DEPTH)
+        sub(JointTrajectory, 'slip_guard/plan_safe', self.plan_safe.append, 10)
         self.plan = self.node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+        self.guard_plan = self.node.create_publisher(JointTrajectory, 'slip_guard/plan', 10)
         self.monitor_first_arrival = None
+
+    def _on_forecast(self, msg):
+        values = dict(zip(msg.name, msg.position))
+        self.forecast.append((stamp_to_ns(msg.header.stamp) / NS_PER_S, values.get('alarm', 0.0) > 0.5,
+                              values.get('max_quality', math.nan)))
 
     def _on_state(self, msg):
         stamp_ns, values = read_state(msg)
@@ -144,7 +165,8 @@ class RunResult:
     first_slide: the cell's; monitor_first_slip: the monitor's first
     predicted slip (its sample time) and monitor_first_arrival when it was
     there (the cell's time at arrival); lead_time = first_slide -
-    monitor_first_arrival; lost: the ball left the pads.
+    monitor_first_arrival; lost: the ball left the pads; forecast_first_alarm:
+    the guard's first forecast alarm (its joint sample's time), runs c and d.
     """
 
     name: str
@@ -162,6 +184,7 @@ class RunResult:
     motion_time: float
     lost: bool
     monitor: list
+    forecast_first_alarm: object = None
 
     def summary(self):
         def fmt(value, unit='s'):
@@ -169,7 +192,8 @@ class RunResult:
         return (f'  ({self.name}) max slip {self.max_slip * 1e3:.4g} mm{" (ball lost)" if self.lost else ""}; '
                 f'cell first slide {fmt(self.first_slide)}; monitor first predicted slip '
                 f'{fmt(self.monitor_first_slip)} (available at {fmt(self.monitor_first_arrival)}); lead time '
-                f'{fmt(self.lead_time)}; motion took {self.motion_time:.3f} s; gap '
+                f'{fmt(self.lead_time)}; forecast first alarm {fmt(self.forecast_first_alarm)}; '
+                f'motion took {self.motion_time:.3f} s; gap '
                 f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm')
 
 
@@ -195,19 +219,46 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
                                  '-p', f'sim_cell.rate:={float(rate)!r}'], env))
         processes.append(_start([_node('slip_monitor_node'), *ros, '--params-file', str(params_path),
                                  '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}'], env))
-        if name == 'b':
-            processes.append(_start([_node('grip_controller_node'), *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
+        if name in ('c', 'd'):
+            processes.append(_start([_node('slip_guard_node'), *ros, '--params-file', str(params_path),
+                                     '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
+                                     '-p', f'guard.retime:={"true" if name == "d" else "false"}',
+                                     '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state'], env))
+        if name in ADVICE:
+            processes.append(_start([_node('grip_controller_node'), *ros, '-r', f'grip_advice:={ADVICE[name]}',
                                      '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'],
                                     env))
-        recorder.spin_until(lambda: recorder.states and recorder.monitor and recorder.plan.get_subscription_count()
-                            and (name != 'b' or recorder.commands), STARTUP_TIMEOUT, 'the nodes', processes)
+        # (d): the cell runs what the guard passes on; otherwise the plan, which the guard (c) taps.
+        plans = {'a': [recorder.plan], 'b': [recorder.plan], 'c': [recorder.plan, recorder.guard_plan],
+                 'd': [recorder.guard_plan]}[name]
+        recorder.spin_until(lambda: recorder.states and recorder.monitor
+                            and all(p.get_subscription_count() for p in plans)
+                            and (name not in ADVICE or recorder.commands), STARTUP_TIMEOUT, 'the nodes', processes)
         # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
-        start = recorder.now() + PLAN_LEAD
-        recorder.plan.publish(joint_trajectory_message(int(round(start * NS_PER_S)), cell_defaults.joint_names,
-                                                       t_plan[1:], q_plan[1:], qd_plan[1:], qdd_plan[1:]))
-        end = start + t_plan[-1] + AFTER
-        recorder.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + t_plan[-1] / rate, 'the motion to end',
+        start = recorder.now() + PLAN_LEAD[name]
+        message = joint_trajectory_message(int(round(start * NS_PER_S)), cell_defaults.joint_names, t_plan[1:],
+                                           q_plan[1:], qd_plan[1:], qdd_plan[1:])
+        for publisher in plans:
+            publisher.publish(message)
+        duration = t_plan[-1]
+        if name == 'd':
+            try:
+                recorder.spin_until(lambda: recorder.plan_safe, RUN_MARGIN, 'the retimed plan', processes)
+            except RuntimeError:
+                said = [line for line in _stop(processes[-1]).splitlines() if 'retiming' in line]
+                raise NoRetimedPlan(said[-1] if said else f'none within {RUN_MARGIN:g} s') from None
+            safe = recorder.plan_safe[0].points[-1].time_from_start
+            duration = safe.sec + safe.nanosec / NS_PER_S
+            if recorder.now() > start:
+                raise RuntimeError(f'the retimed plan came {recorder.now() - start:.2f} s after its start')
+        end = start + duration + AFTER
+        recorder.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + duration / rate, 'the motion to end',
                             processes)
+    except NoRetimedPlan:
+        raise
+    except RuntimeError as err:
+        logs = '\n'.join(f'--- {process.args[0]}\n{_stop(process)}' for process in processes)
+        raise RuntimeError(f'run ({name}): {err}; the nodes said:\n{logs}') from None
     finally:
         for process in processes:
             _stop(process)
@@ -237,13 +288,15 @@ def _result(name, recorder, start, q0, pad_half_size):
     moving = [tt for tt, qq in zip(t, q) if np.max(np.abs(np.subtract(qq, q0))) > 1e-9]
     motion_time = (moving[-1] - moving[0]) if moving else 0.0
     lead = None if first_slide is None or arrival is None else first_slide - arrival
+    alarms = [row[0] - start for row in recorder.forecast if row[1] and row[0] >= start]
     max_slip = max(slip) if slip else math.nan
     return RunResult(name=name, t=t, q=q, gap_actual=gaps, gap_command=commands, slip_t=[tt for tt, _ in truth],
                      slip_distance=slip,
                      max_slip=max_slip, first_slide=first_slide, monitor_first_slip=monitor_first,
                      monitor_first_arrival=arrival, lead_time=lead, motion_time=motion_time,
                      lost=bool(max_slip > pad_half_size),
-                     monitor=[[row[0] - start, *row[1:]] for row in recorder.monitor if row[0] >= start])
+                     monitor=[[row[0] - start, *row[1:]] for row in recorder.monitor if row[0] >= start],
+                     forecast_first_alarm=alarms[0] if alarms else None)
 
 
 def plot_runs(path, results, bound):
@@ -254,7 +307,7 @@ def plot_runs(path, results, bound):
     import matplotlib.pyplot as plt
 
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6))
-    for result, color in zip(results, ('tab:red', 'tab:green')):
+    for result, color in zip(results, ('tab:red', 'tab:green', 'tab:blue', 'tab:purple')):
         top.semilogy(result.slip_t, np.maximum(result.slip_distance, 1e-12), color=color, label=f'({result.name}) slip')
         if result.first_slide is not None:
             top.axvline(result.first_slide, color=color, ls=':', lw=1.0)
@@ -290,18 +343,24 @@ def run(args):
     pad_half_size = CellSettings.defaults().pad_half_size
     print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
           f'{plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm')
-    results = []
+    results, not_run = [], {}
     for name in runs:
         print(f'run ({name}): {RUNS[name]} ...', flush=True)
-        results.append(_run_one(name, gap, plan, args.rate, params_path, pad_half_size))
+        try:
+            results.append(_run_one(name, gap, plan, args.rate, params_path, pad_half_size))
+        except NoRetimedPlan as err:
+            not_run[name] = f'slip_guard_node published no retimed plan: {err}'
+            print(f'  ({name}) not run: {not_run[name]}', flush=True)
+            continue
         print(results[-1].summary(), flush=True)
-    print('  (c) plan forecast, (d) slip-safe retimed plan: not available (no plan guard node yet)')
+    if not results:
+        return 1
     plot_path = args.plot or Path.cwd() / 'out' / 'closed_loop.png'
     plot_path.parent.mkdir(parents=True, exist_ok=True)
     plot_runs(plot_path, results, SLIP_BOUND)
     print(f'  plot {plot_path}')
     if args.json:
         args.json.write_text(json.dumps({'slip_bound': SLIP_BOUND, 'nominal_gap': gap,
-                                         'runs': {r.name: vars(r) for r in results}}))
+                                         'runs': {r.name: vars(r) for r in results}, 'not_run': not_run}))
         print(f'  json {args.json}')
     return 0
