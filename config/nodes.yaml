@@ -21,6 +21,19 @@
       marker_force_scale: 0.01          # 1 cm per N of f_t,max
       marker_torque_scale: 1.0          # 1 cm per 10 mN m of m_n,max
       log_throttle: 5.0
+    egm_bridge:                         # irc5_egm_bridge
+      bind_address: 127.0.0.1           # 0.0.0.0 to hear a controller on another machine
+      port: 6510
+      allowed_sender: ''                # the controller's address in production
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      stamping: robot_clock
+      topic: joint_states
+      qos_depth: 100                    # 0.4 s at 250 Hz
+      joint_bound: 12.6                 # [rad], two turns, as monitor.joint_bound (IRB 140 axis 6: +-400 deg)
+      receive_buffer: 0                 # [bytes]; 0 = net.core.rmem_default
+      reorder_window: 16
+      diagnostics_period: 1.0
+      clock_window: 2.0
     replay:
       log: ''
       rate: 1.0

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from slip_monitor.logs.text_file import quoted, quoted_list, read_text_lines
+
 N_ARM_JOINTS = 6
 ANGLE_UNITS = {'deg': np.pi / 180.0, 'rad': 1.0}
 LENGTH_UNITS = {'mm': 1e-3, 'm': 1.0}
@@ -47,11 +49,11 @@ def _split_unit(path, lineno, column, units, default):
     name, _, unit = column.rpartition('_')
     if not name:
         if default is None:
-            raise LogFormatError(f'{path}:{lineno}: column {column!r} has no unit suffix '
+            raise LogFormatError(f'{path}:{lineno}: column {quoted(column)} has no unit suffix '
                                  f'({"/".join(units)}) and none was given')
         return column, default
     if unit not in units:
-        raise LogFormatError(f'{path}:{lineno}: column {column!r} has unknown unit {unit!r}; '
+        raise LogFormatError(f'{path}:{lineno}: column {quoted(column)} has unknown unit {quoted(unit)}; '
                              f'expected one of {", ".join(units)}')
     return name, unit
 
@@ -64,10 +66,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
     Raises LogFormatError naming the file and line on anything malformed.
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise LogFormatError(f'{path}:0: cannot read ({err})') from None
+    lines = read_text_lines(path, 'a CSV joint log', LogFormatError)
     meta = {}
     lineno = 0
     for lineno, line in enumerate(lines, start=1):  # noqa: B007 (lineno is the header's line after the loop)
@@ -94,12 +93,11 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
             name, unit = _split_unit(path, header_line, column, ANGLE_UNITS, angle_unit)
             factor = ANGLE_UNITS[unit]
         if name in scale:
-            raise LogFormatError(f'{path}:{header_line}: column {name!r} appears twice')
+            raise LogFormatError(f'{path}:{header_line}: column {quoted(name)} appears twice')
         scale[name] = (len(scale), factor)
     for needed in ('t',) + ARM_COLUMNS:
         if needed not in scale:
-            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} '
-                                 f'(have {", ".join(columns)})')
+            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} (have {quoted_list(columns)})')
     gap = None
     if GAP_COLUMN not in scale:
         for unit, factor in LENGTH_UNITS.items():
@@ -107,7 +105,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
                 try:
                     gap = float(meta[f'finger_gap_{unit}']) * factor
                 except ValueError:
-                    raise LogFormatError(f'{path}:1: finger_gap_{unit}={meta[f"finger_gap_{unit}"]!r} '
+                    raise LogFormatError(f'{path}:1: finger_gap_{unit}={quoted(meta[f"finger_gap_{unit}"])} '
                                          'is not a number') from None
         if gap is None:
             raise LogFormatError(f'{path}:{header_line}: no {GAP_COLUMN} column and no '
@@ -125,7 +123,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
             values = [float(c) for c in cells]
         except ValueError:
             bad = next(c for c in cells if not _is_float(c))
-            raise LogFormatError(f'{path}:{lineno}: {bad.strip()!r} is not a number') from None
+            raise LogFormatError(f'{path}:{lineno}: {quoted(bad.strip())} is not a number') from None
         if not np.all(np.isfinite(values)):
             raise LogFormatError(f'{path}:{lineno}: non-finite value')
         if rows and values[scale['t'][0]] <= rows[-1][scale['t'][0]]:

@@ -5,6 +5,7 @@ ExternalShutdownException end it quietly; ``finally`` try_shutdown.
 """
 
 import argparse
+import re
 import sys
 
 import rclpy
@@ -20,7 +21,12 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     Returns the exit code.
     """
     args = sys.argv if args is None else args
-    argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(remove_ros_args(args)[1:])
+    try:
+        non_ros = remove_ros_args(args)[1:]
+    except RuntimeError as err:  # rclpy's RCLInvalidROSArgsError, a RuntimeError
+        print(f'{prog}: {ros_args_error(err)}', file=sys.stderr)
+        return 2
+    argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(non_ros)
     rclpy.init(args=args)
     try:
         node = make_node()
@@ -36,3 +42,25 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+# rcl appends the C source location of each layer of an error (", at /path/file.c:123").
+_SOURCE_LOCATION = re.compile(r',? at \S+\.c:\d+')
+_ROS_ARGS_PREFIX = 'Failed to parse ROS arguments: '
+# What rcl says when it has nothing to add.
+_EMPTY_DETAIL = '. Error: error not set'
+
+
+def ros_args_error(err):
+    """The message rcl gives for unparsable ROS arguments, as one line without its C source locations.
+
+    run_node prints it and exits 2 for an empty ``-p name:=``, a missing or
+    malformed ``--params-file``, a bad remap: rcl's own error would be a
+    traceback.
+
+    >>> ros_args_error(RuntimeError("Failed to parse ROS arguments: Couldn't parse remap rule: '-r bad'. "
+    ...                             "Error: Expected lexeme, at /src/rcl/lexer.c:239, at /src/rcl/arguments.c:380"))
+    "invalid ROS arguments: Couldn't parse remap rule: '-r bad'. Error: Expected lexeme"
+    """
+    text = _SOURCE_LOCATION.sub('', ' '.join(str(err).split())).removeprefix(_ROS_ARGS_PREFIX)
+    return 'invalid ROS arguments: ' + text.replace(_EMPTY_DETAIL, '')
