@@ -24,13 +24,14 @@ def test_the_grip_controller_keeps_the_ball_that_the_open_loop_drops(tmp_path):
     runs = json.loads(out.read_text())['runs']
     open_loop, closed_loop, forecast = runs['a'], runs['b'], runs['c']
     # (a): the nominal grip cannot hold the motion's peaks; the monitor saw it coming.
-    assert open_loop['max_slip'] > SLIP_BOUND and open_loop['first_slide'] is not None
-    assert open_loop['monitor_first_slip'] is not None
+    said = done.stdout     # the runs' summaries, for a failure on a loaded machine
+    assert open_loop['max_slip'] > SLIP_BOUND and open_loop['first_slide'] is not None, said
+    assert open_loop['monitor_first_slip'] is not None, said
     # (b): the advice closed the gripper in time, and the ball stayed put.
-    assert closed_loop['max_slip'] < SLIP_BOUND and closed_loop['first_slide'] is None
-    assert min(closed_loop['gap_actual']) < open_loop['gap_actual'][0] - 1e-3
+    assert closed_loop['max_slip'] < SLIP_BOUND and closed_loop['first_slide'] is None, said
+    assert min(closed_loop['gap_actual']) < open_loop['gap_actual'][0] - 1e-3, said
     # (c): the guard's forecast advice keeps it too.
-    assert forecast['max_slip'] < SLIP_BOUND and forecast['first_slide'] is None
+    assert forecast['max_slip'] < SLIP_BOUND and forecast['first_slide'] is None, said
     # The record replays elsewhere: the executed motion at the cell's 250 Hz, six joints.
     for run in runs.values():
         np.testing.assert_allclose(np.diff(run['t']), 0.004, atol=1e-6)
