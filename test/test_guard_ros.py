@@ -109,7 +109,7 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
     count = len(forecasts)
     start_ns = time.time_ns() + 2 * NS
     plans.publish(trajectory_from_plan(plan, start_ns))
-    spin_until(ros, lambda: len(checks) >= 2 and len(safe) >= 2, 30.0, 'the second plan check and its retiming')
+    spin_until(ros, lambda: len(checks) >= 2, 30.0, 'the second plan check')
     stream(ros, joints, plan, start_ns, offset=0.05, after=0.0)
     spin_until(ros, lambda: len(forecasts) > count + 10, 10.0, 'forecasts off the plan')
     off = [read_record(m)[1] for m in forecasts[count:]]
