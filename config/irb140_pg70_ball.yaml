@@ -42,6 +42,13 @@
       # T_stab = 10 ms keeps the twist constraint error small without making
       # the ODE stiff at h = 1 ms (alpha * h = 0.1).
       baumgarte_alpha: 100.0
+      # Full Baumgarte: beta [1/s^2] pulls the object back onto the grasp
+      # pose (k_dot + alpha k + beta e = 0; alpha^2 / 4 = 2500 damps it
+      # critically). Reference mode starts from the grasp's pose and twist,
+      # so only integration error is left to correct: about 1e-9 rad over a
+      # second at h = 1 ms, which beta turns into a beta-fold acceleration
+      # error (1e-7 of the wrenches at 2500). 0 keeps the thesis's numbers.
+      baumgarte_beta: 0.0
       step: 0.001                       # RK4 step h [s], reference mode
     estimation:
       # Offline: cubic smoothing spline (MATLAB spaps semantics) with this

@@ -28,7 +28,8 @@ import numpy as np
 from ruckig import InputParameter, Result, Ruckig, Trajectory
 
 from slip_monitor.joint_log import write_joint_log
-from slip_monitor.model.kinematics import forward_kinematics, point_jacobian
+from slip_monitor.model.params import GripperParams
+from slip_monitor.model.robot import robot_model
 from slip_monitor.observations import load_observations
 
 SOURCE = 'SYNTHETIC reconstruction of the motion program, not the thesis\'s measurement'
@@ -191,9 +192,17 @@ def zero_pose(gap):
     return q
 
 
-def tcp_position(frames):
-    """The gripper's TCP, midway between the fingers: frame 6's origin (d6 = 234.9 mm, 3.8.2)."""
-    return frames[:, 6, :3, 3]
+TCP_FRAME = 'link_6'      # the gripper's TCP, midway between the fingers: frame 6 (d6 = 234.9 mm, 3.8.2)
+ELBOW_FRAME = 'link_2'    # frame 2, whose z axis is joint 3's
+
+
+def _model(robot):
+    return robot_model(robot, GripperParams())
+
+
+def tcp_pose(q, robot):
+    """T_w6 (N, 4, 4) of the TCP for joints q (N, 7)."""
+    return _model(robot).frame_poses(q, TCP_FRAME)
 
 
 def line_ik(p_target, R_target, q_start, robot):
@@ -204,15 +213,14 @@ def line_ik(p_target, R_target, q_start, robot):
     """
     q = np.tile(np.asarray(q_start, dtype=float), (len(p_target), 1))
     for _ in range(IK_MAX_ITERATIONS):
-        frames = forward_kinematics(q, robot)
-        p = tcp_position(frames)
-        R = frames[:, 6, :3, :3]
+        tcp = tcp_pose(q, robot)
+        p, R = tcp[:, :3, 3], tcp[:, :3, :3]
         # Small-angle orientation error, 1/2 sum_i r_i x r_d,i (Siciliano et al., 3.7.3).
         error = np.concatenate([p_target - p, 0.5 * np.cross(np.swapaxes(R, 1, 2), R_target.T).sum(axis=1)],
                                axis=1)
         if np.max(np.abs(error)) < IK_TOLERANCE:
             return q
-        J = point_jacobian(frames, p, robot)[:, :, :6]
+        J = _model(robot).frame_jacobian(q, TCP_FRAME)[:, :, :6]
         JJt = J @ np.swapaxes(J, 1, 2) + IK_DAMPING ** 2 * np.eye(6)
         q[:, :6] += np.einsum('tji,tj->ti', J, np.linalg.solve(JJt, error[:, :, None])[:, :, 0])
     raise ValueError(f'line_ik: pose error {np.max(np.abs(error)):.3g} after {IK_MAX_ITERATIONS} iterations')
@@ -220,8 +228,7 @@ def line_ik(p_target, R_target, q_start, robot):
 
 def joint_rates(q, tcp_velocity, robot):
     """Arm joint rates (N, 6) [rad/s] for a TCP translating at tcp_velocity (N, 3) without turning."""
-    frames = forward_kinematics(q, robot)
-    J = point_jacobian(frames, tcp_position(frames), robot)[:, :, :6]
+    J = _model(robot).frame_jacobian(q, TCP_FRAME)[:, :, :6]
     twist = np.concatenate([tcp_velocity, np.zeros_like(tcp_velocity)], axis=1)
     # The zero position has q5 = 0, a wrist singularity (axes 4 and 6 aligned)
     # that a pure translation does not excite: a pseudo-inverse, not a solve.
@@ -249,9 +256,10 @@ def linear_program():
 
 def throw_radius(robot):
     """Distance [m] from joint 3's axis to the TCP at the zero position."""
-    frames = forward_kinematics(zero_pose(0.0)[None], robot)
-    axis_point, axis = frames[0, 2, :3, 3], frames[0, 2, :3, 2]
-    lever = tcp_position(frames)[0] - axis_point
+    q = zero_pose(0.0)[None]
+    elbow = _model(robot).frame_poses(q, ELBOW_FRAME)[0]
+    axis_point, axis = elbow[:3, 3], elbow[:3, 2]
+    lever = tcp_pose(q, robot)[0, :3, 3] - axis_point
     return float(np.linalg.norm(lever - axis * (lever @ axis)))
 
 
@@ -279,9 +287,9 @@ def make_linear(name, observation, robot):
     segments = run_program(linear_program(), 0.0, t_start=LEAD_IN_S)
     t = sample_times(program_end(segments) + TAIL_S, np.random.default_rng(_seed(name)))
     height, rate = evaluate_program(segments, t, 0.0)
-    frames0 = forward_kinematics(q0[None], robot)
+    tcp0 = tcp_pose(q0[None], robot)[0]
     up = np.array([0.0, 0.0, 1.0])
-    q = line_ik(tcp_position(frames0)[0] + height[:, None] * up, frames0[0, 6, :3, :3], q0, robot)
+    q = line_ik(tcp0[:3, 3] + height[:, None] * up, tcp0[:3, :3], q0, robot)
     # Rounding noise on the joints the line never moves would be logged as -0.000000.
     q[np.abs(q) < IK_TOLERANCE] = 0.0
     peak = _check_axis_speeds(name, joint_rates(q, rate[:, None] * up, robot))

@@ -13,7 +13,7 @@ import pytest
 from slip_monitor.commands import make_experiments
 from slip_monitor.joint_log import read_joint_log
 from slip_monitor.model import load_params
-from slip_monitor.model.kinematics import forward_kinematics
+from thesis_oracles import forward_kinematics
 from slip_monitor.observations import compare, load_observations, Observation
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot,
-                                      grasp_matrix_transpose, grasp_matrix_transpose_dot)
-from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
+from slip_monitor.model.robot import robot_model
 from slip_monitor.model.rotations import quat_derivative, quat_multiply, quat_to_rot, rot_to_quat, skew
 
 from model_cases import GAP, LEVEL_Q6, smooth_motion, THESIS
+from thesis_oracles import (contact_frames, contact_jacobian, contact_jacobian_dot, forward_kinematics,
+                            frame_velocities, grasp_matrix_transpose, grasp_matrix_transpose_dot)
 
 ROBOT = THESIS.robot
 DEG = np.pi / 180
@@ -153,7 +153,8 @@ def test_quaternions():
     np.testing.assert_allclose(np.linalg.norm(eps, axis=-1), 1.0, atol=1e-12)
     np.testing.assert_allclose(quat_to_rot(eps), R, atol=1e-12)
     # (2.1) composes like the matrices do.
-    np.testing.assert_allclose(quat_to_rot(quat_multiply(eps[:-1], eps[1:])), R[:-1] @ R[1:], atol=1e-12)
+    product = np.stack(quat_multiply(tuple(eps[:-1].T), tuple(eps[1:].T)), axis=-1)
+    np.testing.assert_allclose(quat_to_rot(product), R[:-1] @ R[1:], atol=1e-12)
     np.testing.assert_allclose(skew([1.0, 2.0, 3.0]) @ [4.0, 5.0, 6.0], np.cross([1, 2, 3], [4, 5, 6]))
 
 
@@ -165,13 +166,38 @@ def test_quaternion_rate_2_4_matches_finite_differences():
 
     def eps(t):
         turn = np.r_[np.cos(speed * t / 2), np.sin(speed * t / 2) * omega / speed]
-        return quat_multiply(turn, eps0)
+        return np.array(quat_multiply(turn, eps0))
 
     step, t = 1e-6, 0.4
     np.testing.assert_allclose(quat_derivative(eps(t), omega), (eps(t + step) - eps(t - step)) / (2 * step),
                                atol=1e-9)
 
 
+def test_pinocchio_dh_model_equals_the_dh_chain():
+    # The DH table built as a pinocchio model: every link frame and both
+    # contact frames as the product A_1 ... A_k (2.20) and H_ci^7 (3.8.2) give them.
+    rng = np.random.default_rng(21)
+    q = np.column_stack([rng.uniform(-2, 2, (40, 6)), rng.uniform(0.040, 0.052, 40)])
+    robot = robot_model(ROBOT, THESIS.gripper)
+    frames = forward_kinematics(q, ROBOT)
+    for k in range(1, 7):
+        np.testing.assert_allclose(robot.frame_poses(q, f'link_{k}'), frames[:, k], atol=1e-12)
+    T_wc = contact_frames(frames, q[:, -1], THESIS.gripper.contact_offset)
+    for i in range(2):
+        np.testing.assert_allclose(robot.frame_poses(q, f'contact_{i + 1}'), T_wc[:, i], atol=1e-12)
+    assert robot.n_joints == 7 and robot.joint_names[-1] == 'finger_gap'
+
+
+def test_frame_jacobian_is_the_point_jacobian_2_24():
+    from thesis_oracles import point_jacobian
+    q = np.array([[0.1, 0.2, -0.3, 0.4, 0.5, 0.6, GAP]])
+    frames = forward_kinematics(q, ROBOT)
+    expected = point_jacobian(frames, frames[:, 6, :3, 3], ROBOT)
+    np.testing.assert_allclose(robot_model(ROBOT, THESIS.gripper).frame_jacobian(q, 'link_6')[:, :, :6],
+                               expected[:, :, :6], atol=1e-12)
+
+
 def test_bad_joint_shape_is_refused():
+    from slip_monitor.model import analyze
     with pytest.raises(ValueError, match=r'q.shape=\(3, 6\); expected \(T, 7\)'):
-        forward_kinematics(np.zeros((3, 6)), ROBOT)
+        analyze(np.arange(3.0), *(np.zeros((3, 6)),) * 3, THESIS)

@@ -128,9 +128,9 @@ def test_bad_motion_arrays_are_refused():
 
 def test_wrench_on_object_matches_the_matrix_form_2_18():
     from slip_monitor.model import vectors as vec
-    from slip_monitor.model.dynamics import (body_inertia, contact_wrench_on_object, object_wrench,
-                                             principal_inertia, world_inertia)
+    from slip_monitor.model.dynamics import contact_wrench_on_object, principal_inertia
     from slip_monitor.model.rotations import quat_to_rot
+    from thesis_oracles import body_inertia, object_wrench, world_inertia
 
     rng = np.random.default_rng(12)
     n = 50

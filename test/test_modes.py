@@ -3,14 +3,13 @@
 import numpy as np
 
 from slip_monitor.model import analyze, vectors as vec
-from slip_monitor.model.grasp import (contact_frames, contact_jacobian, contact_jacobian_dot, GraspGram,
-                                      grasp_apply, grasp_matrix_transpose, grasp_matrix_transpose_dot,
-                                      grasp_transpose_apply, grasp_transpose_dot_apply, left_pseudo_inverse)
-from slip_monitor.model.kinematics import forward_kinematics, frame_velocities
-from slip_monitor.model.motion import _stage_rates, _stages, arm_motion, object_acceleration
+from slip_monitor.model.grasp import GraspGram, grasp_apply, grasp_transpose_apply, grasp_transpose_dot_apply
+from slip_monitor.model.motion import arm_motion, object_acceleration, stages, state_rates
 from slip_monitor.model.rotations import quat_derivative
 
 from model_cases import GAP, smooth_motion, THESIS, with_section
+from thesis_oracles import (contact_frames, contact_jacobian, contact_jacobian_dot, forward_kinematics,
+                            frame_velocities, grasp_matrix_transpose, grasp_matrix_transpose_dot, left_pseudo_inverse)
 
 
 def moving_gap(t, q, qd, qdd):
@@ -69,20 +68,21 @@ def test_operator_forms_equal_the_matrices():
                                np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), lam), atol=1e-9)
 
 
-def test_scalar_stage_rates_equal_the_batched_equations():
+def test_state_rates_are_the_object_rates_and_2_4():
     t, q, qd, qdd = moving_gap(*smooth_motion(duration=2.0, rate=20.0))
     arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
     p_wo, nu, rng = _random_object(arm, 11)
-    eps = rng.normal(size=(len(t), 4))
-    eps /= np.linalg.norm(eps, axis=1, keepdims=True)
     alpha = THESIS.simulation.baumgarte_alpha
     expected = vec.to_array(object_acceleration(arm, vec.from_array(p_wo), vec.from_array(nu[:, :3]),
                                                 vec.from_array(nu[:, 3:]), alpha), len(t)).reshape(len(t), 6)
-    for k, stage in enumerate(_stages(arm, alpha)):
-        rates = _stage_rates(np.r_[p_wo[k], eps[k], nu[k]].tolist(), stage, alpha)
+    for k, stage in enumerate(stages(arm)):
+        # At the grasp pose the pose error vanishes, so the beta term adds nothing.
+        y = [*stage.p_grasp, *stage.eps_grasp, *nu[k]]
+        rates = state_rates(y, stage, alpha, alpha ** 2 / 4)
         np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)
-        np.testing.assert_allclose(rates[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))
-        np.testing.assert_allclose(rates[3:7], quat_derivative(eps[k], nu[k, 3:]), atol=1e-15)  # (2.4)
+        np.testing.assert_allclose(rates[3:7], quat_derivative(np.array(stage.eps_grasp), nu[k, 3:]), atol=1e-15)
+        shifted = state_rates([*p_wo[k], *stage.eps_grasp, *nu[k]], stage, alpha, 0.0)
+        np.testing.assert_allclose(shifted[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))
 
 
 def test_reference_and_direct_agree_on_a_multi_joint_motion():
@@ -95,20 +95,31 @@ def test_reference_and_direct_agree_on_a_multi_joint_motion():
     assert np.max(reference.motion.pose_drift) < 1e-6  # metres, over 10 s
 
 
-def test_baumgarte_term_stops_the_drift():
-    # A log that starts mid-motion: the thesis starts the object at rest, so
-    # its twist is wrong at first. Without the Baumgarte term that error is
-    # never corrected and the object drifts out of the grasp; with it, the
-    # twist error dies out within a few 1/alpha and the drift stops growing.
-    t, q, qd, qdd = smooth_motion(duration=6.0, rate=100.0)
+def test_reference_from_a_mid_motion_start_agrees_with_direct():
+    # A log that starts mid-motion: the object starts with the grasp's twist
+    # (nu_0 = G^+L J qd_0) and full Baumgarte holds twist and pose, so
+    # reference mode agrees with direct mode from 0.1 s on.
+    t, q, qd, qdd = smooth_motion(duration=4.0, rate=100.0)
     start = slice(150, None)
-    stiff = analyze(t[start], q[start], qd[start], qdd[start], THESIS, mode='reference')
-    loose = analyze(t[start], q[start], qd[start], qdd[start],
-                    with_section(THESIS, 'simulation', baumgarte_alpha=0.0), mode='reference')
-    drift_free = loose.motion.pose_drift
-    assert drift_free[-1] > 0.1 and np.all(np.diff(drift_free[10:]) > 0)  # grows to > 10 cm
-    settled = stiff.t > stiff.t[0] + 10.0 / THESIS.simulation.baumgarte_alpha
-    drift = stiff.motion.pose_drift[settled]
-    # What is left is the offset gathered while the twist caught up, about
-    # |v_0| / alpha; velocity-level Baumgarte cannot undo a position error.
-    assert drift.max() - drift.min() < 1e-6 and drift.max() < 1e-2
+    direct = analyze(t[start], q[start], qd[start], qdd[start], THESIS, mode='direct')
+    reference = analyze(t[start], q[start], qd[start], qdd[start], THESIS, mode='reference')
+    later = direct.t >= direct.t[0] + 0.1
+    for name in ('normal_force', 'tangential_force', 'quality_contacts'):
+        expected, got = getattr(direct, name)[later], getattr(reference, name)[later]
+        assert np.max(np.abs(got - expected)) <= 1e-3 * np.max(np.abs(expected)), name
+
+
+def test_beta_removes_a_pose_error():
+    # Start the object 2 mm off the grasp pose: alpha alone keeps the offset
+    # (it acts on the twist), alpha and beta pull it back.
+    t, q, qd, qdd = smooth_motion(duration=1.0, rate=100.0)
+    from slip_monitor.model.motion import ReferenceMotion
+    drift = {}
+    beta_critical = THESIS.simulation.baumgarte_alpha ** 2 / 4
+    for beta in (0.0, beta_critical):
+        reference = ReferenceMotion(with_section(THESIS, 'simulation', baumgarte_beta=beta))
+        reference.run(t[:1], q[:1], qd[:1], qdd[:1])
+        reference._y[0] += 2e-3
+        drift[beta] = reference.run(t[1:], q[1:], qd[1:], qdd[1:]).pose_drift
+    assert drift[0.0][-1] > 1.5e-3
+    assert drift[beta_critical][-1] < 1e-6

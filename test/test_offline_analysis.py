@@ -20,7 +20,7 @@ from scipy.optimize import least_squares
 from slip_monitor.commands import analyze, animate, evaluate
 from slip_monitor.joint_log import write_joint_log
 from slip_monitor.model import load_params
-from slip_monitor.model.kinematics import forward_kinematics
+from thesis_oracles import forward_kinematics
 
 ROOT = Path(__file__).resolve().parents[1]
 EXPERIMENTS = ROOT / 'data' / 'experiments'

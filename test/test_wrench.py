@@ -5,12 +5,12 @@ import pytest
 
 from slip_monitor.model import vectors as vec
 from slip_monitor.model.analysis import contact_wrenches
-from slip_monitor.model.grasp import contact_frames, contacts_from_arrays, grasp_matrix_transpose
+from slip_monitor.model.grasp import contacts_from_arrays
 from slip_monitor.model.motion import ArmMotion
-from slip_monitor.model.kinematics import forward_kinematics
 from slip_monitor.model.wrench import exact_contact_wrenches, exact_two_soft_contact_wrenches, OsqpContactWrenches
 
 from model_cases import THESIS
+from thesis_oracles import contact_frames, forward_kinematics, grasp_matrix_transpose
 
 
 def random_grasps(n, seed):
@@ -28,7 +28,7 @@ def as_arm(T_wc):
     """An ArmMotion holding just these contact frames (the wrench solvers need no more)."""
     zero = np.zeros((len(T_wc), 3))
     contacts = contacts_from_arrays(T_wc, np.zeros((len(T_wc), 2, 3)))
-    return ArmMotion(contacts=contacts, finger_axes=(), omega_f=vec.from_array(zero), twist=[], accel=[],
+    return ArmMotion(contacts=contacts, omega_f=vec.from_array(zero), twist=[], accel=[],
                      samples=len(T_wc))
 
 

@@ -13,11 +13,15 @@ Conventions, stated once:
   p_wo (object origin in w), T_wc = T_w7 H_c^7.
 
 Public API: load_params(path) -> Params;
-analyze(t, q, qd, qdd, params, mode='direct' | 'reference') -> GraspResult.
+analyze(t, q, qd, qdd, params, mode='direct' | 'reference') -> GraspResult;
+analyze_sample(q, qd, qdd, params, t) -> GraspResult with T = 1 (one sample, fast);
+robot_model(params.robot, params.gripper) -> Robot (joint names and count).
 """
 
-from slip_monitor.model.analysis import analyze, GraspResult
+from slip_monitor.model.analysis import analyze, analyze_sample, GraspResult
 from slip_monitor.model.params import load_params, Params, params_from_dict
+from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
 
-__all__ = ['analyze', 'GraspResult', 'load_params', 'Params', 'params_from_dict', 'SlipRegion']
+__all__ = ['analyze', 'analyze_sample', 'GraspResult', 'load_params', 'Params', 'params_from_dict', 'robot_model',
+           'SlipRegion']

@@ -9,6 +9,7 @@ from slip_monitor.model.dynamics import contact_wrench_on_object, principal_iner
 from slip_monitor.model.friction import (friction_limits, friction_quality, grasp_quality,
                                          object_force)
 from slip_monitor.model.grasp import grasp_matrix_transpose
+from slip_monitor.model.robot import robot_model
 from slip_monitor.model.motion import arm_motion, direct_motion, ReferenceMotion
 from slip_monitor.model.slip import slip_regions
 from slip_monitor.model.wrench import exact_two_soft_contact_wrenches, OsqpContactWrenches
@@ -67,17 +68,17 @@ def _check_motion(t, q, qd, qdd, n_joints):
     return (t, *arrays)
 
 
-def contact_wrenches(arm, p_wo, w, solver='exact'):
+def contact_wrenches(arm, p_wo, wrench, solver='exact'):
     """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP.
 
-    arm: ArmMotion; p_wo (T, 3) object CoM; w (T, 6) total contact wrench.
+    arm: ArmMotion; p_wo (T, 3) object CoM; wrench (T, 6) total contact wrench w.
     """
     if solver == 'exact':
-        return exact_two_soft_contact_wrenches(arm.contacts, vec.from_array(p_wo), vec.from_array(w[:, :3]),
-                                               vec.from_array(w[:, 3:]))
+        return exact_two_soft_contact_wrenches(arm.contacts, vec.from_array(p_wo), vec.from_array(wrench[:, :3]),
+                                               vec.from_array(wrench[:, 3:]))
     if solver == 'osqp':
-        G = np.swapaxes(grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo), -1, -2)
-        return OsqpContactWrenches(G.shape[-1]).solve_all(G, w)
+        G = np.swapaxes(grasp_matrix_transpose(arm.contacts, vec.from_array(p_wo), arm.samples), -1, -2)
+        return OsqpContactWrenches(G.shape[-1]).solve_all(G, wrench)
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
 
@@ -111,13 +112,36 @@ def analyze(t, q, qd, qdd, params, mode=None, solver=None):
     solver = params.simulation.wrench_solver if solver is None else solver
     if mode not in MODES:
         raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
-    t, q, qd, qdd = _check_motion(t, q, qd, qdd, params.robot.n_joints)
+    t, q, qd, qdd = _check_motion(t, q, qd, qdd, robot_model(params.robot, params.gripper).n_joints)
     arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     if mode == 'direct':
         motion = direct_motion(arm)
     else:
         motion = ReferenceMotion(params).run(t, q, qd, qdd, arm=arm)
     return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver)
+
+
+def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
+    """The grasp model in direct mode for one joint sample, the live monitor's path.
+
+    q, qd, qdd (n,): the joint vector [rad, m] and its rates (n =
+    robot_model(params.robot, params.gripper).n_joints: the arm joints, then
+    the finger gap); t [s]: the time it describes. Returns GraspResult with
+    T = 1, the same numbers as analyze() on that sample.
+    """
+    n_joints = robot_model(params.robot, params.gripper).n_joints
+    arrays = []
+    for name, x in (('q', q), ('qd', qd), ('qdd', qdd)):
+        x = np.asarray(x, dtype=float).reshape(1, -1)
+        if x.shape[1] != n_joints:
+            raise ValueError(f'{name} has {x.shape[1]} values; expected {n_joints}')
+        arrays.append(x)
+    if not np.isfinite(arrays).all():
+        raise ValueError('q, qd, qdd must be finite')
+    arm = arm_motion(*arrays, params.robot, params.gripper)
+    solver = params.simulation.wrench_solver if solver is None else solver
+    return result_from_motion(np.array([float(t)]), arrays[0][:, -1], arm, direct_motion(arm), params, 'direct',
+                              solver)
 
 
 def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
@@ -131,7 +155,7 @@ def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
         vec.from_array(motion.nu[:, 3:]), vec.from_array(motion.nu_dot[:, :3]), vec.from_array(motion.nu_dot[:, 3:]),
         body_axes, principal_inertia(vec.columns(gap[:, None])[0], params.object.diameter, params.object.mass),
         params.object.mass, params.robot.gravity)
-    w = vec.to_array([force, torque], n).reshape(n, 6)
-    lam = contact_wrenches(arm, motion.p_wo, w, solver).reshape(n, 2, 4)
-    return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
+    wrench = vec.to_array([force, torque], n).reshape(n, 6)
+    lam = contact_wrenches(arm, motion.p_wo, wrench, solver).reshape(n, 2, 4)
+    return GraspResult(t=t, lam=lam, wrench=wrench, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))

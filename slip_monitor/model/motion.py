@@ -5,26 +5,27 @@
   nu = G^{+L} J qd and nu_dot from (3.12), all samples at once.
 - reference: the thesis's simulation. RK4 (Table 3.3) of
   y = (p, eps, nu) with y_dot = (v, 1/2 [0; omega] (x) eps,
-  G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu))),
-  Baumgarte-stabilised, from the grasp pose with zero twist.
+  G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)) + beta e),
+  with full Baumgarte stabilisation: alpha acts on the twist error k of
+  3.8.3, beta on the pose error e = (p_grasp - p, rotation from the object's
+  orientation to the grasp's), so k_dot + alpha k + beta e = 0 and neither
+  twist nor pose drift. It starts from the grasp's pose and motion, nu_0 =
+  G^{+L} J qd_0, so a log or stream that starts mid-motion needs no run-in.
 """
 
 from dataclasses import dataclass
 from functools import cached_property
-import math
 
 import numpy as np
 from scipy.interpolate import BPoly
 
 from slip_monitor.model import vectors as vec
-from slip_monitor.model.grasp import (contact_frame_array, finger_contacts, grasp_apply, GraspGram,
-                                      grasp_transpose_apply, grasp_transpose_dot_apply)
-from slip_monitor.model.kinematics import chain_motion, link_chain
-from slip_monitor.model.rotations import quat_to_rot, rot_to_quat, rotation_angle
+from slip_monitor.model.grasp import (Contact, contact_frame_array, contacts_from_arrays, grasp_apply, GraspGram,
+                                      grasp_transpose_apply, grasp_transpose_dot_apply, N_CONTACTS)
+from slip_monitor.model.robot import robot_model
+from slip_monitor.model.rotations import quat_derivative, quat_to_rot, rot_to_quat, rotation_angle, rotation_error
 
-# Body axes of the object in the finger frame 7: x_o = x_7, y_o = z_7 (the
-# closing axis, along which (3.25) squeezes the ball), z_o = -y_7.
-R_FINGER_OBJECT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+CONTACT_ROWS = 4  # (v_x, v_y, v_z, omega_x) of each contact: the soft-finger selection S_i of 3.2.2
 
 
 @dataclass(frozen=True)
@@ -32,14 +33,14 @@ class ArmMotion:
     """Arm-side quantities at T sample times, world frame unless named.
 
     Kept as component vectors (floats for one sample, (T,) arrays for many;
-    see vectors.py): contacts, the Contact pair; finger_axes, the finger
-    frame's (x, y, z); omega_f, its angular velocity; twist = J qd and
-    accel = J qdd + J_dot qd, 8 components, per contact (v, omega_x) in
-    frame c_i (3.7-3.9). The (T, ...) arrays below are built on first use.
+    see vectors.py): contacts, the Contact pair; omega_f, the fingers'
+    angular velocity (a parallel gripper's fingers turn with the hand);
+    omega_f_dot, its rate; twist = J qd and accel = J qdd + J_dot qd,
+    8 components, per contact (v, omega_x) in frame c_i (3.7-3.9). The
+    (T, ...) arrays below are built on first use.
     """
 
     contacts: tuple
-    finger_axes: tuple
     omega_f: tuple
     twist: list
     accel: list
@@ -64,15 +65,26 @@ class ArmMotion:
         return vec.to_array([contact.velocity for contact in self.contacts], self.samples)
 
     @cached_property
-    def R_wf(self):
-        """Finger frame orientation (T, 3, 3)."""
-        return vec.rotation_to_array(self.finger_axes, self.samples)
-
-    @cached_property
     def arrays(self):
         """(omega_f (T, 3), arm_twist (T, 8), arm_accel (T, 8))."""
         return (vec.vector_to_array(self.omega_f, self.samples), vec.scalars_to_array(self.twist, self.samples),
                 vec.scalars_to_array(self.accel, self.samples))
+
+    def split(self):
+        """Each sample alone, its components floats (what one RK4 stage needs): a list of T ArmMotions."""
+        vectors = [getattr(c, name) for c in self.contacts for name in Contact._fields] + [self.omega_f]
+        flat = [x for vector in vectors for x in vector] + list(self.twist) + list(self.accel)
+        rows = vec.scalars_to_array(flat, self.samples).tolist()
+        width = 3 * len(Contact._fields)
+        twist_at = width * N_CONTACTS + 3
+        accel_at = twist_at + CONTACT_ROWS * N_CONTACTS
+        out = []
+        for row in rows:
+            contacts = tuple(Contact(*(tuple(row[i * width + 3 * j:i * width + 3 * j + 3])
+                                       for j in range(len(Contact._fields)))) for i in range(N_CONTACTS))
+            out.append(ArmMotion(contacts=contacts, omega_f=tuple(row[twist_at - 3:twist_at]),
+                                 twist=row[twist_at:accel_at], accel=row[accel_at:], samples=1))
+        return out
 
 
 @dataclass(frozen=True)
@@ -91,30 +103,50 @@ class ObjectMotion:
     pose_drift: np.ndarray
 
 
+def arm_from_contact_motion(T_wc, twist, rate):
+    """ArmMotion from contact frames T_wc (T, 2, 4, 4) and their twists and twist rates (T, 2, 6), local (v, omega)."""
+    R = T_wc[:, :, :3, :3]
+    v_wc = np.einsum('tcij,tcj->tci', R, twist[:, :, :3])
+    omega_f = np.einsum('tij,tj->ti', R[:, 0], twist[:, 0, 3:])
+    rows = slice(0, CONTACT_ROWS)
+    return ArmMotion(contacts=contacts_from_arrays(T_wc, v_wc), omega_f=vec.from_array(omega_f),
+                     twist=vec.columns(twist[:, :, rows].reshape(-1, N_CONTACTS * CONTACT_ROWS)),
+                     accel=vec.columns(rate[:, :, rows].reshape(-1, N_CONTACTS * CONTACT_ROWS)), samples=len(T_wc))
+
+
 def arm_motion(q, qd, qdd, robot, gripper):
     """Contact frames and the arm's contact twists J qd, J qdd + J_dot qd for (T, n) joint samples.
 
-    The twists come from the outward velocity and acceleration recursion,
-    which gives J qd and d/dt (J qd) of (3.9) without forming J (the tests
-    check them against contact_jacobian and contact_jacobian_dot).
+    Pinocchio's frame velocity and acceleration of each contact frame, in
+    that frame, are J~ qd and d/dt (J~ qd) of (3.9); S keeps their first four
+    rows. robot, gripper: RobotParams, GripperParams (see robot.py).
     """
-    chain = link_chain(q, robot)
-    motion = chain_motion(chain, qd, qdd, robot)
-    gap, gap_rate, gap_accel = (vec.columns(x[:, -1:])[0] for x in (q, qd, qdd))
-    found = finger_contacts(chain, motion, gap, gap_rate, gap_accel, robot, gripper.contact_offset)
-    return ArmMotion(contacts=found.contacts, finger_axes=(chain.x[-1], chain.y[-1], chain.z[-1]),
-                     omega_f=motion[0][-1], twist=found.arm_twist, accel=found.arm_accel, samples=chain.samples)
+    model = robot_model(robot, gripper)
+    q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+    samples = q.shape[0]
+    T_wc = np.empty((samples, N_CONTACTS, 4, 4))
+    twist, rate = np.empty((samples, N_CONTACTS, 6)), np.empty((samples, N_CONTACTS, 6))
+    for k in range(samples):
+        T_wc[k], twist[k], rate[k] = model.contact_motion(q[k], qd[k], qdd[k])
+    return arm_from_contact_motion(T_wc, twist, rate)
 
 
 def grasp_pose(arm):
     """Where the fingers hold the object: midpoint of the contacts and body axes (vectors).
 
-    Body y is the closing axis, along which (3.25) squeezes the ball.
+    Body y is the closing axis (against contact 1's normal), along which
+    (3.25) squeezes the ball; body z is the approach axis.
     Returns p_wo and the body axes (x_o, y_o, z_o) as component vectors.
     """
-    first, second = (contact.position for contact in arm.contacts)
-    axes = tuple(vec.combine(R_FINGER_OBJECT[:, j].tolist(), arm.finger_axes) for j in range(3))
-    return vec.scale(0.5, vec.add(first, second)), axes
+    first, second = arm.contacts
+    y_o, z_o = vec.scale(-1.0, first.x), first.z
+    return vec.scale(0.5, vec.add(first.position, second.position)), (vec.cross(y_o, z_o), y_o, z_o)
+
+
+def grasp_attitude(arm):
+    """The grasp pose as p_wo (vector) and the body orientation's unit quaternion (4 components)."""
+    p, axes = grasp_pose(arm)
+    return p, vec.from_array(rot_to_quat(vec.rotation_to_array(axes, arm.samples)))
 
 
 def _pose_drift(p_wo, R_wo, arm, radius):
@@ -124,25 +156,40 @@ def _pose_drift(p_wo, R_wo, arm, radius):
     return np.linalg.norm(p_wo - vec.vector_to_array(p_grasp, arm.samples), axis=-1) + radius * angle
 
 
-def object_acceleration(arm, p, v, w, alpha=0.0, gram=None):
-    """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)), (3.12) and 3.8.3.
+def object_acceleration(arm, p, v, w, alpha=0.0, gram=None, beta=0.0, pose_error=None):
+    """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)) + beta e, (3.12) and 3.8.3.
 
     arm: ArmMotion; p, v, w: object CoM, velocity and angular velocity
-    (vectors); gram: their GraspGram when the caller has it.
+    (vectors); gram: their GraspGram when the caller has it; pose_error e:
+    (position, rotation) vectors from the object's pose to the grasp pose
+    (G^{+L} G^T = I, so beta G^T e enters as beta e).
     Returns (v_dot, omega_dot) vectors.
     """
     gram = GraspGram(arm.contacts, p) if gram is None else gram
     rhs = [a - b for a, b in zip(arm.accel, grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, w))]
     if alpha:
         rhs = [r + alpha * (t - g) for r, t, g in zip(rhs, arm.twist, grasp_transpose_apply(arm.contacts, p, v, w))]
-    return gram.solve(*grasp_apply(arm.contacts, p, rhs))
+    v_dot, w_dot = gram.solve(*grasp_apply(arm.contacts, p, rhs))
+    if beta and pose_error is not None:
+        v_dot, w_dot = (vec.add(rate, vec.scale(beta, error)) for rate, error in zip((v_dot, w_dot), pose_error))
+    return v_dot, w_dot
+
+
+def pose_error(p_grasp, eps_grasp, p, eps):
+    """Pose error e = (p_grasp - p, rotation vector from eps to eps_grasp) that full Baumgarte (3.8.3) removes."""
+    return vec.sub(p_grasp, p), rotation_error(eps_grasp, eps)
+
+
+def grasp_twist(arm, p, gram):
+    """The object's twist when it follows the fingers, nu = G^{+L} J qd (3.12); (v, omega) vectors."""
+    return gram.solve(*grasp_apply(arm.contacts, p, arm.twist))
 
 
 def direct_motion(arm):
     """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
     p, axes = grasp_pose(arm)
     gram = GraspGram(arm.contacts, p)
-    v, w = gram.solve(*grasp_apply(arm.contacts, p, arm.twist))  # G^{+L} J qd
+    v, w = grasp_twist(arm, p, gram)
     v_dot, w_dot = object_acceleration(arm, p, v, w, gram=gram)
     n = arm.samples
     return ObjectMotion(p_wo=vec.vector_to_array(p, n), R_wo=vec.rotation_to_array(axes, n),
@@ -151,94 +198,42 @@ def direct_motion(arm):
 
 
 # --- reference mode -------------------------------------------------------
-# RK4 evaluates the rates at four stages a step, 80,000 times for 20 s at
-# h = 1 ms, so the rates of one stage are written for plain floats below.
-# They are the same equations as object_acceleration (which the tests check
-# them against), with G G^T solved by its 3 x 3 Schur complement. The
-# closed forms assume the two soft contacts of this gripper.
 
-def _stage_rates(y, stage, alpha):
-    """y_dot of 3.8.3 for one state y (13 floats: p, eps, nu) and one arm stage.
+@dataclass(frozen=True)
+class Stage:
+    """The arm at one RK4 stage time, floats: arm (ArmMotion), the grasp's position and quaternion."""
 
-    stage: the 41 floats of one arm stage laid out as _stages makes them:
-    per contact i, c_i, its frame axes x_i, y_i, z_i and c_dot_i (15 floats,
-    world frame); then omega_f (3) and the arm's drive
-    J qdd + J_dot qd + alpha J qd (8). Written out in scalars: it runs four
-    times per RK4 step.
-    """
-    px, py, pz, e0, e1, e2, e3, vx, vy, vz, wx, wy, wz = y
-    ox, oy, oz = stage[30:33]
-    drive = stage[33:41]
-    fx = fy = fz = tx = ty = tz = sx = sy = sz = 0.0
-    d00 = d01 = d02 = d11 = d12 = d22 = 0.0
-    for i in (0, 1):
-        cx, cy, cz, x0, x1, x2, y0, y1, y2, z0, z1, z2, cdx, cdy, cdz = stage[15 * i:15 * i + 15]
-        rx, ry, rz = cx - px, cy - py, cz - pz
-        # u = v + omega x r: the object's velocity at c_i, so G^T nu = (R_c^T u, x_c . omega).
-        ux, uy, uz = vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx
-        # G_dot^T nu = (R_c^T h, (omega_f x x_c) . omega) with h = omega x (c_dot - v) - omega_f x u;
-        # b = drive - (G_dot^T + alpha G^T) nu needs R_c^T (h + alpha u).
-        dx, dy, dz = cdx - vx, cdy - vy, cdz - vz
-        hx = wy * dz - wz * dy - (oy * uz - oz * uy) + alpha * ux
-        hy = wz * dx - wx * dz - (oz * ux - ox * uz) + alpha * uy
-        hz = wx * dy - wy * dx - (ox * uy - oy * ux) + alpha * uz
-        j = 4 * i
-        b0 = drive[j] - (x0 * hx + x1 * hy + x2 * hz)
-        b1 = drive[j + 1] - (y0 * hx + y1 * hy + y2 * hz)
-        b2 = drive[j + 2] - (z0 * hx + z1 * hy + z2 * hz)
-        b3 = drive[j + 3] - ((oy * x2 - oz * x1 + alpha * x0) * wx + (oz * x0 - ox * x2 + alpha * x1) * wy
-                             + (ox * x1 - oy * x0 + alpha * x2) * wz)
-        # G b: contact i's share of the wrench at the CoM, (R_c b_f, r x R_c b_f + x_c b_tau).
-        gx, gy, gz = b0 * x0 + b1 * y0 + b2 * z0, b0 * x1 + b1 * y1 + b2 * z1, b0 * x2 + b1 * y2 + b2 * z2
-        fx, fy, fz = fx + gx, fy + gy, fz + gz
-        tx, ty, tz = (tx + ry * gz - rz * gy + x0 * b3, ty + rz * gx - rx * gz + x1 * b3,
-                      tz + rx * gy - ry * gx + x2 * b3)
-        sx, sy, sz = sx + rx, sy + ry, sz + rz
-        # D = sum (|r|^2 I - r r^T + x_c x_c^T), the torque block of G G^T.
-        d00 += ry * ry + rz * rz + x0 * x0
-        d11 += rx * rx + rz * rz + x1 * x1
-        d22 += rx * rx + ry * ry + x2 * x2
-        d01 += x0 * x1 - rx * ry
-        d02 += x0 * x2 - rx * rz
-        d12 += x1 * x2 - ry * rz
-    # G G^T = [[2 I, -[s]], [[s], D]] with s = sum r_i: solve by the Schur complement
-    # M = D + [s]^2 / 2 of the force block, M omega_dot = tau - s x f / 2.
-    a, b, c = d00 - 0.5 * (sy * sy + sz * sz), d01 + 0.5 * sx * sy, d02 + 0.5 * sx * sz
-    d, e, f = d11 - 0.5 * (sx * sx + sz * sz), d12 + 0.5 * sy * sz, d22 - 0.5 * (sx * sx + sy * sy)
-    r0, r1, r2 = tx - 0.5 * (sy * fz - sz * fy), ty - 0.5 * (sz * fx - sx * fz), tz - 0.5 * (sx * fy - sy * fx)
-    A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
-    D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
-    inv_det = 1.0 / (a * A + b * B + c * C)
-    ax, ay, az = (A * r0 + B * r1 + C * r2) * inv_det, (B * r0 + D * r1 + E * r2) * inv_det, \
-        (C * r0 + E * r1 + F * r2) * inv_det
-    # v_dot = (f + s x omega_dot) / 2.
-    lx, ly, lz = 0.5 * (fx + sy * az - sz * ay), 0.5 * (fy + sz * ax - sx * az), 0.5 * (fz + sx * ay - sy * ax)
-    # eps_dot = 1/2 [0; omega] (x) eps, eq. (2.4).
-    return (vx, vy, vz,
-            -0.5 * (wx * e1 + wy * e2 + wz * e3),
-            0.5 * (e0 * wx + wy * e3 - wz * e2), 0.5 * (e0 * wy + wz * e1 - wx * e3),
-            0.5 * (e0 * wz + wx * e2 - wy * e1),
-            lx, ly, lz, ax, ay, az)
+    arm: ArmMotion
+    p_grasp: tuple
+    eps_grasp: tuple
 
 
-def _stages(arm, alpha):
-    """Per-time stages for _stage_rates from an ArmMotion: lists of 41 floats (see _stage_rates)."""
-    per_contact = np.concatenate([arm.p_wc, np.swapaxes(arm.R_wc, -1, -2).reshape(-1, 2, 9), arm.v_wc], axis=-1)
-    omega_f, twist, accel = arm.arrays
-    return np.concatenate([per_contact.reshape(-1, 30), omega_f, accel + alpha * twist], axis=1).tolist()
+def stages(arm):
+    """One :class:`Stage` per sample of an ArmMotion."""
+    p, eps = grasp_attitude(arm)
+    p_rows = vec.vector_to_array(p, arm.samples).tolist()
+    eps_rows = vec.scalars_to_array(eps, arm.samples).tolist()
+    return [Stage(a, tuple(p_k), tuple(e_k)) for a, p_k, e_k in zip(arm.split(), p_rows, eps_rows)]
 
 
-def _rk4_step(y, h, stage_start, stage_mid, stage_end, alpha):
+def state_rates(y, stage, alpha, beta):
+    """y_dot of 3.8.3 for the state y = (p, eps, v, omega), 13 floats, at one stage."""
+    p, eps, v, w = tuple(y[0:3]), tuple(y[3:7]), tuple(y[7:10]), tuple(y[10:13])
+    error = pose_error(stage.p_grasp, stage.eps_grasp, p, eps)
+    v_dot, w_dot = object_acceleration(stage.arm, p, v, w, alpha, beta=beta, pose_error=error)
+    return [*v, *quat_derivative(eps, w), *v_dot, *w_dot]
+
+
+def rk4_step(y, h, stage_start, stage_mid, stage_end, alpha, beta):
     """One step of the classical RK4 of Table 3.3 from state y (13 floats)."""
     half, sixth = 0.5 * h, h / 6.0
-    k1 = _stage_rates(y, stage_start, alpha)
-    k2 = _stage_rates([a + half * b for a, b in zip(y, k1)], stage_mid, alpha)
-    k3 = _stage_rates([a + half * b for a, b in zip(y, k2)], stage_mid, alpha)
-    k4 = _stage_rates([a + h * b for a, b in zip(y, k3)], stage_end, alpha)
+    k1 = state_rates(y, stage_start, alpha, beta)
+    k2 = state_rates([a + half * b for a, b in zip(y, k1)], stage_mid, alpha, beta)
+    k3 = state_rates([a + half * b for a, b in zip(y, k2)], stage_mid, alpha, beta)
+    k4 = state_rates([a + h * b for a, b in zip(y, k3)], stage_end, alpha, beta)
     y_next = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
-    e0, e1, e2, e3 = y_next[3:7]
-    norm = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3)
-    y_next[3:7] = e0 / norm, e1 / norm, e2 / norm, e3 / norm  # keep eps a unit quaternion (2.1.2)
+    norm = vec.dot(y_next[3:6], y_next[3:6]) + y_next[6] * y_next[6]
+    y_next[3:7] = (e / norm ** 0.5 for e in y_next[3:7])  # keep eps a unit quaternion (2.1.2)
     return y_next
 
 
@@ -263,16 +258,17 @@ class ReferenceMotion:
 
     :meth:`run` integrates from the previous sample to each new one with
     ceil(dt / h) equal RK4 steps, the joints between samples taken from
-    :func:`joint_trajectory`. The first sample sets the initial state: grasp
-    pose, zero twist.
+    :func:`joint_trajectory`. The first sample sets the initial state: the
+    grasp pose and the grasp's twist nu_0 = G^{+L} J qd_0.
     """
 
     def __init__(self, params):
         self._robot, self._gripper = params.robot, params.gripper
         self._alpha, self._h = params.simulation.baumgarte_alpha, params.simulation.step
+        self._beta = params.simulation.baumgarte_beta
         self._radius = 0.5 * params.object.diameter
         self._last = None        # (t, q, qd, qdd) of the previous sample
-        self._last_stage = None  # its stage tuple for _stage_rates
+        self._last_stage = None  # its Stage
         self._y = None           # state (p, eps, nu) at the previous sample
 
     def _arm(self, q, qd, qdd):
@@ -284,19 +280,18 @@ class ReferenceMotion:
         arm: their ArmMotion, when the caller has it already.
         """
         arm = self._arm(q, qd, qdd) if arm is None else arm
-        stages = _stages(arm, self._alpha)
+        at_samples = stages(arm)
         states = []
         if self._y is None:
-            p0, axes0 = grasp_pose(arm)
-            R0 = vec.rotation_to_array(axes0, arm.samples)[0]
-            # floats, not numpy scalars: 10x faster in _stage_rates
-            self._y = vec.vector_to_array(p0, arm.samples)[0].tolist() + rot_to_quat(R0).tolist() + [0.0] * 6
+            first = at_samples[0]
+            v0, w0 = grasp_twist(first.arm, first.p_grasp, GraspGram(first.arm.contacts, first.p_grasp))
+            self._y = [*first.p_grasp, *first.eps_grasp, *v0, *w0]
             states.append(list(self._y))
-            knot_t, knots, node_stages = t, (q, qd, qdd), stages
+            knot_t, knots, node_stages = t, (q, qd, qdd), at_samples
         else:
             knot_t = np.r_[self._last[0], t]
             knots = tuple(np.vstack([last, now]) for last, now in zip(self._last[1:], (q, qd, qdd)))
-            node_stages = [self._last_stage] + stages
+            node_stages = [self._last_stage] + at_samples
         dt = np.diff(knot_t)
         n_steps = np.maximum(1, np.ceil(dt / self._h - 1e-9).astype(int))
         h = dt / n_steps
@@ -305,20 +300,23 @@ class ReferenceMotion:
             # Per interval h/2, h, 3h/2, ...: RK4 midpoints at even offsets, inner step nodes at odd ones.
             times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)])
             trajectory = joint_trajectory(knot_t, *knots)
-            inner = _stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)), self._alpha)
+            inner = stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)))
         offset = 0
         for k, (hk, n) in enumerate(zip(h.tolist(), n_steps.tolist())):
             segment = inner[offset:offset + 2 * n - 1]
             offset += 2 * n - 1
             nodes = [node_stages[k]] + segment[1::2] + [node_stages[k + 1]]
             for step in range(n):
-                self._y = _rk4_step(self._y, hk, nodes[step], segment[2 * step], nodes[step + 1], self._alpha)
+                self._y = rk4_step(self._y, hk, nodes[step], segment[2 * step], nodes[step + 1], self._alpha,
+                                   self._beta)
             states.append(list(self._y))
-        self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), stages[-1]
+        self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), at_samples[-1]
         y = np.array(states)
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
-        v_dot, w_dot = object_acceleration(arm, vec.from_array(p_wo), vec.from_array(nu[:, :3]),
-                                           vec.from_array(nu[:, 3:]), self._alpha)
+        p, eps, v, w = (vec.from_array(y[:, cols]) for cols in (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13)))
+        p_grasp, eps_grasp = grasp_attitude(arm)
+        v_dot, w_dot = object_acceleration(arm, p, v, w, self._alpha, beta=self._beta,
+                                           pose_error=pose_error(p_grasp, eps_grasp, p, eps))
         nu_dot = vec.to_array([v_dot, w_dot], len(t)).reshape(len(t), 6)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))

@@ -20,6 +20,7 @@ import numpy as np
 
 from slip_monitor.model.analysis import analyze, MODES, result_from_motion
 from slip_monitor.model.motion import arm_motion, ReferenceMotion
+from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
 from slip_monitor.model.smoothing import JointStateWindow
 
@@ -128,7 +129,8 @@ class OnlineGrasp:
             raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
         self.params = params
         self.mode = mode
-        self.window = JointStateWindow.from_params(params.estimation, n_joints=params.robot.n_joints)
+        self.window = JointStateWindow.from_params(params.estimation,
+                                                  n_joints=robot_model(params.robot, params.gripper).n_joints)
         self.tracker = SlipEdgeTracker()
         self._origin_ns = None
         self._reference = None

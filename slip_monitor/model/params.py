@@ -6,7 +6,7 @@ reads the same file for offline use. Every bad value raises ``ValueError``
 naming the dotted key, the value and the allowed range.
 """
 
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields, replace
 import math
 from pathlib import Path
 
@@ -40,30 +40,67 @@ def check_vector(key, value, length=None):
     return items
 
 
+def check_names(key, value):
+    """Raise ValueError unless value is a list of non-empty strings; return it as a tuple."""
+    if isinstance(value, str) or not hasattr(value, '__len__') or not all(isinstance(v, str) and v for v in value):
+        raise ValueError(f'{key}={value!r}; expected a list of names')
+    return tuple(value)
+
+
 def check_choice(key, value, choices):
     if value not in choices:
         raise ValueError(f'{key}={value!r}; expected one of {", ".join(choices)}')
     return value
 
 
+ROBOT_SOURCES = ('dh', 'urdf_file', 'urdf', 'robot_description')
+
+
 @dataclass(frozen=True)
 class RobotParams:
-    """Standard DH chain (2.20, Table 3.2), one entry per joint.
+    """Where the robot model comes from, and the DH table when it is that (2.20, Table 3.2).
 
-    theta_i = joint_scale_i q_i + theta_offset_i for a revolute joint,
-    d_i = joint_scale_i q_i + d_i for a prismatic one. Lengths in m, angles
-    in rad (the file holds degrees in ``*_deg`` keys).
+    source: 'dh' (the table below), 'urdf_file' (a URDF file), 'urdf' (URDF
+    text in ``urdf``) or 'robot_description' (the node fills ``urdf`` from
+    that topic). joints: the arm joints in the order of the joint vector
+    (default: the model's movable joints less the fingers); base_xyz [m] and
+    base_rpy [rad]: the URDF root in the world frame.
+    DH rows: theta_i = joint_scale_i q_i + theta_offset_i for a revolute
+    joint, d_i = joint_scale_i q_i + d_i for a prismatic one; the last row is
+    the finger. Lengths in m, angles in rad (the file holds degrees in
+    ``*_deg`` keys).
     """
 
-    joint_type: tuple
-    a: tuple
-    alpha: tuple
-    d: tuple
-    theta_offset: tuple
-    joint_scale: tuple
+    joint_type: tuple = ()
+    a: tuple = ()
+    alpha: tuple = ()
+    d: tuple = ()
+    theta_offset: tuple = ()
+    joint_scale: tuple = ()
     gravity: tuple = (0.0, 0.0, -9.81)
+    source: str = 'dh'
+    urdf_file: str = ''
+    urdf: str = ''
+    joints: tuple = ()
+    base_xyz: tuple = (0.0, 0.0, 0.0)
+    base_rpy: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
+        check_choice('robot.source', self.source, ROBOT_SOURCES)
+        object.__setattr__(self, 'joint_type', tuple(self.joint_type))
+        object.__setattr__(self, 'gravity', check_vector('robot.gravity', self.gravity, 3))
+        object.__setattr__(self, 'base_xyz', check_vector('robot.base_xyz', self.base_xyz, 3))
+        object.__setattr__(self, 'base_rpy', check_vector('robot.base_rpy', self.base_rpy, 3))
+        object.__setattr__(self, 'joints', check_names('robot.joints', self.joints))
+        for key in ('urdf_file', 'urdf'):
+            if not isinstance(getattr(self, key), str):
+                raise ValueError(f'robot.{key}={getattr(self, key)!r}; expected a string')
+        if self.source == 'urdf_file' and not self.urdf_file:
+            raise ValueError("robot.urdf_file is empty; robot.source='urdf_file' needs the URDF's path")
+        if self.source == 'urdf' and not self.urdf:
+            raise ValueError("robot.urdf is empty; robot.source='urdf' needs the URDF text")
+        if self.source != 'dh':
+            return
         n = len(self.joint_type)
         if n < 1:
             raise ValueError('robot.joint_type is empty; expected one entry per joint')
@@ -74,27 +111,46 @@ class RobotParams:
                              'and must be prismatic')
         for name in ('a', 'alpha', 'd', 'theta_offset', 'joint_scale'):
             object.__setattr__(self, name, check_vector(f'robot.{name}', getattr(self, name), n))
-        object.__setattr__(self, 'gravity', check_vector('robot.gravity', self.gravity, 3))
 
     @property
     def n_joints(self):
+        """Rows of the DH table (the joint vector's length for source 'dh')."""
         return len(self.joint_type)
 
     @property
     def prismatic(self):
-        """(n,) bool mask of prismatic joints."""
+        """(n,) bool mask of prismatic DH joints."""
         return np.array([kind == 'prismatic' for kind in self.joint_type])
 
 
 @dataclass(frozen=True)
 class GripperParams:
-    """Contact frames H_c1, H_c2 on the fingers (3.8.2)."""
+    """The gripper in the robot model and its contact frames H_c1, H_c2 (3.8.2).
 
-    contact_offset: float = 0.0  # d_c [m], along the approach direction
+    finger_links: the two finger frames; finger_joints: the joint(s) whose
+    values add up to the finger gap q_7 (a joint mimicking another follows
+    it); squeeze_axis_i: contact i's normal into the object, in finger i's
+    frame; approach_axis: the approach direction in the finger frames;
+    contact_offset d_c [m]: the contact points sit d_c along it from the
+    finger frames' origins. The defaults are the thesis's DH gripper.
+    """
+
+    contact_offset: float = 0.0
+    finger_links: tuple = ('finger_1', 'finger_2')
+    finger_joints: tuple = ('finger_joint_1', 'finger_joint_2')
+    squeeze_axis_1: tuple = (0.0, 0.0, -1.0)
+    squeeze_axis_2: tuple = (0.0, 0.0, 1.0)
+    approach_axis: tuple = (0.0, -1.0, 0.0)
 
     def __post_init__(self):
         object.__setattr__(self, 'contact_offset',
                            check_range('gripper.contact_offset', self.contact_offset, -0.5, 0.5))
+        object.__setattr__(self, 'finger_links', check_names('gripper.finger_links', self.finger_links))
+        if len(self.finger_links) != 2:
+            raise ValueError(f'gripper.finger_links has {len(self.finger_links)} entries; expected 2')
+        object.__setattr__(self, 'finger_joints', check_names('gripper.finger_joints', self.finger_joints))
+        for key in ('squeeze_axis_1', 'squeeze_axis_2', 'approach_axis'):
+            object.__setattr__(self, key, check_vector(f'gripper.{key}', getattr(self, key), 3))
 
 
 @dataclass(frozen=True)
@@ -142,7 +198,8 @@ class SimulationParams:
 
     mode: str = 'direct'            # direct | reference
     wrench_solver: str = 'exact'    # exact | osqp
-    baumgarte_alpha: float = 100.0  # alpha = 1 / T_stab [1/s]
+    baumgarte_alpha: float = 100.0  # alpha = 1 / T_stab [1/s], on the twist error
+    baumgarte_beta: float = 0.0     # beta [1/s^2], on the pose error; alpha^2 / 4 damps it critically
     step: float = 1e-3              # RK4 step h [s]
 
     def __post_init__(self):
@@ -150,6 +207,8 @@ class SimulationParams:
         check_choice('simulation.wrench_solver', self.wrench_solver, ('exact', 'osqp'))
         object.__setattr__(self, 'baumgarte_alpha',
                            check_range('simulation.baumgarte_alpha', self.baumgarte_alpha, 0.0, 1e6))
+        object.__setattr__(self, 'baumgarte_beta',
+                           check_range('simulation.baumgarte_beta', self.baumgarte_beta, 0.0, 1e12))
         object.__setattr__(self, 'step', check_range('simulation.step', self.step, 0.0, 1.0, lo_open=True))
 
 
@@ -205,7 +264,8 @@ _SECTIONS = {
 }
 
 # Keys the file holds in degrees, converted at this edge.
-_DEGREE_KEYS = {('robot', 'alpha_deg'): 'alpha', ('robot', 'theta_offset_deg'): 'theta_offset'}
+_DEGREE_KEYS = {('robot', 'alpha_deg'): 'alpha', ('robot', 'theta_offset_deg'): 'theta_offset',
+                ('robot', 'base_rpy_deg'): 'base_rpy'}
 
 
 def _section_kwargs(name, raw):
@@ -273,9 +333,15 @@ def load_params(path):
         detail = ' '.join(str(err).split())  # one line: PyYAML's message spans several
         raise ValueError(f'{path}: not valid YAML ({detail})') from None
     try:
-        return params_from_dict(ros_parameters(document, path))
+        params = params_from_dict(ros_parameters(document, path))
     except ValueError as err:
         raise ValueError(f'{path}: {err}') from None
+    urdf_file = params.robot.urdf_file
+    if urdf_file and not Path(urdf_file).is_absolute():
+        # A URDF path in a parameter file is relative to that file, so the installed share/ layout works too.
+        robot = replace(params.robot, urdf_file=str((path.parent / urdf_file).resolve()))
+        params = replace(params, robot=robot)
+    return params
 
 
 def default_params_path():

@@ -1,7 +1,8 @@
 """Rotations and unit quaternions (thesis 2.1.2).
 
 Quaternions are stored scalar first, eps = (eps0, eps1, eps2, eps3), as the
-thesis writes them. All functions take any leading batch shape.
+thesis writes them. The matrix functions take any leading batch shape; the
+quaternion algebra takes components (floats or arrays, see vectors.py).
 """
 
 import numpy as np
@@ -19,12 +20,11 @@ def skew(v):
 
 
 def quat_multiply(a, b):
-    """Quaternion product a (x) b, eq. (2.1); a, b (..., 4) -> (..., 4)."""
-    a0, va = a[..., :1], a[..., 1:]
-    b0, vb = b[..., :1], b[..., 1:]
-    scalar = a0 * b0 - np.sum(va * vb, axis=-1, keepdims=True)
-    vector = a0 * vb + b0 * va + np.cross(va, vb)
-    return np.concatenate([scalar, vector], axis=-1)
+    """Quaternion product a (x) b, eq. (2.1); a, b: 4 components each (floats or arrays). Returns 4 components."""
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + b0 * a1 + a2 * b3 - a3 * b2,
+            a0 * b2 + b0 * a2 + a3 * b1 - a1 * b3, a0 * b3 + b0 * a3 + a1 * b2 - a2 * b1)
 
 
 def quat_to_rot(eps):
@@ -64,9 +64,26 @@ def rot_to_quat(R):
 
 
 def quat_derivative(eps, omega):
-    """Quaternion rate for angular velocity omega (world), eq. (2.4); (..., 4), (..., 3) -> (..., 4)."""
-    pure = np.concatenate([np.zeros_like(omega[..., :1]), omega], axis=-1)
-    return 0.5 * quat_multiply(pure, eps)
+    """Quaternion rate 1/2 [0; omega] (x) eps for angular velocity omega (world), eq. (2.4).
+
+    eps: 4 components, omega: 3 (floats or arrays). Returns 4 components.
+    """
+    return tuple(0.5 * x for x in quat_multiply((0.0, *omega), eps))
+
+
+def quat_conjugate(eps):
+    """The inverse rotation's quaternion (eps0, -eps1, -eps2, -eps3); 4 components."""
+    return (eps[0], -eps[1], -eps[2], -eps[3])
+
+
+def rotation_error(eps_target, eps):
+    """Small rotation vector [rad] that turns eps into eps_target (world frame), 2 vec(eps_t (x) eps^-1).
+
+    Exact to first order, with the sign that takes the shorter way round; 3 components.
+    """
+    e0, e1, e2, e3 = quat_multiply(eps_target, quat_conjugate(eps))
+    sign = np.where(e0 < 0.0, -2.0, 2.0) if isinstance(e0, np.ndarray) else (-2.0 if e0 < 0.0 else 2.0)
+    return (sign * e1, sign * e2, sign * e3)
 
 
 def rotation_angle(R):
