@@ -6,6 +6,13 @@
 /**:
   ros__parameters:
     robot:
+      # Where the robot model comes from: dh (the table below), urdf_file
+      # (robot.urdf_file, relative to this file; ../urdf/irb140_pg70.urdf is
+      # this same arm as URDF), or robot_description (the monitor node reads
+      # the URDF that robot_state_publisher publishes). Optional: joints, the
+      # arm joints in the order of the joint vector (default: the model's
+      # order); base_xyz [m] and base_rpy_deg, the URDF root in the world.
+      source: dh
       # Standard DH table, Table 3.2 with the gripper's finger joint as link 7.
       # theta_i = joint_scale_i * q_i + theta_offset_i (revolute),
       # d_i     = joint_scale_i * q_i + d_i            (prismatic).
@@ -20,9 +27,20 @@
       joint_scale: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.5]
       gravity: [0.0, 0.0, -9.81]        # world (base) frame, z up [m/s^2]
     gripper:
-      # d_c: contact point offset from O_7 along -y_7 (the approach
-      # direction), H_c1 and H_c2 of 3.8.2. The thesis gives no value; 0 puts
-      # the contacts on the finger axis.
+      # The fingers in the robot model and the contact frames H_c1, H_c2 of
+      # 3.8.2. The gap q7 is the sum of the finger joints (a mimicking joint
+      # follows its leader). In finger i's frame: squeeze_axis_i is contact
+      # i's normal into the object (contact x), approach_axis the approach
+      # direction (contact z). The DH model names its fingers finger_1 and
+      # finger_2 (frame 7 and its mirror along -z6).
+      finger_links: [finger_1, finger_2]
+      finger_joints: [finger_joint_1, finger_joint_2]
+      squeeze_axis_1: [0.0, 0.0, -1.0]
+      squeeze_axis_2: [0.0, 0.0, 1.0]
+      approach_axis: [0.0, -1.0, 0.0]
+      # d_c: contact point offset from the finger origin along the approach
+      # direction (-y_7). The thesis gives no value; 0 puts the contacts on
+      # the finger axis.
       contact_offset: 0.0
     object:
       diameter: 0.0527                  # d_e, equilibrium diameter (4.4)

@@ -1,11 +1,12 @@
 """Shared test fixtures for the model: the thesis parameters and test robots."""
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 
 from slip_monitor.model import load_params
-from slip_monitor.model.params import default_params_path, RobotParams
+from slip_monitor.model.params import default_params_path, GripperParams, RobotParams
 
 THESIS = load_params(default_params_path())
 LEVEL_Q6 = np.deg2rad(-26.0)  # the IRC5 reads -26 deg on joint 6 at the gripper's true zero
@@ -49,3 +50,18 @@ def smooth_motion(duration=10.0, rate=1000.0, amplitudes=(0.3, 0.25, -0.3, 0.4, 
     q[:, 5] += LEVEL_Q6
     q[:, 6] = gap
     return t, q, qd, qdd
+
+
+FRANKA_URDF = Path(__file__).with_name('franka_like.urdf')
+# The Franka-like arm's fingers: each contact sits on its finger's origin
+# plane, d_c = 45 mm out along the approach axis (the hand's z), and its
+# normal points back towards the other finger.
+FRANKA_GRIPPER = GripperParams(finger_links=('panda_leftfinger', 'panda_rightfinger'),
+                               finger_joints=('panda_finger_joint1', 'panda_finger_joint2'),
+                               squeeze_axis_1=(0.0, -1.0, 0.0), squeeze_axis_2=(0.0, 1.0, 0.0),
+                               approach_axis=(0.0, 0.0, 1.0), contact_offset=0.045)
+FRANKA = dataclasses.replace(THESIS, robot=RobotParams(source='urdf_file', urdf_file=str(FRANKA_URDF)),
+                             gripper=FRANKA_GRIPPER)
+# Hand pointing straight down, fingers closing along a horizontal axis.
+FRANKA_READY = np.array([0.0, 0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, np.pi / 4])
+IRB140_URDF = Path(__file__).resolve().parents[1] / 'urdf' / 'irb140_pg70.urdf'
