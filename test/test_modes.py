@@ -1,15 +1,23 @@
 """Direct and reference object motion must agree; the pieces they share must match their definitions."""
 
 import numpy as np
+from model_cases import GAP, THESIS, smooth_motion, with_section
+from thesis_oracles import (
+    contact_frames,
+    contact_jacobian,
+    contact_jacobian_dot,
+    forward_kinematics,
+    frame_velocities,
+    grasp_matrix_transpose,
+    grasp_matrix_transpose_dot,
+    left_pseudo_inverse,
+)
 
-from slip_monitor.model import analyze, vectors as vec
+from slip_monitor.model import analyze
+from slip_monitor.model import vectors as vec
 from slip_monitor.model.grasp import GraspGram, grasp_apply, grasp_transpose_apply, grasp_transpose_dot_apply
 from slip_monitor.model.motion import arm_motion, object_acceleration, stages, state_rates
 from slip_monitor.model.rotations import quat_derivative
-
-from model_cases import GAP, smooth_motion, THESIS, with_section
-from thesis_oracles import (contact_frames, contact_jacobian, contact_jacobian_dot, forward_kinematics,
-                            frame_velocities, grasp_matrix_transpose, grasp_matrix_transpose_dot, left_pseudo_inverse)
 
 
 def moving_gap(t, q, qd, qdd):

@@ -4,14 +4,14 @@ import dataclasses
 
 import numpy as np
 import pytest
+from model_cases import FRANKA, FRANKA_READY, FRANKA_URDF, GAP, IRB140_URDF, THESIS, with_section
 
 from slip_monitor.model import analyze, robot_model
 from slip_monitor.model.friction import object_force
 from slip_monitor.model.motion import arm_motion, direct_motion
 from slip_monitor.model.params import RobotParams
-from slip_monitor.offline import analyze_log, read_motion_log
-
-from model_cases import FRANKA, FRANKA_READY, FRANKA_URDF, GAP, IRB140_URDF, THESIS, with_section
+from slip_monitor.logs.motion_log import read_motion_log
+from slip_monitor.report.offline import analyze_log
 
 M, MU, G = THESIS.object.mass, THESIS.friction.mu, 9.81
 F_OB = object_force(GAP, THESIS.object.diameter, THESIS.object.force_poly)
@@ -64,7 +64,8 @@ def franka_motion(duration=2.0, rate=1000.0):
 
 
 def _rotation_log(R):
-    return 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    return 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
+                          axis=-1)
 
 
 def test_franka_contact_twists_and_object_twist_match_finite_differences():

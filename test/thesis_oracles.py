@@ -10,6 +10,7 @@ import numpy as np
 from slip_monitor.model.dynamics import principal_inertia
 from slip_monitor.model.rotations import skew
 
+
 def _check_joints(q, robot):
     q = np.asarray(q, dtype=float)
     if q.ndim != 2 or q.shape[1] != robot.n_joints:

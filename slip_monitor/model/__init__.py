@@ -18,8 +18,8 @@ analyze_sample(q, qd, qdd, params, t) -> GraspResult with T = 1 (one sample, fas
 robot_model(params.robot, params.gripper) -> Robot (joint names and count).
 """
 
-from slip_monitor.model.analysis import analyze, analyze_sample, GraspResult
-from slip_monitor.model.params import load_params, Params, params_from_dict
+from slip_monitor.model.analysis import GraspResult, analyze, analyze_sample
+from slip_monitor.model.params import Params, load_params, params_from_dict
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
 

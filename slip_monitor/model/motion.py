@@ -20,8 +20,16 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 from slip_monitor.model import vectors as vec
-from slip_monitor.model.grasp import (Contact, contact_frame_array, contacts_from_arrays, grasp_apply, GraspGram,
-                                      grasp_transpose_apply, grasp_transpose_dot_apply, N_CONTACTS)
+from slip_monitor.model.grasp import (
+    N_CONTACTS,
+    Contact,
+    GraspGram,
+    contact_frame_array,
+    contacts_from_arrays,
+    grasp_apply,
+    grasp_transpose_apply,
+    grasp_transpose_dot_apply,
+)
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.rotations import quat_derivative, quat_to_rot, rot_to_quat, rotation_angle, rotation_error
 

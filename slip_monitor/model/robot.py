@@ -14,11 +14,11 @@ per contact the frame pose, its twist J q_dot (3.9) and the rate of that
 twist d/dt (J q_dot) = J q_ddot + J_dot q_dot, both in the contact frame.
 """
 
+import math
+import xml.etree.ElementTree as ElementTree
 from dataclasses import dataclass
 from functools import lru_cache
-import math
 from pathlib import Path
-import xml.etree.ElementTree as ElementTree
 
 import numpy as np
 import pinocchio as pin
