@@ -11,10 +11,11 @@ from thesis_oracles import (
     frame_velocities,
     grasp_matrix_transpose,
     grasp_matrix_transpose_dot,
+    skew,
 )
 
 from slip_monitor.model.robot import robot_model
-from slip_monitor.model.rotations import quat_derivative, quat_multiply, quat_to_rot, rot_to_quat, skew
+from slip_monitor.model.rotations import quat_derivative, quat_multiply, quat_to_rot, rot_to_quat
 
 ROBOT = THESIS.robot
 DEG = np.pi / 180

@@ -8,7 +8,6 @@ it against these definitions, which read like the thesis's equations.
 import numpy as np
 
 from slip_monitor.model.dynamics import principal_inertia
-from slip_monitor.model.rotations import skew
 
 
 def _check_joints(q, robot):
@@ -84,6 +83,17 @@ def point_jacobian_dot(frames, omega, v, r, r_dot, robot):
     angular = np.where(prismatic, 0.0, z_dot)
     scale = np.asarray(robot.joint_scale)[None, :, None]
     return np.concatenate([linear * scale, angular * scale], axis=-1).transpose(0, 2, 1)
+
+
+def skew(v):
+    """Skew-symmetric matrix [v] with [v] u = v x u; v (..., 3) -> (..., 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    zero = np.zeros_like(v[..., 0])
+    return np.stack([
+        np.stack([zero, -v[..., 2], v[..., 1]], axis=-1),
+        np.stack([v[..., 2], zero, -v[..., 0]], axis=-1),
+        np.stack([-v[..., 1], v[..., 0], zero], axis=-1),
+    ], axis=-2)
 
 
 N_CONTACTS = 2

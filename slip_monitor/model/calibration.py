@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-from slip_monitor.model.friction import object_force
+# polynomial_force is the model's F_ob (4.3); calibration fits and plots with the same function.
+from slip_monitor.model.friction import object_force, polynomial_force  # noqa: F401
 
 STANDARD_GRAVITY = 9.81  # [m/s^2], the value 4.1.2 and 4.2.2 divide and multiply by
 CONFIDENCE = 0.95
@@ -140,11 +141,6 @@ class ForcePolyFit:
     @property
     def monotonic(self):
         return not self.decreasing
-
-
-def polynomial_force(coefficients, displacement):
-    """F_ob(dd) of (4.3) for any degree: (n,) dd [m] -> (n,) [N]; coefficients highest power first."""
-    return np.polyval(np.append(np.asarray(coefficients, dtype=float), 0.0), displacement)
 
 
 def _stiffness_coefficients(coefficients):

@@ -4,18 +4,33 @@ import numpy as np
 from scipy.special import beta
 
 
+def polynomial_force(force_poly, squeeze):
+    """The force polynomial F_ob(dd) of (4.1, 4.3) at squeeze dd [m], any sign: (T,) -> (T,) [N].
+
+    force_poly p_ob: highest power first, no constant term [N/m^n ... N/m].
+
+    >>> round(float(polynomial_force([2.0e4, 100.0], 0.01)), 9)   # 2e4 * 0.01^2 + 100 * 0.01
+    3.0
+    """
+    squeeze = np.asarray(squeeze, dtype=float)
+    force = 0.0
+    for coefficient in force_poly:  # Horner; the missing constant term is the last multiplication
+        force = (force + coefficient) * squeeze
+    return force
+
+
 def object_force(gap, diameter, force_poly):
     """Grip force from squeezing the object, F_ob(dd) with dd = d_e - q_7, eq. (4.3).
 
     gap (T,) [m]; diameter d_e [m]; force_poly p_ob highest power first,
     no constant term [N/m^n ... N/m]. A gap at or above d_e squeezes
     nothing: 0 N. Returns (T,) [N].
+
+    >>> object_force([0.04, 0.06], 0.05, [100.0]).round(12).tolist()   # 100 N/m * 10 mm, and no squeeze
+    [1.0, 0.0]
     """
     squeeze = diameter - np.asarray(gap, dtype=float)
-    force = 0.0
-    for coefficient in force_poly:  # Horner; the missing constant term is the last multiplication
-        force = (force + coefficient) * squeeze
-    return np.where(squeeze > 0.0, force, 0.0)
+    return np.where(squeeze > 0.0, polynomial_force(force_poly, squeeze), 0.0)
 
 
 def contact_radius(normal_force, c, gamma):

@@ -56,19 +56,19 @@ def contacts_from_arrays(T_wc, v_wc):
                  for i in range(N_CONTACTS))
 
 
-def grasp_transpose_apply(contacts, p, v, w):
+def grasp_transpose_apply(contacts, p, v, omega):
     """G^T nu (3.4) without forming G: per contact (R_c^T (v + omega x r_i), x_c . omega), r_i = c_i - p.
 
-    contacts: Contact pair; p, v, w (object CoM, its velocity and angular
+    contacts: Contact pair; p, v, omega (object CoM, its velocity and angular
     velocity): vectors. Returns 8 components.
     """
     rows = []
     for contact in contacts:
-        rows += in_contact_frame(contact, vec.add(v, vec.cross(w, vec.sub(contact.position, p))), w)
+        rows += in_contact_frame(contact, vec.add(v, vec.cross(omega, vec.sub(contact.position, p))), omega)
     return rows
 
 
-def grasp_transpose_dot_apply(contacts, omega_f, p, v, w):
+def grasp_transpose_dot_apply(contacts, omega_f, p, v, omega):
     """G_dot^T nu without forming G_dot: R_c^T (omega x (c_dot - v) - omega_f x (v + omega x r)).
 
     The torsion row is (omega_f x x_c) . omega = x_c . (omega x omega_f); omega_f
@@ -76,10 +76,10 @@ def grasp_transpose_dot_apply(contacts, omega_f, p, v, w):
     Returns 8 components.
     """
     rows = []
-    spin = vec.cross(w, omega_f)
+    spin = vec.cross(omega, omega_f)
     for contact in contacts:
-        u = vec.add(v, vec.cross(w, vec.sub(contact.position, p)))
-        shift = vec.sub(vec.cross(w, vec.sub(contact.velocity, v)), vec.cross(omega_f, u))
+        u = vec.add(v, vec.cross(omega, vec.sub(contact.position, p)))
+        shift = vec.sub(vec.cross(omega, vec.sub(contact.velocity, v)), vec.cross(omega_f, u))
         rows += in_contact_frame(contact, shift, spin)
     return rows
 

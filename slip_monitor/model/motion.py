@@ -164,23 +164,24 @@ def _pose_drift(p_wo, R_wo, arm, radius):
     return np.linalg.norm(p_wo - vec.vector_to_array(p_grasp, arm.samples), axis=-1) + radius * angle
 
 
-def object_acceleration(arm, p, v, w, alpha=0.0, gram=None, beta=0.0, pose_error=None):
+def object_acceleration(arm, p, v, omega, alpha=0.0, gram=None, beta=0.0, pose_error=None):
     """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)) + beta e, (3.12) and 3.8.3.
 
-    arm: ArmMotion; p, v, w: object CoM, velocity and angular velocity
+    arm: ArmMotion; p, v, omega: object CoM, velocity and angular velocity
     (vectors); gram: their GraspGram when the caller has it; pose_error e:
     (position, rotation) vectors from the object's pose to the grasp pose
     (G^{+L} G^T = I, so beta G^T e enters as beta e).
     Returns (v_dot, omega_dot) vectors.
     """
     gram = GraspGram(arm.contacts, p) if gram is None else gram
-    rhs = [a - b for a, b in zip(arm.accel, grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, w))]
+    rhs = [a - b for a, b in zip(arm.accel, grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, omega))]
     if alpha:
-        rhs = [r + alpha * (t - g) for r, t, g in zip(rhs, arm.twist, grasp_transpose_apply(arm.contacts, p, v, w))]
-    v_dot, w_dot = gram.solve(*grasp_apply(arm.contacts, p, rhs))
+        rhs = [r + alpha * (t - g) for r, t, g in zip(rhs, arm.twist, grasp_transpose_apply(arm.contacts, p, v, omega))]
+    v_dot, omega_dot = gram.solve(*grasp_apply(arm.contacts, p, rhs))
     if beta and pose_error is not None:
-        v_dot, w_dot = (vec.add(rate, vec.scale(beta, error)) for rate, error in zip((v_dot, w_dot), pose_error))
-    return v_dot, w_dot
+        v_dot, omega_dot = (vec.add(rate, vec.scale(beta, error))
+                            for rate, error in zip((v_dot, omega_dot), pose_error))
+    return v_dot, omega_dot
 
 
 def pose_error(p_grasp, eps_grasp, p, eps):
@@ -197,11 +198,12 @@ def direct_motion(arm):
     """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
     p, axes = grasp_pose(arm)
     gram = GraspGram(arm.contacts, p)
-    v, w = grasp_twist(arm, p, gram)
-    v_dot, w_dot = object_acceleration(arm, p, v, w, gram=gram)
+    v, omega = grasp_twist(arm, p, gram)
+    v_dot, omega_dot = object_acceleration(arm, p, v, omega, gram=gram)
     n = arm.samples
     return ObjectMotion(p_wo=vec.vector_to_array(p, n), R_wo=vec.rotation_to_array(axes, n),
-                        nu=vec.to_array([v, w], n).reshape(n, 6), nu_dot=vec.to_array([v_dot, w_dot], n).reshape(n, 6),
+                        nu=vec.to_array([v, omega], n).reshape(n, 6),
+                        nu_dot=vec.to_array([v_dot, omega_dot], n).reshape(n, 6),
                         pose_drift=np.zeros(n))
 
 
@@ -226,10 +228,10 @@ def stages(arm):
 
 def state_rates(y, stage, alpha, beta):
     """y_dot of 3.8.3 for the state y = (p, eps, v, omega), 13 floats, at one stage."""
-    p, eps, v, w = tuple(y[0:3]), tuple(y[3:7]), tuple(y[7:10]), tuple(y[10:13])
+    p, eps, v, omega = tuple(y[0:3]), tuple(y[3:7]), tuple(y[7:10]), tuple(y[10:13])
     error = pose_error(stage.p_grasp, stage.eps_grasp, p, eps)
-    v_dot, w_dot = object_acceleration(stage.arm, p, v, w, alpha, beta=beta, pose_error=error)
-    return [*v, *quat_derivative(eps, w), *v_dot, *w_dot]
+    v_dot, omega_dot = object_acceleration(stage.arm, p, v, omega, alpha, beta=beta, pose_error=error)
+    return [*v, *quat_derivative(eps, omega), *v_dot, *omega_dot]
 
 
 def rk4_step(y, h, stage_start, stage_mid, stage_end, alpha, beta):
@@ -292,8 +294,8 @@ class ReferenceMotion:
         states = []
         if self._y is None:
             first = at_samples[0]
-            v0, w0 = grasp_twist(first.arm, first.p_grasp, GraspGram(first.arm.contacts, first.p_grasp))
-            self._y = [*first.p_grasp, *first.eps_grasp, *v0, *w0]
+            v0, omega0 = grasp_twist(first.arm, first.p_grasp, GraspGram(first.arm.contacts, first.p_grasp))
+            self._y = [*first.p_grasp, *first.eps_grasp, *v0, *omega0]
             states.append(list(self._y))
             knot_t, knots, node_stages = t, (q, qd, qdd), at_samples
         else:
@@ -321,10 +323,11 @@ class ReferenceMotion:
         self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), at_samples[-1]
         y = np.array(states)
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
-        p, eps, v, w = (vec.from_array(y[:, cols]) for cols in (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13)))
+        p, eps, v, omega = (vec.from_array(y[:, cols])
+                            for cols in (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13)))
         p_grasp, eps_grasp = grasp_attitude(arm)
-        v_dot, w_dot = object_acceleration(arm, p, v, w, self._alpha, beta=self._beta,
+        v_dot, omega_dot = object_acceleration(arm, p, v, omega, self._alpha, beta=self._beta,
                                            pose_error=pose_error(p_grasp, eps_grasp, p, eps))
-        nu_dot = vec.to_array([v_dot, w_dot], len(t)).reshape(len(t), 6)
+        nu_dot = vec.to_array([v_dot, omega_dot], len(t)).reshape(len(t), 6)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))

@@ -8,17 +8,6 @@ quaternion algebra takes components (floats or arrays, see vectors.py).
 import numpy as np
 
 
-def skew(v):
-    """Skew-symmetric matrix [v] with [v] u = v x u; v (..., 3) -> (..., 3, 3)."""
-    v = np.asarray(v, dtype=float)
-    zero = np.zeros_like(v[..., 0])
-    return np.stack([
-        np.stack([zero, -v[..., 2], v[..., 1]], axis=-1),
-        np.stack([v[..., 2], zero, -v[..., 0]], axis=-1),
-        np.stack([-v[..., 1], v[..., 0], zero], axis=-1),
-    ], axis=-2)
-
-
 def quat_multiply(a, b):
     """Quaternion product a (x) b, eq. (2.1); a, b: 4 components each (floats or arrays). Returns 4 components."""
     a0, a1, a2, a3 = a

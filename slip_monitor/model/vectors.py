@@ -6,42 +6,26 @@ call overhead would dominate a single sample, and contiguous (T,) arrays
 are faster than (T, 3) stacks for long logs on a memory-bound machine.
 """
 
-import math
-
 import numpy as np
-
-# The zero vector as a sentinel: the operations below pass it through without
-# array work, so a robot base at rest or an unused term costs nothing.
-ZERO = (0.0, 0.0, 0.0)
 
 
 def add(a, b):
     """Sum a + b."""
-    if a is ZERO:
-        return b
-    if b is ZERO:
-        return a
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
 def sub(a, b):
     """Difference a - b."""
-    if b is ZERO:
-        return a
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
 def scale(s, a):
     """Product s a with a scalar (or (T,) array) s."""
-    if a is ZERO:
-        return ZERO
     return (s * a[0], s * a[1], s * a[2])
 
 
 def cross(a, b):
     """Cross product a x b."""
-    if a is ZERO or b is ZERO:
-        return ZERO
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
@@ -50,33 +34,12 @@ def dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def combine(coefficients, vectors):
-    """Sum of c_k v_k, skipping float coefficients that are exactly 0 and not scaling by 1.
-
-    Frame axis permutations and DH twists of 0 or 90 deg then cost no array work.
-    """
-    total = None
-    for c, v in zip(coefficients, vectors):
-        if isinstance(c, float) and c == 0.0 or v is ZERO:
-            continue
-        term = v if isinstance(c, float) and c == 1.0 else scale(c, v)
-        total = term if total is None else add(total, term)
-    return ZERO if total is None else total
-
-
 def columns(x):
     """Columns of a (T, n) array as components: floats when T == 1, contiguous (T,) arrays otherwise."""
     x = np.asarray(x, dtype=float)
     if x.shape[0] == 1:
         return x[0].tolist()
     return list(np.ascontiguousarray(x.T))
-
-
-def cos_sin(theta):
-    """(cos, sin) of a float or an array."""
-    if isinstance(theta, float):
-        return math.cos(theta), math.sin(theta)
-    return np.cos(theta), np.sin(theta)
 
 
 def to_array(vectors, samples):

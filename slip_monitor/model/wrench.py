@@ -69,11 +69,11 @@ def smallest_feasible_correction(lam_star, P_cols):
     return solution
 
 
-def exact_contact_wrenches(G, w):
-    """Solve QP (3.15) exactly for every sample, any grasp matrix G (T, 6, 8); w (T, 6) -> lambda (T, 8)."""
+def exact_contact_wrenches(G, wrench):
+    """Solve QP (3.15) exactly for every sample, any grasp matrix G (T, 6, 8); wrench w (T, 6) -> lambda (T, 8)."""
     G = np.asarray(G, dtype=float)
     GGt = G @ np.swapaxes(G, -1, -2)
-    rhs = np.concatenate([np.asarray(w, dtype=float)[..., None], G[:, :, NORMAL_ROWS]], axis=-1)
+    rhs = np.concatenate([np.asarray(wrench, dtype=float)[..., None], G[:, :, NORMAL_ROWS]], axis=-1)
     solved = np.linalg.solve(GGt, rhs)
     lam_star = np.einsum('tij,ti->tj', G, solved[..., 0])
     P_cols = -np.einsum('tij,tik->tjk', G, solved[..., 1:])
@@ -106,7 +106,7 @@ class OsqpContactWrenches:
 
     One solver object per stream: call :meth:`solve` sample by sample.
     eps: OSQP's absolute and relative tolerance; with polishing the answer
-    matches the exact solver to about 1e-9 N.
+    matches the exact solver to about 1e-8 N.
     """
 
     def __init__(self, n_wrench=8, bounded=NORMAL_ROWS, eps=1e-10, max_iter=20000):
@@ -131,17 +131,17 @@ class OsqpContactWrenches:
                            eps_abs=eps, eps_rel=eps, polishing=True, max_iter=max_iter, verbose=False,
                            warm_starting=True)
 
-    def solve(self, G, w):
-        """Lambda (m,) for one sample: G (6, m), w (6,)."""
+    def solve(self, G, wrench):
+        """Lambda (m,) for one sample: G (6, m), wrench w (6,)."""
         self._A.data[self._g_slots] = np.asarray(G, dtype=float).T.reshape(-1)
         bound_low = np.zeros(len(self._bounded))
         bound_high = np.full(len(self._bounded), np.inf)
-        self._solver.update(Ax=self._A.data, l=np.r_[w, bound_low], u=np.r_[w, bound_high])
+        self._solver.update(Ax=self._A.data, l=np.r_[wrench, bound_low], u=np.r_[wrench, bound_high])
         result = self._solver.solve(raise_error=False)
         if result.info.status_val not in (1, 2):  # solved, solved inaccurate
             raise ValueError(f'OSQP failed on QP (3.15): {result.info.status}')
         return np.array(result.x)
 
-    def solve_all(self, G, w):
+    def solve_all(self, G, wrench):
         """Lambda (T, m) for a stream of samples, each warm-started by the previous."""
-        return np.stack([self.solve(G_t, w_t) for G_t, w_t in zip(G, w)])
+        return np.stack([self.solve(G_t, w_t) for G_t, w_t in zip(G, wrench)])
