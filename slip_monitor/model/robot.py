@@ -41,6 +41,11 @@ class Mimic:
     offset: float = 0.0
 
 
+def parent_joint(frame):
+    """The joint a pinocchio frame hangs on (pinocchio 2, the last with numpy 1.26 wheels, calls it parent)."""
+    return frame.parentJoint if hasattr(frame, 'parentJoint') else frame.parent
+
+
 def dh_placement(theta, d, a, alpha):
     """Fixed part of the DH transform A_k (2.20): Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), as a pin.SE3."""
     c, s, ca, sa = math.cos(theta), math.sin(theta), math.cos(alpha), math.sin(alpha)
@@ -69,11 +74,11 @@ def model_from_dh(robot):
         parent_joint = parent
         parent = model.addJoint(parent_joint, joint, placement, name)
         body = dh_placement(robot.theta_offset[k], robot.d[k], robot.a[k], robot.alpha[k])
-        model.addFrame(pin.Frame('finger_1' if last else f'link_{k + 1}', parent, body, pin.FrameType.BODY))
+        model.addFrame(pin.Frame('finger_1' if last else f'link_{k + 1}', parent, 0, body, pin.FrameType.BODY))
         if last:
             mirror = model.addJoint(parent_joint, pin.JointModelPrismaticUnaligned(np.array([0.0, 0.0, -1.0])),
                                     placement, 'finger_joint_2')
-            model.addFrame(pin.Frame('finger_2', mirror, body, pin.FrameType.BODY))
+            model.addFrame(pin.Frame('finger_2', mirror, 0, body, pin.FrameType.BODY))
         else:
             names.append(name)
         placement = body
@@ -207,10 +212,11 @@ class Robot:
         signs = (gripper.squeeze_axis_1, gripper.squeeze_axis_2)
         self.contact_frames = []
         for i, (link, squeeze) in enumerate(zip(finger_links, signs)):
-            finger = model.frames[_find(model, 'link', f'gripper.finger_links[{i}]', link)]
+            finger_id = _find(model, 'link', f'gripper.finger_links[{i}]', link)
+            finger = model.frames[finger_id]
             placement = finger.placement * contact_placement(squeeze, gripper.approach_axis, gripper.contact_offset)
-            self.contact_frames.append(model.addFrame(pin.Frame(f'contact_{i + 1}', finger.parentJoint, placement,
-                                                                pin.FrameType.OP_FRAME)))
+            self.contact_frames.append(model.addFrame(pin.Frame(f'contact_{i + 1}', parent_joint(finger), finger_id,
+                                                                placement, pin.FrameType.OP_FRAME)))
         self.finger_links = tuple(finger_links)
         self.data = model.createData()
 
@@ -264,7 +270,7 @@ def robot_from_params(robot, gripper):
             if model.parents[k] == 0:
                 model.jointPlacements[k] = base * model.jointPlacements[k]
         for k, frame in enumerate(model.frames):
-            if frame.parentJoint == 0:
+            if parent_joint(frame) == 0:
                 frame.placement = base * frame.placement
                 model.frames[k] = frame
     return Robot(model, mimics, robot.joints, gripper, robot.gravity)
