@@ -1,36 +1,47 @@
-"""Benchmark of the grasp model (issue 2 targets), on one core.
+"""Benchmark of the grasp model, on one core, this tree against an earlier commit in the same run.
 
-    taskset -c 0 .venv/bin/python bench/bench_model.py
+    taskset -c 0 .venv/bin/python bench/bench_model.py [--before REV]
 
 Targets for a 20 s, 1 kHz multi-joint motion: direct mode >= 500x real time
-(<= 40 ms), reference mode at h = 1 ms >= 10x real time (<= 2 s), the exact
-wrench solver >= 20x faster per solve than OSQP. Also reports the per-sample
-latency of analyze() with T = 1, which is what the online monitor pays.
+(<= 40 ms), reference mode at h = 1 ms >= 10x real time (<= 2 s); one sample
+(analyze with T = 1, what the online monitor pays) p99 <= 100 us; the exact
+wrench solver >= 20x faster per solve than OSQP. "before" runs the same
+public calls (load_params, analyze) on REV's slip_monitor (git archive into a
+temporary directory, a subprocess with that on PYTHONPATH), so both columns
+see the same machine load.
 """
 
+import argparse
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
-from slip_monitor.model import analyze, load_params
-from slip_monitor.model.analysis import contact_wrenches
-from slip_monitor.model.motion import arm_motion, direct_motion
-from slip_monitor.model.params import default_params_path
-
 DURATION, RATE = 20.0, 1000.0
+SINGLE_SAMPLES, SINGLE_WARMUP = 2000, 100
+ROOT = Path(__file__).resolve().parents[1]
+BEFORE_REV = '3081b5a'  # the model before issue 13 (DH chain, scalar RK4 stages)
 
 
-def motion():
-    """Six joints swinging at 0.2-0.4 Hz from rest, level gripper, q7 = 45.7 mm."""
+def motion(n_arm=6, level_q6=True, rest=None):
+    """Arm joints swinging at 0.2-0.4 Hz from rest about `rest`, finger gap 45.7 mm; t (T,), q, qd, qdd (T, n + 1)."""
     t = np.arange(0.0, DURATION, 1.0 / RATE)
-    amplitude = np.array([0.3, 0.25, -0.3, 0.4, 0.35, 0.5])
-    omega = 2 * np.pi * np.array([0.2, 0.3, 0.25, 0.35, 0.4, 0.3])
-    q, qd, qdd = (np.zeros((t.size, 7)) for _ in range(3))
-    q[:, :6] = 0.5 * amplitude * (1 - np.cos(omega * t[:, None]))
-    qd[:, :6] = 0.5 * amplitude * omega * np.sin(omega * t[:, None])
-    qdd[:, :6] = 0.5 * amplitude * omega**2 * np.cos(omega * t[:, None])
-    q[:, 5] += np.deg2rad(-26.0)
-    q[:, 6] = 45.7e-3
+    amplitude = np.resize([0.3, 0.25, -0.3, 0.4, 0.35, 0.5], n_arm)
+    omega = 2 * np.pi * np.resize([0.2, 0.3, 0.25, 0.35, 0.4, 0.3], n_arm)
+    q, qd, qdd = (np.zeros((t.size, n_arm + 1)) for _ in range(3))
+    q[:, :n_arm] = 0.5 * amplitude * (1 - np.cos(omega * t[:, None]))
+    qd[:, :n_arm] = 0.5 * amplitude * omega * np.sin(omega * t[:, None])
+    qdd[:, :n_arm] = 0.5 * amplitude * omega**2 * np.cos(omega * t[:, None])
+    if rest is not None:
+        q[:, :n_arm] += rest
+    if level_q6:
+        q[:, 5] += np.deg2rad(-26.0)
+    q[:, -1] = 45.7e-3
     return t, q, qd, qdd
 
 
@@ -43,18 +54,64 @@ def best_of(repeats, fn):
     return min(times)
 
 
-def main():
+def measure(params, t, q, qd, qdd, single):
+    """Direct and reference mode over the whole motion [s], and one-sample latencies [s] with `single`."""
+    from slip_monitor.model import analyze
+    direct = best_of(5, lambda: analyze(t, q, qd, qdd, params, mode='direct'))
+    reference = best_of(1, lambda: analyze(t, q, qd, qdd, params, mode='reference'))
+    latencies = []
+    for k in range(SINGLE_SAMPLES):
+        start = time.perf_counter()
+        single(k)
+        latencies.append(time.perf_counter() - start)
+    return {'direct': direct, 'reference': reference, 'single': latencies[SINGLE_WARMUP:]}
+
+
+def measure_thesis_setup():
+    """The IRB 140 set-up through the public API that every version has."""
+    from slip_monitor.model import analyze, load_params
+    from slip_monitor.model.params import default_params_path
+    params = load_params(default_params_path())
+    t, q, qd, qdd = motion()
+    return measure(params, t, q, qd, qdd, lambda k: analyze(t[k:k + 1], q[k:k + 1], qd[k:k + 1], qdd[k:k + 1], params))
+
+
+def measure_before(rev):
+    """measure_thesis_setup() on `rev`'s tree, in a subprocess; None when git cannot give it."""
+    with tempfile.TemporaryDirectory(prefix='bench_model_before_') as tree:
+        archive = subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'slip_monitor', 'config'],
+                                 capture_output=True, check=False)
+        if archive.returncode != 0:
+            print(f'before: git archive {rev} failed: {archive.stderr.decode().strip()}')
+            return None
+        subprocess.run(['tar', '-x', '-C', tree], input=archive.stdout, check=True)
+        env = dict(os.environ, PYTHONPATH=tree)
+        out = subprocess.run([sys.executable, __file__, '--measure-only'], env=env, capture_output=True,
+                             check=True, cwd=tree)
+        return json.loads(out.stdout)
+
+
+def one_sample(analyze_sample, params, t, q, qd, qdd):
+    """analyze_sample on sample k, as a function of k."""
+    return lambda k: analyze_sample(q[k], qd[k], qdd[k], params, t[k])
+
+
+def row(label, numbers):
+    single = np.asarray(numbers['single']) * 1e6
+    direct, reference = numbers['direct'], numbers['reference']
+    return (f'{label:24s} {direct * 1e3:8.1f} ms {DURATION / direct:6.0f}x   {reference * 1e3:8.1f} ms '
+            f'{DURATION / reference:6.1f}x   {np.percentile(single, 50):7.1f} {np.percentile(single, 99):7.1f} '
+            f'{single.max():8.1f}')
+
+
+def solver_lines():
+    from slip_monitor.model import analyze, load_params
+    from slip_monitor.model.analysis import contact_wrenches
+    from slip_monitor.model.motion import arm_motion, direct_motion
+    from slip_monitor.model.params import default_params_path
     params = load_params(default_params_path())
     t, q, qd, qdd = motion()
     n = t.size
-    print(f'motion: {DURATION:g} s at {RATE:g} Hz = {n} samples, 7 joints')
-
-    direct = best_of(5, lambda: analyze(t, q, qd, qdd, params, mode='direct'))
-    print(f'direct mode     {direct * 1e3:8.1f} ms  {DURATION / direct:7.0f}x real time  (target >= 500x, <= 40 ms)')
-    reference = best_of(1, lambda: analyze(t, q, qd, qdd, params, mode='reference'))
-    print(f'reference mode  {reference * 1e3:8.1f} ms  {DURATION / reference:7.1f}x real time  '
-          f'(h = {params.simulation.step * 1e3:g} ms; target >= 10x)')
-
     arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     obj = direct_motion(arm)
     result = analyze(t, q, qd, qdd, params)
@@ -67,15 +124,45 @@ def main():
     print(f'OSQP            {osqp * 1e6:8.2f} us/solve (warm-started, {count} samples)  '
           f'-> exact is {osqp / exact:.0f}x faster (target >= 20x)')
 
-    single = []
-    for k in range(0, 2000):
-        s = slice(k, k + 1)
-        start = time.perf_counter()
-        analyze(t[s], q[s], qd[s], qdd[s], params)
-        single.append(time.perf_counter() - start)
-    single = np.array(single[100:]) * 1e3
-    print(f'analyze, T = 1  p50 {np.percentile(single, 50):.3f} ms  p99 {np.percentile(single, 99):.3f} ms  '
-          f'max {single.max():.3f} ms  (one sample, direct mode, exact solver)')
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--before', default=BEFORE_REV, help=f'commit to compare with (default {BEFORE_REV})')
+    parser.add_argument('--measure-only', action='store_true', help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.measure_only:
+        print(json.dumps(measure_thesis_setup()))
+        return
+    import dataclasses
+
+    from slip_monitor.model import analyze_sample, load_params, robot_model
+    from slip_monitor.model.params import default_params_path, GripperParams, RobotParams
+
+    print(f'motion: {DURATION:g} s at {RATE:g} Hz = {int(DURATION * RATE)} samples; one sample = analyze, T = 1 '
+          '(before) or analyze_sample (after), direct mode, exact solver')
+    print(f'{"":24s} {"direct mode":>18s}   {"reference mode":>18s}   {"one sample [us]":>24s}')
+    print(f'{"":24s} {"(>= 500x)":>18s}   {"(>= 10x, h = 1 ms)":>18s}   {"p50":>7s} {"p99":>7s} {"max":>8s}'
+          '  (p99 <= 100)')
+    before = measure_before(args.before)
+    if before is not None:
+        print(row(f'IRB 140 DH, {args.before}', before))
+    thesis = load_params(default_params_path())
+    franka = dataclasses.replace(
+        thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'test' / 'franka_like.urdf')),
+        gripper=GripperParams(finger_links=('panda_leftfinger', 'panda_rightfinger'),
+                              finger_joints=('panda_finger_joint1', 'panda_finger_joint2'),
+                              squeeze_axis_1=(0.0, -1.0, 0.0), squeeze_axis_2=(0.0, 1.0, 0.0),
+                              approach_axis=(0.0, 0.0, 1.0), contact_offset=0.045))
+    urdf = dataclasses.replace(thesis, robot=RobotParams(source='urdf_file',
+                                                         urdf_file=str(ROOT / 'urdf' / 'irb140_pg70.urdf')))
+    franka_rest = np.array([0.0, 0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, np.pi / 4])
+    for label, params, setup in (('IRB 140 DH, this tree', thesis, motion()),
+                                 ('IRB 140 URDF', urdf, motion()),
+                                 ('Franka-like URDF', franka, motion(7, level_q6=False, rest=franka_rest))):
+        t, q, qd, qdd = setup
+        robot_model(params.robot, params.gripper)  # built once, as a node does at start-up
+        print(row(label, measure(params, t, q, qd, qdd, one_sample(analyze_sample, params, t, q, qd, qdd))))
+    solver_lines()
 
 
 if __name__ == '__main__':

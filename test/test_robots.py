@@ -178,3 +178,16 @@ def test_bad_descriptions_get_one_line_naming_what_is_missing(tmp_path):
         _build(with_urdf(FRANKA, tmp_path / 'missing.urdf'))
     with pytest.raises(ValueError, match=r'are not at right angles'):
         _build(_params_with(approach_axis=(0.0, 1.0, 1.0)))
+
+
+def test_wrench_in_finger_link_is_the_contact_wrench_moved():
+    # A pure normal push lambda = (1, 0, 0, 0) at the contact: in the finger
+    # link it is the squeeze axis, with the torque of that force about the
+    # link origin (the contact sits d_c along the approach axis).
+    robot = robot_model(FRANKA.robot, FRANKA.gripper)
+    force, torque = robot.wrench_in_finger(0, [1.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(force, [0.0, -1.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(torque, np.cross([0.0, 0.0, 0.045], [0.0, -1.0, 0.0]), atol=1e-15)
+    # Torsion about the normal stays a torque about the squeeze axis.
+    np.testing.assert_allclose(robot.wrench_in_finger(1, [0.0, 0.0, 0.0, 2.0])[1], [0.0, 2.0, 0.0], atol=1e-15)
+    assert robot.tf_frames('left/') == ('left/panda_leftfinger', 'left/panda_rightfinger')

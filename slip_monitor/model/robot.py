@@ -210,15 +210,32 @@ class Robot:
             s0[model.joints[model.getJointId(name)].idx_q] = offset[name]
         self._S, self._s0 = S, s0
         signs = (gripper.squeeze_axis_1, gripper.squeeze_axis_2)
+        self._finger_contact = [contact_placement(squeeze, gripper.approach_axis, gripper.contact_offset)
+                                for squeeze in signs]
         self.contact_frames = []
-        for i, (link, squeeze) in enumerate(zip(finger_links, signs)):
+        for i, link in enumerate(finger_links):
             finger_id = _find(model, 'link', f'gripper.finger_links[{i}]', link)
             finger = model.frames[finger_id]
-            placement = finger.placement * contact_placement(squeeze, gripper.approach_axis, gripper.contact_offset)
+            placement = finger.placement * self._finger_contact[i]
             self.contact_frames.append(model.addFrame(pin.Frame(f'contact_{i + 1}', parent_joint(finger), finger_id,
                                                                 placement, pin.FrameType.OP_FRAME)))
         self.finger_links = tuple(finger_links)
         self.data = model.createData()
+
+    def tf_frames(self, frame_prefix=''):
+        """TF frames of the contact outputs: the finger links, prefixed as robot_state_publisher prefixes them."""
+        return tuple(frame_prefix + link for link in self.finger_links)
+
+    def wrench_in_finger(self, i, lam):
+        """Contact i's local wrench lambda_i = (f_x, f_y, f_z, tau_x) as (force, torque) (3,) each in its finger link.
+
+        The torque is about the link's origin: tau = R tau_c + p x (R f_c) with
+        H_ci = (R, p) the contact frame in the finger frame (3.8.2).
+        """
+        H = self._finger_contact[i]
+        lam = np.asarray(lam, dtype=float)
+        force = H.rotation @ lam[:3]
+        return force, H.rotation[:, 0] * lam[3] + np.cross(H.translation, force)
 
     def configuration(self, q):
         """Pinocchio's configuration for the model's joint vector q (n,)."""
