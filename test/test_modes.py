@@ -14,10 +14,18 @@ from thesis_oracles import (
 )
 
 from slip_monitor.model import analyze
-from slip_monitor.model import vectors as vec
-from slip_monitor.model.grasp import GraspGram, grasp_apply, grasp_transpose_apply, grasp_transpose_dot_apply
-from slip_monitor.model.motion import arm_motion, object_acceleration, stages, state_rates
+from slip_monitor.model.grasp import (
+    grasp_apply,
+    grasp_gram,
+    grasp_matrix_transpose as grasp_matrix_transpose_from_operator,
+    grasp_transpose_apply,
+    grasp_transpose_dot_apply,
+    gram_solve,
+)
+from slip_monitor.model.motion import arm_motion, grasp_attitudes, object_acceleration, state_rates
 from slip_monitor.model.rotations import quat_derivative
+
+ZERO = (0.0, 0.0, 0.0)
 
 
 def moving_gap(t, q, qd, qdd):
@@ -41,7 +49,7 @@ def test_arm_twists_equal_the_contact_jacobian_products():
     np.testing.assert_allclose(omega_f, omega[:, -1], atol=1e-12)
     np.testing.assert_allclose(twist, np.einsum('tij,tj->ti', J, qd), atol=1e-12)
     np.testing.assert_allclose(accel, np.einsum('tij,tj->ti', J, qdd) + np.einsum('tij,tj->ti', J_dot, qd), atol=1e-11)
-    # One sample takes the float path of the same code.
+    # One sample runs the same compiled code.
     single = arm_motion(q[7:8], qd[7:8], qdd[7:8], THESIS.robot, THESIS.gripper)
     np.testing.assert_allclose(single.arrays[2], accel[7:8], atol=1e-12)
     np.testing.assert_allclose(single.T_wc, T_wc[7:8], atol=1e-12)
@@ -58,22 +66,20 @@ def test_operator_forms_equal_the_matrices():
     arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
     p_wo, nu, rng = _random_object(arm, 10)
     lam = rng.normal(size=(len(t), 8))
-    p, v, w = vec.from_array(p_wo), vec.from_array(nu[:, :3]), vec.from_array(nu[:, 3:])
     omega_f = arm.arrays[0]
     G_T = grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo)
     G_T_dot = grasp_matrix_transpose_dot(arm.R_wc, omega_f, arm.p_wc, arm.v_wc, p_wo, nu[:, :3])
-    n = len(t)
-    np.testing.assert_allclose(vec.scalars_to_array(grasp_transpose_apply(arm.contacts, p, v, w), n),
-                               np.einsum('tij,tj->ti', G_T, nu), atol=1e-12)
-    np.testing.assert_allclose(vec.scalars_to_array(grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, w), n),
-                               np.einsum('tij,tj->ti', G_T_dot, nu), atol=1e-12)
-    wrench = grasp_apply(arm.contacts, p, list(lam.T))
-    np.testing.assert_allclose(vec.to_array(wrench, n).reshape(n, 6), np.einsum('tji,tj->ti', G_T, lam), atol=1e-12)
+    np.testing.assert_allclose(grasp_matrix_transpose_from_operator(arm.rows, p_wo), G_T, atol=1e-12)
     gram_inverse_G = np.einsum('tij,tjk->tik', np.linalg.inv(np.swapaxes(G_T, 1, 2) @ G_T), np.swapaxes(G_T, 1, 2))
     np.testing.assert_allclose(left_pseudo_inverse(G_T), gram_inverse_G, atol=1e-9)
-    solved = GraspGram(arm.contacts, p).solve(*wrench)
-    np.testing.assert_allclose(vec.to_array(solved, n).reshape(n, 6),
-                               np.einsum('tij,tj->ti', left_pseudo_inverse(G_T), lam), atol=1e-9)
+    for k, row in enumerate(arm.rows):
+        p, v, omega = tuple(p_wo[k]), tuple(nu[k, :3]), tuple(nu[k, 3:])
+        np.testing.assert_allclose(grasp_transpose_apply(row, p, v, omega), G_T[k] @ nu[k], atol=1e-12)
+        np.testing.assert_allclose(grasp_transpose_dot_apply(row, p, v, omega), G_T_dot[k] @ nu[k], atol=1e-12)
+        wrench = grasp_apply(row, p, lam[k])
+        np.testing.assert_allclose(np.concatenate(wrench), G_T[k].T @ lam[k], atol=1e-12)
+        solved = gram_solve(grasp_gram(row, p), *wrench)
+        np.testing.assert_allclose(np.concatenate(solved), left_pseudo_inverse(G_T)[k] @ lam[k], atol=1e-9)
 
 
 def test_state_rates_are_the_object_rates_and_2_4():
@@ -81,16 +87,16 @@ def test_state_rates_are_the_object_rates_and_2_4():
     arm = arm_motion(q, qd, qdd, THESIS.robot, THESIS.gripper)
     p_wo, nu, rng = _random_object(arm, 11)
     alpha = THESIS.simulation.baumgarte_alpha
-    expected = vec.to_array(object_acceleration(arm, vec.from_array(p_wo), vec.from_array(nu[:, :3]),
-                                                vec.from_array(nu[:, 3:]), alpha), len(t)).reshape(len(t), 6)
-    for k, stage in enumerate(stages(arm)):
+    grasp = grasp_attitudes(arm.rows)
+    for k, row in enumerate(arm.rows):
+        expected = np.concatenate(object_acceleration(row, tuple(p_wo[k]), tuple(nu[k, :3]), tuple(nu[k, 3:]), alpha,
+                                                      0.0, ZERO, ZERO))
         # At the grasp pose the pose error vanishes, so the beta term adds nothing.
-        y = [*stage.p_grasp, *stage.eps_grasp, *nu[k]]
-        rates = state_rates(y, stage, alpha, alpha ** 2 / 4)
+        rates = state_rates(np.r_[grasp[k], nu[k]], row, grasp[k], alpha, alpha ** 2 / 4)
         np.testing.assert_allclose(rates[:3], nu[k, :3], atol=1e-15)
-        np.testing.assert_allclose(rates[3:7], quat_derivative(np.array(stage.eps_grasp), nu[k, 3:]), atol=1e-15)
-        shifted = state_rates([*p_wo[k], *stage.eps_grasp, *nu[k]], stage, alpha, 0.0)
-        np.testing.assert_allclose(shifted[7:], expected[k], rtol=0, atol=1e-10 * np.max(np.abs(expected[k])))
+        np.testing.assert_allclose(rates[3:7], quat_derivative(grasp[k, 3:], nu[k, 3:]), atol=1e-15)
+        shifted = state_rates(np.r_[p_wo[k], grasp[k, 3:], nu[k]], row, grasp[k], alpha, 0.0)
+        np.testing.assert_allclose(shifted[7:], expected, rtol=0, atol=1e-10 * np.max(np.abs(expected)))
 
 
 def test_reference_and_direct_agree_on_a_multi_joint_motion():

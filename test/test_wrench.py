@@ -5,10 +5,8 @@ import pytest
 from model_cases import THESIS
 from thesis_oracles import contact_frames, forward_kinematics, grasp_matrix_transpose
 
-from slip_monitor.model import vectors as vec
 from slip_monitor.model.analysis import contact_wrenches
-from slip_monitor.model.grasp import contacts_from_arrays
-from slip_monitor.model.motion import ArmMotion
+from slip_monitor.model.motion import ArmMotion, pack_arm
 from slip_monitor.model.wrench import OsqpContactWrenches, exact_contact_wrenches, exact_two_soft_contact_wrenches
 
 
@@ -24,17 +22,14 @@ def random_grasps(n, seed):
 
 
 def as_arm(T_wc):
-    """An ArmMotion holding just these contact frames (the wrench solvers need no more)."""
-    zero = np.zeros((len(T_wc), 3))
-    contacts = contacts_from_arrays(T_wc, np.zeros((len(T_wc), 2, 3)))
-    return ArmMotion(contacts=contacts, omega_f=vec.from_array(zero), twist=[], accel=[],
-                     samples=len(T_wc))
+    """An ArmMotion holding just these contact frames, at rest (the wrench solvers need no more)."""
+    still = np.zeros((len(T_wc), 2, 6))
+    return ArmMotion(pack_arm(np.ascontiguousarray(T_wc), still, still))
 
 
 def test_closed_form_solver_equals_the_matrix_one():
     G, w, T_wc, p_wo = random_grasps(2000, seed=9)
-    exact = exact_two_soft_contact_wrenches(contacts_from_arrays(T_wc, np.zeros((len(w), 2, 3))),
-                                            vec.from_array(p_wo), vec.from_array(w[:, :3]), vec.from_array(w[:, 3:]))
+    exact = exact_two_soft_contact_wrenches(as_arm(T_wc).rows, p_wo, w)
     np.testing.assert_allclose(exact, exact_contact_wrenches(G, w), atol=1e-10)
 
 

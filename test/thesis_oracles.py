@@ -7,7 +7,6 @@ it against these definitions, which read like the thesis's equations.
 
 import numpy as np
 
-from slip_monitor.model.dynamics import principal_inertia
 
 
 def _check_joints(q, robot):
@@ -197,16 +196,16 @@ def left_pseudo_inverse(G_T):
 
 
 def body_inertia(gap, diameter, mass):
-    """Body inertia I_b(q_7) of an ellipsoid squeezed along body y, eq. (3.25).
+    """Body inertia I_b(q_7) of an ellipsoid squeezed along body y, eq. (3.25): semi-axes x_e, q_7 / 2, x_e.
 
-    gap (T,) finger gap q_7 [m]; diameter d_e [m]; mass m_b [kg].
-    The squeezed semi-axis is q_7 / 2; the other two stay x_e = d_e / 2.
-    Returns (T, 3, 3) [kg m^2].
+    gap (T,) [m]; diameter d_e = 2 x_e [m]; mass m_b [kg]. Returns (T, 3, 3) [kg m^2].
     """
     gap = np.asarray(gap, dtype=float)
+    a, b, c = 0.5 * diameter, 0.5 * gap, 0.5 * diameter
     inertia = np.zeros(gap.shape + (3, 3))
-    for k, value in enumerate(principal_inertia(gap, diameter, mass)):
-        inertia[..., k, k] = value
+    inertia[..., 0, 0] = mass * (b**2 + c**2) / 5
+    inertia[..., 1, 1] = mass * (a**2 + c**2) / 5
+    inertia[..., 2, 2] = mass * (a**2 + b**2) / 5
     return inertia
 
 

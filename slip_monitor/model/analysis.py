@@ -4,8 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model import vectors as vec
-from slip_monitor.model.dynamics import contact_wrench_on_object, principal_inertia
+from slip_monitor.model.dynamics import object_wrenches
 from slip_monitor.model.friction import friction_limits, friction_quality, grasp_quality, object_force
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
@@ -73,10 +72,9 @@ def contact_wrenches(arm, p_wo, wrench, solver='exact'):
     arm: ArmMotion; p_wo (T, 3) object CoM; wrench (T, 6) total contact wrench w.
     """
     if solver == 'exact':
-        return exact_two_soft_contact_wrenches(arm.contacts, vec.from_array(p_wo), vec.from_array(wrench[:, :3]),
-                                               vec.from_array(wrench[:, 3:]))
+        return exact_two_soft_contact_wrenches(arm.rows, p_wo, wrench)
     if solver == 'osqp':
-        G = np.swapaxes(grasp_matrix_transpose(arm.contacts, vec.from_array(p_wo), arm.samples), -1, -2)
+        G = np.swapaxes(grasp_matrix_transpose(arm.rows, p_wo), -1, -2)
         return OsqpContactWrenches(G.shape[-1]).solve_all(G, wrench)
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
@@ -143,18 +141,30 @@ def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
                               solver)
 
 
+def warm_up(params, modes=MODES):
+    """Run the model once on two still samples, so its compiled code is loaded before real data arrives.
+
+    The first call of each compiled function loads it from the cache (or
+    compiles it, the first time after an install): about 1 s that a live
+    monitor should spend at start-up, not on its first joint sample.
+    """
+    n = robot_model(params.robot, params.gripper).n_joints
+    q = np.zeros((2, n))
+    q[:, -1] = 0.5 * params.object.diameter
+    zero = np.zeros_like(q)
+    analyze_sample(q[0], zero[0], zero[0], params)
+    for mode in modes:
+        analyze(np.array([0.0, params.simulation.step]), q, zero, zero, params, mode=mode)
+
+
 def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
     """Wrenches (3.11, 3.15), friction and slip for an arm and object motion already computed.
 
     gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion.
     """
     n = len(t)
-    body_axes = tuple(vec.from_array(motion.R_wo[:, :, k]) for k in range(3))
-    force, torque = contact_wrench_on_object(
-        vec.from_array(motion.nu[:, 3:]), vec.from_array(motion.nu_dot[:, :3]), vec.from_array(motion.nu_dot[:, 3:]),
-        body_axes, principal_inertia(vec.columns(gap[:, None])[0], params.object.diameter, params.object.mass),
-        params.object.mass, params.robot.gravity)
-    wrench = vec.to_array([force, torque], n).reshape(n, 6)
+    wrench = object_wrenches(motion.R_wo, motion.nu, motion.nu_dot, gap, params.object.diameter, params.object.mass,
+                             np.asarray(params.robot.gravity))
     lam = contact_wrenches(arm, motion.p_wo, wrench, solver).reshape(n, 2, 4)
     return GraspResult(t=t, lam=lam, wrench=wrench, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))

@@ -4,35 +4,58 @@ Variable inertia of the squeezed ball and the Newton-Euler equations in the
 world-aligned body frame B_N at the CoM.
 """
 
+import numpy as np
+
 from slip_monitor.model import vectors as vec
+from slip_monitor.model.vectors import compiled
 
 
+@compiled
 def principal_inertia(gap, diameter, mass):
     """Diagonal of the body inertia I_b(q_7), eq. (3.25): (I_xx, I_yy, I_zz) [kg m^2].
 
-    gap: q_7 [m], a float or (T,) array; the squeezed semi-axis q_7 / 2 lies
-    along body y, the other two stay x_e = d_e / 2.
+    gap: q_7 [m]; the squeezed semi-axis q_7 / 2 lies along body y, the
+    other two stay x_e = d_e / 2.
     """
     x_e = 0.5 * diameter
     across = 0.2 * mass * (0.25 * gap * gap + x_e**2)
     return across, 0.4 * mass * x_e**2, across
 
 
+@compiled
+def _inertia_times(body_axes, principal, u):
+    """I u with I = R I_b R^T (2.17): sum_k I_k (b_k . u) b_k."""
+    total = (0.0, 0.0, 0.0)
+    for k in range(3):
+        total = vec.add(total, vec.scale(principal[k] * vec.dot(body_axes[k], u), body_axes[k]))
+    return total
+
+
+@compiled
 def contact_wrench_on_object(omega, v_dot, omega_dot, body_axes, principal, mass, gravity):
-    """Total contact wrench w = M_b nu_dot + C_b nu - w_app (3.11) written out, in component vectors.
+    """Total contact wrench w = M_b nu_dot + C_b nu - w_app (3.11) written out, for one sample.
 
     omega, v_dot, omega_dot: angular velocity, CoM acceleration and angular
     acceleration; body_axes: the object's (x_o, y_o, z_o) in the world;
-    principal: (I_xx, I_yy, I_zz) from principal_inertia; gravity (3,).
-    With I = R I_b R^T (2.17), I u = sum_k I_k (b_k . u) b_k.
+    principal: (I_xx, I_yy, I_zz) from principal_inertia; gravity: vector.
     Returns (force [N], torque [N m]) at the CoM.
     """
-    def inertia_times(u):
-        total = (0.0, 0.0, 0.0)
-        for axis, moment in zip(body_axes, principal):
-            total = vec.add(total, vec.scale(moment * vec.dot(axis, u), axis))
-        return total
-
-    force = vec.scale(mass, vec.sub(v_dot, tuple(gravity)))
-    torque = vec.add(inertia_times(omega_dot), vec.cross(omega, inertia_times(omega)))
+    force = vec.scale(mass, vec.sub(v_dot, gravity))
+    torque = vec.add(_inertia_times(body_axes, principal, omega_dot),
+                     vec.cross(omega, _inertia_times(body_axes, principal, omega)))
     return force, torque
+
+
+@compiled
+def object_wrenches(R_wo, nu, nu_dot, gap, diameter, mass, gravity):
+    """contact_wrench_on_object for every sample: R_wo (T, 3, 3), nu, nu_dot (T, 6), gap (T,) -> (T, 6)."""
+    out = np.empty((nu.shape[0], 6))
+    g = (gravity[0], gravity[1], gravity[2])
+    for k in range(nu.shape[0]):
+        axes = ((R_wo[k, 0, 0], R_wo[k, 1, 0], R_wo[k, 2, 0]), (R_wo[k, 0, 1], R_wo[k, 1, 1], R_wo[k, 2, 1]),
+                (R_wo[k, 0, 2], R_wo[k, 1, 2], R_wo[k, 2, 2]))
+        force, torque = contact_wrench_on_object(vec.at(nu[k], 3), vec.at(nu_dot[k], 0), vec.at(nu_dot[k], 3), axes,
+                                                 principal_inertia(gap[k], diameter, mass), mass, g)
+        for j in range(3):
+            out[k, j], out[k, 3 + j] = force[j], torque[j]
+    return out

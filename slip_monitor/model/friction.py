@@ -1,5 +1,7 @@
 """Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1)."""
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.special import beta
 
@@ -48,6 +50,7 @@ def pressure_coefficient(k):
     return 1.0 / (2.0 * _radial_moment(1, k))
 
 
+@lru_cache(maxsize=8)
 def torsion_coefficient(k):
     """m_n,max / (mu a N) for pressure exponent k, eq. (3.20); k = 4 gives 0.635 (3.21)."""
     return 2.0 * pressure_coefficient(k) * _radial_moment(2, k)

@@ -21,43 +21,48 @@ from scipy.interpolate import BPoly
 
 from slip_monitor.model import vectors as vec
 from slip_monitor.model.grasp import (
+    ACCEL,
+    ARM_WIDTH,
+    CONTACT_ROWS,
+    CONTACT_WIDTH,
     N_CONTACTS,
-    Contact,
-    GraspGram,
-    contact_frame_array,
-    contacts_from_arrays,
+    OMEGA_F,
+    TWIST,
+    contact,
     grasp_apply,
+    grasp_gram,
     grasp_transpose_apply,
     grasp_transpose_dot_apply,
+    gram_solve,
 )
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.rotations import quat_derivative, quat_to_rot, rot_to_quat, rotation_angle, rotation_error
+from slip_monitor.model.vectors import compiled
 
-CONTACT_ROWS = 4  # (v_x, v_y, v_z, omega_x) of each contact: the soft-finger selection S_i of 3.2.2
+STATE_SIZE = 13  # y = (p (3), eps (4), v (3), omega (3))
+GRASP_SIZE = 7   # the grasp pose per stage: p_grasp (3), eps_grasp (4)
 
 
 @dataclass(frozen=True)
 class ArmMotion:
-    """Arm-side quantities at T sample times, world frame unless named.
+    """Arm-side quantities at T sample times: rows (T, ARM_WIDTH), one packed arm row per sample (grasp.py).
 
-    Kept as component vectors (floats for one sample, (T,) arrays for many;
-    see vectors.py): contacts, the Contact pair; omega_f, the fingers'
-    angular velocity (a parallel gripper's fingers turn with the hand);
-    omega_f_dot, its rate; twist = J qd and accel = J qdd + J_dot qd,
-    8 components, per contact (v, omega_x) in frame c_i (3.7-3.9). The
-    (T, ...) arrays below are built on first use.
+    Per contact its point, frame axes and point velocity (world frame), the
+    fingers' angular velocity omega_f (a parallel gripper's fingers turn
+    with the hand), J qd and J qdd + J_dot qd (per contact (v, omega_x) in
+    frame c_i, 3.7-3.9). The (T, ...) views below are built on first use.
     """
 
-    contacts: tuple
-    omega_f: tuple
-    twist: list
-    accel: list
-    samples: int
+    rows: np.ndarray
+
+    @property
+    def samples(self):
+        return self.rows.shape[0]
 
     @cached_property
     def T_wc(self):
         """Contact frames (T, 2, 4, 4)."""
-        return contact_frame_array(self.contacts, self.samples)
+        return contact_frames(self.rows)
 
     @property
     def p_wc(self):
@@ -67,32 +72,15 @@ class ArmMotion:
     def R_wc(self):
         return self.T_wc[:, :, :3, :3]
 
-    @cached_property
+    @property
     def v_wc(self):
         """Contact point velocities (T, 2, 3)."""
-        return vec.to_array([contact.velocity for contact in self.contacts], self.samples)
+        return np.stack([self.rows[:, CONTACT_WIDTH * i + 12:CONTACT_WIDTH * i + 15] for i in range(N_CONTACTS)], 1)
 
-    @cached_property
+    @property
     def arrays(self):
         """(omega_f (T, 3), arm_twist (T, 8), arm_accel (T, 8))."""
-        return (vec.vector_to_array(self.omega_f, self.samples), vec.scalars_to_array(self.twist, self.samples),
-                vec.scalars_to_array(self.accel, self.samples))
-
-    def split(self):
-        """Each sample alone, its components floats (what one RK4 stage needs): a list of T ArmMotions."""
-        vectors = [getattr(c, name) for c in self.contacts for name in Contact._fields] + [self.omega_f]
-        flat = [x for vector in vectors for x in vector] + list(self.twist) + list(self.accel)
-        rows = vec.scalars_to_array(flat, self.samples).tolist()
-        width = 3 * len(Contact._fields)
-        twist_at = width * N_CONTACTS + 3
-        accel_at = twist_at + CONTACT_ROWS * N_CONTACTS
-        out = []
-        for row in rows:
-            contacts = tuple(Contact(*(tuple(row[i * width + 3 * j:i * width + 3 * j + 3])
-                                       for j in range(len(Contact._fields)))) for i in range(N_CONTACTS))
-            out.append(ArmMotion(contacts=contacts, omega_f=tuple(row[twist_at - 3:twist_at]),
-                                 twist=row[twist_at:accel_at], accel=row[accel_at:], samples=1))
-        return out
+        return self.rows[:, OMEGA_F:TWIST], self.rows[:, TWIST:ACCEL], self.rows[:, ACCEL:ARM_WIDTH]
 
 
 @dataclass(frozen=True)
@@ -111,23 +99,54 @@ class ObjectMotion:
     pose_drift: np.ndarray
 
 
-def arm_from_contact_motion(T_wc, twist, rate):
-    """ArmMotion from contact frames T_wc (T, 2, 4, 4) and their twists and twist rates (T, 2, 6), local (v, omega)."""
-    R = T_wc[:, :, :3, :3]
-    v_wc = np.einsum('tcij,tcj->tci', R, twist[:, :, :3])
-    omega_f = np.einsum('tij,tj->ti', R[:, 0], twist[:, 0, 3:])
-    rows = slice(0, CONTACT_ROWS)
-    return ArmMotion(contacts=contacts_from_arrays(T_wc, v_wc), omega_f=vec.from_array(omega_f),
-                     twist=vec.columns(twist[:, :, rows].reshape(-1, N_CONTACTS * CONTACT_ROWS)),
-                     accel=vec.columns(rate[:, :, rows].reshape(-1, N_CONTACTS * CONTACT_ROWS)), samples=len(T_wc))
+@compiled
+def contact_frames(rows):
+    """Contact frames T_wc (T, 2, 4, 4) of arm rows (T, ARM_WIDTH)."""
+    T_wc = np.zeros((rows.shape[0], N_CONTACTS, 4, 4))
+    for k in range(rows.shape[0]):
+        for i in range(N_CONTACTS):
+            base = CONTACT_WIDTH * i
+            for a in range(3):
+                T_wc[k, i, a, 3] = rows[k, base + a]
+                for axis in range(3):
+                    T_wc[k, i, a, axis] = rows[k, base + 3 + 3 * axis + a]
+            T_wc[k, i, 3, 3] = 1.0
+    return T_wc
+
+
+@compiled
+def pack_arm(T_wc, twist, rate):
+    """Arm rows (T, ARM_WIDTH) from contact frames T_wc (T, 2, 4, 4) and their twists and rates (T, 2, 6).
+
+    twist and rate are pinocchio's LOCAL frame velocity and acceleration
+    (v, omega) of each contact frame: J~ qd and d/dt (J~ qd) of (3.9) in
+    that frame, of which S keeps the first four rows.
+    """
+    rows = np.empty((T_wc.shape[0], ARM_WIDTH))
+    for k in range(T_wc.shape[0]):
+        for i in range(N_CONTACTS):
+            base = CONTACT_WIDTH * i
+            for a in range(3):
+                rows[k, base + a] = T_wc[k, i, a, 3]
+                for axis in range(3):
+                    rows[k, base + 3 + 3 * axis + a] = T_wc[k, i, a, axis]
+                # World velocity of the contact point, R v_local; omega_f from contact 1's frame.
+                rows[k, base + 12 + a] = (T_wc[k, i, a, 0] * twist[k, i, 0] + T_wc[k, i, a, 1] * twist[k, i, 1]
+                                          + T_wc[k, i, a, 2] * twist[k, i, 2])
+            for j in range(CONTACT_ROWS):
+                rows[k, TWIST + CONTACT_ROWS * i + j] = twist[k, i, j]
+                rows[k, ACCEL + CONTACT_ROWS * i + j] = rate[k, i, j]
+        for a in range(3):
+            rows[k, OMEGA_F + a] = (T_wc[k, 0, a, 0] * twist[k, 0, 3] + T_wc[k, 0, a, 1] * twist[k, 0, 4]
+                                    + T_wc[k, 0, a, 2] * twist[k, 0, 5])
+    return rows
 
 
 def arm_motion(q, qd, qdd, robot, gripper):
-    """Contact frames and the arm's contact twists J qd, J qdd + J_dot qd for (T, n) joint samples.
+    """Contact frames and the arm's contact twists J qd, J qdd + J_dot qd for (T, n) joint samples, as ArmMotion.
 
-    Pinocchio's frame velocity and acceleration of each contact frame, in
-    that frame, are J~ qd and d/dt (J~ qd) of (3.9); S keeps their first four
-    rows. robot, gripper: RobotParams, GripperParams (see robot.py).
+    Pinocchio's frame velocity and acceleration of each contact frame (see
+    robot.py); robot, gripper: RobotParams, GripperParams.
     """
     model = robot_model(robot, gripper)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
@@ -136,115 +155,159 @@ def arm_motion(q, qd, qdd, robot, gripper):
     twist, rate = np.empty((samples, N_CONTACTS, 6)), np.empty((samples, N_CONTACTS, 6))
     for k in range(samples):
         T_wc[k], twist[k], rate[k] = model.contact_motion(q[k], qd[k], qdd[k])
-    return arm_from_contact_motion(T_wc, twist, rate)
+    return ArmMotion(pack_arm(T_wc, twist, rate))
 
 
+@compiled
 def grasp_pose(arm):
-    """Where the fingers hold the object: midpoint of the contacts and body axes (vectors).
+    """Where the fingers hold the object: midpoint of the contacts and body axes (x_o, y_o, z_o) (vectors).
 
     Body y is the closing axis (against contact 1's normal), along which
     (3.25) squeezes the ball; body z is the approach axis.
-    Returns p_wo and the body axes (x_o, y_o, z_o) as component vectors.
     """
-    first, second = arm.contacts
-    y_o, z_o = vec.scale(-1.0, first.x), first.z
-    return vec.scale(0.5, vec.add(first.position, second.position)), (vec.cross(y_o, z_o), y_o, z_o)
+    c1, x1, _, z1, _ = contact(arm, 0)
+    c2 = vec.at(arm, CONTACT_WIDTH)
+    y_o = vec.scale(-1.0, x1)
+    return vec.scale(0.5, vec.add(c1, c2)), (vec.cross(y_o, z1), y_o, z1)
 
 
-def grasp_attitude(arm):
-    """The grasp pose as p_wo (vector) and the body orientation's unit quaternion (4 components)."""
-    p, axes = grasp_pose(arm)
-    return p, vec.from_array(rot_to_quat(vec.rotation_to_array(axes, arm.samples)))
+@compiled
+def grasp_poses(rows):
+    """grasp_pose of every arm row: p_wo (T, 3) and R_wo (T, 3, 3) (columns the body axes)."""
+    p_wo, R_wo = np.empty((rows.shape[0], 3)), np.empty((rows.shape[0], 3, 3))
+    for k in range(rows.shape[0]):
+        p, axes = grasp_pose(rows[k])
+        for a in range(3):
+            p_wo[k, a] = p[a]
+            for axis in range(3):
+                R_wo[k, a, axis] = axes[axis][a]
+    return p_wo, R_wo
+
+
+def grasp_attitudes(rows):
+    """The grasp pose of every arm row as (T, GRASP_SIZE): p_grasp and the body orientation's unit quaternion."""
+    p_wo, R_wo = grasp_poses(rows)
+    return np.concatenate([p_wo, rot_to_quat(R_wo)], axis=1)
 
 
 def _pose_drift(p_wo, R_wo, arm, radius):
-    p_grasp, axes_grasp = grasp_pose(arm)
-    R_grasp = vec.rotation_to_array(axes_grasp, arm.samples)
+    p_grasp, R_grasp = grasp_poses(arm.rows)
     angle = rotation_angle(np.swapaxes(R_grasp, -1, -2) @ R_wo)
-    return np.linalg.norm(p_wo - vec.vector_to_array(p_grasp, arm.samples), axis=-1) + radius * angle
+    return np.linalg.norm(p_wo - p_grasp, axis=-1) + radius * angle
 
 
-def object_acceleration(arm, p, v, omega, alpha=0.0, gram=None, beta=0.0, pose_error=None):
+@compiled
+def object_acceleration(arm, p, v, omega, alpha, beta, error_p, error_r):
     """nu_dot = G^{+L}(J qdd + J_dot qd - G_dot^T nu + alpha (J qd - G^T nu)) + beta e, (3.12) and 3.8.3.
 
-    arm: ArmMotion; p, v, omega: object CoM, velocity and angular velocity
-    (vectors); gram: their GraspGram when the caller has it; pose_error e:
-    (position, rotation) vectors from the object's pose to the grasp pose
-    (G^{+L} G^T = I, so beta G^T e enters as beta e).
-    Returns (v_dot, omega_dot) vectors.
+    arm: one arm row; p, v, omega: object CoM, velocity and angular velocity
+    (vectors); error_p, error_r: the pose error e (position, rotation
+    vectors) from the object's pose to the grasp pose (G^{+L} G^T = I, so
+    beta G^T e enters as beta e). Returns (v_dot, omega_dot) vectors.
     """
-    gram = GraspGram(arm.contacts, p) if gram is None else gram
-    rhs = [a - b for a, b in zip(arm.accel, grasp_transpose_dot_apply(arm.contacts, arm.omega_f, p, v, omega))]
-    if alpha:
-        rhs = [r + alpha * (t - g) for r, t, g in zip(rhs, arm.twist, grasp_transpose_apply(arm.contacts, p, v, omega))]
-    v_dot, omega_dot = gram.solve(*grasp_apply(arm.contacts, p, rhs))
-    if beta and pose_error is not None:
-        v_dot, omega_dot = (vec.add(rate, vec.scale(beta, error))
-                            for rate, error in zip((v_dot, omega_dot), pose_error))
-    return v_dot, omega_dot
+    rates = grasp_transpose_dot_apply(arm, p, v, omega)
+    contact_twists = grasp_transpose_apply(arm, p, v, omega)
+    rhs = np.empty(N_CONTACTS * CONTACT_ROWS)
+    for j in range(rhs.size):
+        rhs[j] = arm[ACCEL + j] - rates[j] + alpha * (arm[TWIST + j] - contact_twists[j])
+    v_dot, omega_dot = gram_solve(grasp_gram(arm, p), *grasp_apply(arm, p, rhs))
+    return vec.add(v_dot, vec.scale(beta, error_p)), vec.add(omega_dot, vec.scale(beta, error_r))
 
 
-def pose_error(p_grasp, eps_grasp, p, eps):
-    """Pose error e = (p_grasp - p, rotation vector from eps to eps_grasp) that full Baumgarte (3.8.3) removes."""
-    return vec.sub(p_grasp, p), rotation_error(eps_grasp, eps)
-
-
-def grasp_twist(arm, p, gram):
+@compiled
+def grasp_twist(arm, p):
     """The object's twist when it follows the fingers, nu = G^{+L} J qd (3.12); (v, omega) vectors."""
-    return gram.solve(*grasp_apply(arm.contacts, p, arm.twist))
+    return gram_solve(grasp_gram(arm, p), *grasp_apply(arm, p, arm[TWIST:ACCEL]))
+
+
+@compiled
+def _direct(rows):
+    n = rows.shape[0]
+    p_wo, R_wo = grasp_poses(rows)
+    nu, nu_dot = np.empty((n, 6)), np.empty((n, 6))
+    zero = (0.0, 0.0, 0.0)
+    for k in range(n):
+        p = vec.at(p_wo[k], 0)
+        v, omega = grasp_twist(rows[k], p)
+        v_dot, omega_dot = object_acceleration(rows[k], p, v, omega, 0.0, 0.0, zero, zero)
+        for a in range(3):
+            nu[k, a], nu[k, 3 + a], nu_dot[k, a], nu_dot[k, 3 + a] = v[a], omega[a], v_dot[a], omega_dot[a]
+    return p_wo, R_wo, nu, nu_dot
 
 
 def direct_motion(arm):
-    """Object rigidly following the fingers: nu = G^{+L} J qd, nu_dot from (3.12)."""
-    p, axes = grasp_pose(arm)
-    gram = GraspGram(arm.contacts, p)
-    v, omega = grasp_twist(arm, p, gram)
-    v_dot, omega_dot = object_acceleration(arm, p, v, omega, gram=gram)
-    n = arm.samples
-    return ObjectMotion(p_wo=vec.vector_to_array(p, n), R_wo=vec.rotation_to_array(axes, n),
-                        nu=vec.to_array([v, omega], n).reshape(n, 6),
-                        nu_dot=vec.to_array([v_dot, omega_dot], n).reshape(n, 6),
-                        pose_drift=np.zeros(n))
+    """Object rigidly following the fingers: the grasp pose, nu = G^{+L} J qd, nu_dot from (3.12)."""
+    p_wo, R_wo, nu, nu_dot = _direct(arm.rows)
+    return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(arm.samples))
 
 
 # --- reference mode -------------------------------------------------------
 
-@dataclass(frozen=True)
-class Stage:
-    """The arm at one RK4 stage time, floats: arm (ArmMotion), the grasp's position and quaternion."""
-
-    arm: ArmMotion
-    p_grasp: tuple
-    eps_grasp: tuple
-
-
-def stages(arm):
-    """One :class:`Stage` per sample of an ArmMotion."""
-    p, eps = grasp_attitude(arm)
-    p_rows = vec.vector_to_array(p, arm.samples).tolist()
-    eps_rows = vec.scalars_to_array(eps, arm.samples).tolist()
-    return [Stage(a, tuple(p_k), tuple(e_k)) for a, p_k, e_k in zip(arm.split(), p_rows, eps_rows)]
-
-
-def state_rates(y, stage, alpha, beta):
-    """y_dot of 3.8.3 for the state y = (p, eps, v, omega), 13 floats, at one stage."""
-    p, eps, v, omega = tuple(y[0:3]), tuple(y[3:7]), tuple(y[7:10]), tuple(y[10:13])
-    error = pose_error(stage.p_grasp, stage.eps_grasp, p, eps)
-    v_dot, omega_dot = object_acceleration(stage.arm, p, v, omega, alpha, beta=beta, pose_error=error)
-    return [*v, *quat_derivative(eps, omega), *v_dot, *omega_dot]
+@compiled
+def state_rates(y, arm, grasp, alpha, beta):
+    """y_dot of 3.8.3 for the state y = (p, eps, v, omega) (13,) at one stage: arm row, grasp (p, eps) (7,)."""
+    p, eps, v, omega = vec.at(y, 0), (y[3], y[4], y[5], y[6]), vec.at(y, 7), vec.at(y, 10)
+    error_p = vec.sub(vec.at(grasp, 0), p)
+    error_r = rotation_error((grasp[3], grasp[4], grasp[5], grasp[6]), eps)
+    v_dot, omega_dot = object_acceleration(arm, p, v, omega, alpha, beta, error_p, error_r)
+    eps_dot = quat_derivative(eps, omega)
+    out = np.empty(STATE_SIZE)
+    for a in range(3):
+        out[a], out[7 + a], out[10 + a] = v[a], v_dot[a], omega_dot[a]
+    for a in range(4):
+        out[3 + a] = eps_dot[a]
+    return out
 
 
-def rk4_step(y, h, stage_start, stage_mid, stage_end, alpha, beta):
-    """One step of the classical RK4 of Table 3.3 from state y (13 floats)."""
-    half, sixth = 0.5 * h, h / 6.0
-    k1 = state_rates(y, stage_start, alpha, beta)
-    k2 = state_rates([a + half * b for a, b in zip(y, k1)], stage_mid, alpha, beta)
-    k3 = state_rates([a + half * b for a, b in zip(y, k2)], stage_mid, alpha, beta)
-    k4 = state_rates([a + h * b for a, b in zip(y, k3)], stage_end, alpha, beta)
-    y_next = [a + sixth * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(y, k1, k2, k3, k4)]
-    norm = vec.dot(y_next[3:6], y_next[3:6]) + y_next[6] * y_next[6]
-    y_next[3:7] = (e / norm ** 0.5 for e in y_next[3:7])  # keep eps a unit quaternion (2.1.2)
+@compiled
+def rk4_step(y, h, arm_start, grasp_start, arm_mid, grasp_mid, arm_end, grasp_end, alpha, beta):
+    """One step of the classical RK4 of Table 3.3 from state y (13,); eps stays a unit quaternion (2.1.2)."""
+    k1 = state_rates(y, arm_start, grasp_start, alpha, beta)
+    k2 = state_rates(y + 0.5 * h * k1, arm_mid, grasp_mid, alpha, beta)
+    k3 = state_rates(y + 0.5 * h * k2, arm_mid, grasp_mid, alpha, beta)
+    k4 = state_rates(y + h * k3, arm_end, grasp_end, alpha, beta)
+    y_next = y + h / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+    y_next[3:7] /= np.sqrt(np.sum(y_next[3:7] ** 2))
     return y_next
+
+
+@compiled
+def integrate(y, h, n_steps, node_rows, node_grasp, inner_rows, inner_grasp, alpha, beta):
+    """RK4 over K intervals, interval k in n_steps[k] steps of h[k]; returns the states (K, 13) at their ends.
+
+    node_rows (K + 1, ARM_WIDTH), node_grasp (K + 1, 7): the arm and grasp
+    at the interval ends; inner_*: at h/2, h, 3h/2, ... inside each interval
+    in turn (2 n_steps[k] - 1 of them: midpoints at even offsets, inner step
+    nodes at odd ones).
+    """
+    states = np.empty((h.size, STATE_SIZE))
+    offset = 0
+    for k in range(h.size):
+        n = n_steps[k]
+        for step in range(n):
+            mid = offset + 2 * step
+            if step == 0:
+                start_rows, start_grasp = node_rows[k], node_grasp[k]
+            else:
+                start_rows, start_grasp = inner_rows[mid - 1], inner_grasp[mid - 1]
+            if step == n - 1:
+                end_rows, end_grasp = node_rows[k + 1], node_grasp[k + 1]
+            else:
+                end_rows, end_grasp = inner_rows[mid + 1], inner_grasp[mid + 1]
+            y = rk4_step(y, h[k], start_rows, start_grasp, inner_rows[mid], inner_grasp[mid], end_rows, end_grasp,
+                         alpha, beta)
+        offset += 2 * n - 1
+        states[k] = y
+    return states
+
+
+@compiled
+def _accelerations(rows, states, grasp, alpha, beta):
+    out = np.empty((rows.shape[0], 6))
+    for k in range(rows.shape[0]):
+        rates = state_rates(states[k], rows[k], grasp[k], alpha, beta)
+        out[k] = rates[7:]
+    return out
 
 
 def joint_trajectory(t, q, qd, qdd):
@@ -278,8 +341,8 @@ class ReferenceMotion:
         self._beta = params.simulation.baumgarte_beta
         self._radius = 0.5 * params.object.diameter
         self._last = None        # (t, q, qd, qdd) of the previous sample
-        self._last_stage = None  # its Stage
-        self._y = None           # state (p, eps, nu) at the previous sample
+        self._last_stage = None  # its arm row and grasp
+        self._y = None           # state (p, eps, nu) (13,) at the previous sample
 
     def _arm(self, q, qd, qdd):
         return arm_motion(q, qd, qdd, self._robot, self._gripper)
@@ -290,44 +353,34 @@ class ReferenceMotion:
         arm: their ArmMotion, when the caller has it already.
         """
         arm = self._arm(q, qd, qdd) if arm is None else arm
-        at_samples = stages(arm)
-        states = []
+        grasp = grasp_attitudes(arm.rows)
         if self._y is None:
-            first = at_samples[0]
-            v0, omega0 = grasp_twist(first.arm, first.p_grasp, GraspGram(first.arm.contacts, first.p_grasp))
-            self._y = [*first.p_grasp, *first.eps_grasp, *v0, *omega0]
-            states.append(list(self._y))
-            knot_t, knots, node_stages = t, (q, qd, qdd), at_samples
+            v0, omega0 = grasp_twist(arm.rows[0], tuple(grasp[0, :3]))
+            self._y = np.concatenate([grasp[0], v0, omega0])
+            first = [self._y]
+            knot_t, knots, node_rows, node_grasp = t, (q, qd, qdd), arm.rows, grasp
         else:
+            first = []
             knot_t = np.r_[self._last[0], t]
             knots = tuple(np.vstack([last, now]) for last, now in zip(self._last[1:], (q, qd, qdd)))
-            node_stages = [self._last_stage] + at_samples
+            node_rows, node_grasp = np.vstack([self._last_stage[0], arm.rows]), np.vstack([self._last_stage[1], grasp])
         dt = np.diff(knot_t)
-        n_steps = np.maximum(1, np.ceil(dt / self._h - 1e-9).astype(int))
+        n_steps = np.maximum(1, np.ceil(dt / self._h - 1e-9).astype(np.int64))
         h = dt / n_steps
-        inner = []
+        inner_rows, inner_grasp = np.empty((0, ARM_WIDTH)), np.empty((0, GRASP_SIZE))
         if dt.size:
             # Per interval h/2, h, 3h/2, ...: RK4 midpoints at even offsets, inner step nodes at odd ones.
             times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)])
             trajectory = joint_trajectory(knot_t, *knots)
-            inner = stages(self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)))
-        offset = 0
-        for k, (hk, n) in enumerate(zip(h.tolist(), n_steps.tolist())):
-            segment = inner[offset:offset + 2 * n - 1]
-            offset += 2 * n - 1
-            nodes = [node_stages[k]] + segment[1::2] + [node_stages[k + 1]]
-            for step in range(n):
-                self._y = rk4_step(self._y, hk, nodes[step], segment[2 * step], nodes[step + 1], self._alpha,
-                                   self._beta)
-            states.append(list(self._y))
-        self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), at_samples[-1]
-        y = np.array(states)
+            inner_rows = self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)).rows
+            inner_grasp = grasp_attitudes(inner_rows)
+        states = integrate(self._y, h, n_steps, node_rows, node_grasp, inner_rows, inner_grasp, self._alpha,
+                           self._beta)
+        if states.shape[0]:
+            self._y = states[-1]
+        self._last, self._last_stage = (t[-1], q[-1], qd[-1], qdd[-1]), (arm.rows[-1], grasp[-1])
+        y = np.vstack(first + [states])
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
-        p, eps, v, omega = (vec.from_array(y[:, cols])
-                            for cols in (slice(0, 3), slice(3, 7), slice(7, 10), slice(10, 13)))
-        p_grasp, eps_grasp = grasp_attitude(arm)
-        v_dot, omega_dot = object_acceleration(arm, p, v, omega, self._alpha, beta=self._beta,
-                                           pose_error=pose_error(p_grasp, eps_grasp, p, eps))
-        nu_dot = vec.to_array([v_dot, omega_dot], len(t)).reshape(len(t), 6)
+        nu_dot = _accelerations(arm.rows, y, grasp, self._alpha, self._beta)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
                             pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))

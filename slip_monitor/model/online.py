@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.analysis import MODES, analyze, result_from_motion
+from slip_monitor.model.analysis import MODES, analyze, result_from_motion, warm_up
 from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
@@ -130,6 +130,7 @@ class OnlineGrasp:
         self.mode = mode
         self.window = JointStateWindow.from_params(params.estimation,
                                                   n_joints=robot_model(params.robot, params.gripper).n_joints)
+        warm_up(params, (mode,))
         self.tracker = SlipEdgeTracker()
         self._origin_ns = None
         self._reference = None

@@ -2,16 +2,19 @@
 
 Quaternions are stored scalar first, eps = (eps0, eps1, eps2, eps3), as the
 thesis writes them. The matrix functions take any leading batch shape; the
-quaternion algebra takes components (floats or arrays, see vectors.py).
+quaternion algebra is compiled for one sample (4 and 3 floats, see vectors.py).
 """
 
 import numpy as np
 
+from slip_monitor.model.vectors import compiled
 
+
+@compiled
 def quat_multiply(a, b):
-    """Quaternion product a (x) b, eq. (2.1); a, b: 4 components each (floats or arrays). Returns 4 components."""
-    a0, a1, a2, a3 = a
-    b0, b1, b2, b3 = b
+    """Quaternion product a (x) b, eq. (2.1); a, b: 4 components each. Returns 4 components."""
+    a0, a1, a2, a3 = a[0], a[1], a[2], a[3]
+    b0, b1, b2, b3 = b[0], b[1], b[2], b[3]
     return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3, a0 * b1 + b0 * a1 + a2 * b3 - a3 * b2,
             a0 * b2 + b0 * a2 + a3 * b1 - a1 * b3, a0 * b3 + b0 * a3 + a1 * b2 - a2 * b1)
 
@@ -52,26 +55,24 @@ def rot_to_quat(R):
     return eps * np.where(eps[..., :1] < 0, -1.0, 1.0)
 
 
+@compiled
 def quat_derivative(eps, omega):
     """Quaternion rate 1/2 [0; omega] (x) eps for angular velocity omega (world), eq. (2.4).
 
-    eps: 4 components, omega: 3 (floats or arrays). Returns 4 components.
+    eps: 4 components, omega: 3. Returns 4 components.
     """
-    return tuple(0.5 * x for x in quat_multiply((0.0, *omega), eps))
+    e0, e1, e2, e3 = quat_multiply((0.0, omega[0], omega[1], omega[2]), eps)
+    return (0.5 * e0, 0.5 * e1, 0.5 * e2, 0.5 * e3)
 
 
-def quat_conjugate(eps):
-    """The inverse rotation's quaternion (eps0, -eps1, -eps2, -eps3); 4 components."""
-    return (eps[0], -eps[1], -eps[2], -eps[3])
-
-
+@compiled
 def rotation_error(eps_target, eps):
     """Small rotation vector [rad] that turns eps into eps_target (world frame), 2 vec(eps_t (x) eps^-1).
 
     Exact to first order, with the sign that takes the shorter way round; 3 components.
     """
-    e0, e1, e2, e3 = quat_multiply(eps_target, quat_conjugate(eps))
-    sign = np.where(e0 < 0.0, -2.0, 2.0) if isinstance(e0, np.ndarray) else (-2.0 if e0 < 0.0 else 2.0)
+    e0, e1, e2, e3 = quat_multiply(eps_target, (eps[0], -eps[1], -eps[2], -eps[3]))
+    sign = -2.0 if e0 < 0.0 else 2.0
     return (sign * e1, sign * e2, sign * e3)
 
 

@@ -34,6 +34,8 @@ def slip_regions(t, slip, quality_contacts):
     t (T,) [s]; slip (T, 2) bool; quality_contacts (T, 2) Q_i.
     """
     regions = []
+    if not slip.any():  # the common case online: one sample, no slip
+        return ()
     for i in range(slip.shape[1]):
         for start, stop in runs(slip[:, i]):
             peak = start + int(np.argmax(quality_contacts[start:stop, i]))

@@ -9,8 +9,9 @@ never makes the problem infeasible. Two solvers that must agree:
 - exact_contact_wrenches: the min-norm solution lambda* = G^+ w plus the
   smallest correction inside the null space of G that makes the bounded
   normals non-negative, found by trying the four sets of active bounds,
-  batched over samples (exact_two_soft_contact_wrenches: the same without
-  forming G, for the gripper's two soft contacts).
+  batched over samples, for any G; exact_contact_wrench: the same without
+  forming G, for the gripper's two soft contacts, one sample at a time
+  (compiled; exact_two_soft_contact_wrenches runs it over a log).
 - OsqpContactWrenches: the same QP with OSQP, warm-started from the
   previous sample as the thesis warm-starts quadprog.
 """
@@ -20,53 +21,73 @@ import osqp
 import scipy.sparse as sp
 
 from slip_monitor.model import vectors as vec
-from slip_monitor.model.grasp import GraspGram, grasp_transpose_apply
+from slip_monitor.model.grasp import contact, grasp_gram, grasp_transpose_apply, gram_solve
+from slip_monitor.model.vectors import compiled
 
 NORMAL_ROWS = (0, 4)  # lambda_1,fx and lambda_2,fx in lambda (8,)
 FEASIBILITY_TOL = 1e-12  # N: how negative a bounded normal may be from round-off
 
 
-def smallest_feasible_correction(lam_star, P_cols):
-    """Add the smallest null-space step that makes both bounded normals >= 0.
+@compiled
+def _with_step(lam, mu, column):
+    out = np.empty(lam.size)
+    for j in range(lam.size):
+        out[j] = lam[j] + mu * column[j]
+    return out
 
-    lam_star (T, m): min-norm solution G^+ w; P_cols (T, m, 2): the columns
-    of the null-space projector P = I - G^+ G at the two bounded entries.
+
+@compiled
+def smallest_feasible_correction(lam_star, P):
+    """Add the smallest null-space step that makes both bounded normals >= 0, for one sample.
+
+    lam_star (m,): min-norm solution G^+ w; P (2, m): the columns of the
+    null-space projector P = I - G^+ G at the two bounded entries.
     With lambda = lambda* + P y the objective is |lambda*|^2 + |P y|^2, so the
     answer is the smallest step satisfying the bounds. For an active set A the
     step is P E_A (E_A^T P E_A)^{-1} (-lambda*_A), with KKT multipliers
     mu_A = -(E_A^T P E_A)^{-1} lambda*_A >= 0; the QP is strictly convex, so
     one of the four sets {}, {1}, {2}, {1, 2} is feasible, tried in that order.
+    Returns lambda (m,), NaNs when none is (a rank-deficient G).
     """
-    rows = np.asarray(NORMAL_ROWS)
-    b = lam_star[:, rows]
-    P = P_cols[:, rows, :]
-    p11, p12, p22 = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
-    solution = lam_star.copy()
-    done = np.all(b >= -FEASIBILITY_TOL, axis=1)
-    for k in (0, 1):
-        pivot = P[:, k, k]
-        with np.errstate(divide='ignore', invalid='ignore'):
-            mu = np.where(pivot > FEASIBILITY_TOL, -b[:, k] / pivot, -1.0)
-        trial = lam_star + mu[:, None] * P_cols[:, :, k]
-        ok = ~done & (mu >= -FEASIBILITY_TOL) & (trial[:, rows[1 - k]] >= -FEASIBILITY_TOL)
-        solution[ok] = trial[ok]
-        done |= ok
-    # Both bounds active; for two opposed normals the squeeze is their only
-    # null-space direction, so P_bb is singular and this set never applies.
-    determinant = p11 * p22 - p12 * p12
-    regular = np.abs(determinant) > FEASIBILITY_TOL
-    safe = np.where(regular, determinant, 1.0)
-    mu1 = np.where(regular, (-p22 * b[:, 0] + p12 * b[:, 1]) / safe, -1.0)
-    mu2 = np.where(regular, (p12 * b[:, 0] - p11 * b[:, 1]) / safe, -1.0)
-    both = ~done & (mu1 >= -FEASIBILITY_TOL) & (mu2 >= -FEASIBILITY_TOL)
-    solution[both] = (lam_star + mu1[:, None] * P_cols[:, :, 0] + mu2[:, None] * P_cols[:, :, 1])[both]
-    done |= both
-    if not np.all(done):
-        first = int(np.argmin(done))
-        raise ValueError(f'QP (3.15) has no solution with both normals >= 0 at sample {first} '
-                         f'(lambda*={lam_star[first].tolist()}); is G rank-deficient?')
-    solution[:, rows] = np.maximum(solution[:, rows], 0.0)
+    b0, b1 = lam_star[NORMAL_ROWS[0]], lam_star[NORMAL_ROWS[1]]
+    solution = np.full(lam_star.size, np.nan)
+    if b0 >= -FEASIBILITY_TOL and b1 >= -FEASIBILITY_TOL:
+        solution = lam_star.copy()
+    else:
+        for k in range(2):
+            pivot = P[k, NORMAL_ROWS[k]]
+            mu = -lam_star[NORMAL_ROWS[k]] / pivot if pivot > FEASIBILITY_TOL else -1.0
+            trial = _with_step(lam_star, mu, P[k])
+            if mu >= -FEASIBILITY_TOL and trial[NORMAL_ROWS[1 - k]] >= -FEASIBILITY_TOL:
+                solution = trial
+                break
+        # Both bounds active; for two opposed normals the squeeze is their only
+        # null-space direction, so P_bb is singular and this set never applies.
+        p11, p12, p22 = P[0, NORMAL_ROWS[0]], P[1, NORMAL_ROWS[0]], P[1, NORMAL_ROWS[1]]
+        determinant = p11 * p22 - p12 * p12
+        if np.isnan(solution[0]) and abs(determinant) > FEASIBILITY_TOL:
+            mu1, mu2 = (-p22 * b0 + p12 * b1) / determinant, (p12 * b0 - p11 * b1) / determinant
+            if mu1 >= -FEASIBILITY_TOL and mu2 >= -FEASIBILITY_TOL:
+                solution = _with_step(_with_step(lam_star, mu1, P[0]), mu2, P[1])
+    for row in NORMAL_ROWS:
+        solution[row] = max(solution[row], 0.0)
     return solution
+
+
+def _checked(lam, wrench):
+    bad = np.flatnonzero(np.isnan(lam[:, 0]))
+    if bad.size:
+        raise ValueError(f'QP (3.15) has no solution with both normals >= 0 at sample {bad[0]} '
+                         f'(w={np.asarray(wrench)[bad[0]].tolist()}); is G rank-deficient?')
+    return lam
+
+
+@compiled
+def _corrections(lam_star, P):
+    out = np.empty_like(lam_star)
+    for k in range(lam_star.shape[0]):
+        out[k] = smallest_feasible_correction(lam_star[k], P[k])
+    return out
 
 
 def exact_contact_wrenches(G, wrench):
@@ -78,27 +99,41 @@ def exact_contact_wrenches(G, wrench):
     lam_star = np.einsum('tij,ti->tj', G, solved[..., 0])
     P_cols = -np.einsum('tij,tik->tjk', G, solved[..., 1:])
     P_cols[:, NORMAL_ROWS, [0, 1]] += 1.0
-    return smallest_feasible_correction(lam_star, P_cols)
+    return _checked(_corrections(lam_star, np.ascontiguousarray(np.swapaxes(P_cols, 1, 2))), wrench)
 
 
-def exact_two_soft_contact_wrenches(contacts, p, force, torque):
-    """QP (3.15) exactly for the gripper's two soft contacts, without forming G.
+@compiled
+def exact_contact_wrench(arm, p, force, torque):
+    """QP (3.15) exactly for one sample of the gripper's two soft contacts, without forming G.
 
-    contacts: Contact pair; p: object CoM; force, torque: the total contact
-    wrench w at p; all component vectors (see vectors.py). G e_b for a
-    bounded normal is the unit wrench (x_b, r_b x x_b) of that contact's
-    normal force; (G G^T)^{-1} comes in closed form. Returns lambda (T, 8).
+    arm: one arm row (grasp.py); p: object CoM; force, torque: the total
+    contact wrench w at p (vectors). lambda* = G^T (G G^T)^{-1} w; G e_b for
+    a bounded normal is the unit wrench (x_b, r_b x x_b) of that contact's
+    normal force, so the null-space projector's columns there are
+    P e_b = e_b - G^T (G G^T)^{-1} G e_b. Returns lambda (8,) (NaNs: see
+    smallest_feasible_correction).
     """
-    gram = GraspGram(contacts, p)
-    samples = np.size(force[0])
-    lam_star = vec.scalars_to_array(grasp_transpose_apply(contacts, p, *gram.solve(force, torque)), samples)
-    P_cols = np.empty((samples, 8, len(NORMAL_ROWS)))
-    for k, (row, contact) in enumerate(zip(NORMAL_ROWS, contacts)):
-        unit_torque = vec.cross(vec.sub(contact.position, p), contact.x)
-        P_cols[:, :, k] = -vec.scalars_to_array(grasp_transpose_apply(contacts, p, *gram.solve(contact.x, unit_torque)),
-                                                samples)
-        P_cols[:, row, k] += 1.0
-    return smallest_feasible_correction(lam_star, P_cols)
+    gram = grasp_gram(arm, p)
+    lam_star = np.array(grasp_transpose_apply(arm, p, *gram_solve(gram, force, torque)))
+    P = np.empty((2, lam_star.size))
+    for k in range(2):
+        c, x, _, _, _ = contact(arm, k)
+        P[k] = -np.array(grasp_transpose_apply(arm, p, *gram_solve(gram, x, vec.cross(vec.sub(c, p), x))))
+        P[k, NORMAL_ROWS[k]] += 1.0
+    return smallest_feasible_correction(lam_star, P)
+
+
+@compiled
+def _exact_all(arms, p_wo, wrench):
+    out = np.empty((arms.shape[0], 8))
+    for k in range(arms.shape[0]):
+        out[k] = exact_contact_wrench(arms[k], vec.at(p_wo[k], 0), vec.at(wrench[k], 0), vec.at(wrench[k], 3))
+    return out
+
+
+def exact_two_soft_contact_wrenches(arms, p_wo, wrench):
+    """exact_contact_wrench for every sample: arms (T, ARM_WIDTH), p_wo (T, 3), wrench (T, 6) -> lambda (T, 8)."""
+    return _checked(_exact_all(arms, p_wo, wrench), wrench)
 
 
 class OsqpContactWrenches:
