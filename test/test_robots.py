@@ -191,3 +191,14 @@ def test_wrench_in_finger_link_is_the_contact_wrench_moved():
     # Torsion about the normal stays a torque about the squeeze axis.
     np.testing.assert_allclose(robot.wrench_in_finger(1, [0.0, 0.0, 0.0, 2.0])[1], [0.0, 2.0, 0.0], atol=1e-15)
     assert robot.tf_frames('left/') == ('left/panda_leftfinger', 'left/panda_rightfinger')
+
+
+def test_gap_from_the_finger_joints_of_a_joint_state():
+    franka = robot_model(FRANKA.robot, FRANKA.gripper)
+    assert franka.finger_joints == ('panda_finger_joint1', 'panda_finger_joint2')
+    # Franka's fingers each move half the gap; the follower alone says as much as both.
+    assert franka.gap_from_joints({'panda_finger_joint1': 0.02, 'panda_finger_joint2': 0.02}) == pytest.approx(0.04)
+    assert franka.gap_from_joints({'panda_finger_joint2': 0.015}) == pytest.approx(0.03)
+    assert franka.gap_from_joints({'panda_joint1': 0.3}) is None
+    # The DH gripper: finger_joint_1 = q7 / 2 (joint_scale 0.5).
+    assert robot_model(THESIS.robot, THESIS.gripper).gap_from_joints({'finger_joint_1': 0.02}) == pytest.approx(0.04)

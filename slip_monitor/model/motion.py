@@ -148,14 +148,8 @@ def arm_motion(q, qd, qdd, robot, gripper):
     Pinocchio's frame velocity and acceleration of each contact frame (see
     robot.py); robot, gripper: RobotParams, GripperParams.
     """
-    model = robot_model(robot, gripper)
     q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
-    samples = q.shape[0]
-    T_wc = np.empty((samples, N_CONTACTS, 4, 4))
-    twist, rate = np.empty((samples, N_CONTACTS, 6)), np.empty((samples, N_CONTACTS, 6))
-    for k in range(samples):
-        T_wc[k], twist[k], rate[k] = model.contact_motion(q[k], qd[k], qdd[k])
-    return ArmMotion(pack_arm(T_wc, twist, rate))
+    return ArmMotion(pack_arm(*robot_model(robot, gripper).contact_motion(q, qd, qdd)))
 
 
 @compiled

@@ -188,6 +188,7 @@ class Robot:
                 raise ValueError(f'gripper.finger_joints[{i}]={name!r} is {model.joints[index].shortname()}; '
                                  'expected a prismatic joint')
         share, offset = gap_shares(finger_joints, mimics, finger_scale)
+        self._finger_share, self._finger_offset = share, offset
         movable = [name for name in list(model.names)[1:] if name not in share and name not in mimics]
         arm = list(arm_joints) if arm_joints else movable
         for i, name in enumerate(arm):
@@ -222,6 +223,22 @@ class Robot:
         self.finger_links = tuple(finger_links)
         self.data = model.createData()
 
+    @property
+    def finger_joints(self):
+        """The finger joints whose values make up the gap (3.4), in the model."""
+        return tuple(self._finger_share)
+
+    def gap_from_joints(self, positions):
+        """The finger gap q_7 [m] from finger joint positions {name: value} (a JointState's), or None.
+
+        Any one finger joint gives the gap through its share of it (q_j =
+        share_j q_7 + offset_j: a mimicking joint follows its leader); with
+        several, their mean estimate is taken. None when none of them is given.
+        """
+        estimates = [(positions[name] - self._finger_offset[name]) / self._finger_share[name]
+                     for name in self._finger_share if name in positions and self._finger_share[name] != 0.0]
+        return sum(estimates) / len(estimates) if estimates else None
+
     def tf_frames(self, frame_prefix=''):
         """TF frames of the contact outputs: the finger links, prefixed as robot_state_publisher prefixes them."""
         return tuple(frame_prefix + link for link in self.finger_links)
@@ -242,18 +259,26 @@ class Robot:
         return self._S @ q + self._s0
 
     def contact_motion(self, q, qd, qdd):
-        """Contact frames and their motion for one sample q, qd, qdd (n,) [rad, m and rates].
+        """Contact frames and their motion for joint samples q, qd, qdd (T, n) [rad, m and rates].
 
-        Returns per contact i (arrays with a leading axis of 2): T_wc (4, 4);
-        twist (6,) = J~ q_dot and rate (6,) = d/dt of it, both (v, omega) in
-        contact frame i (pinocchio's LOCAL; 3.7-3.9 before the selection S).
+        Returns T_wc (T, 2, 4, 4) and per contact its twist and the twist's
+        rate (T, 2, 6): J~ q_dot and d/dt of it, both (v, omega) in contact
+        frame i (pinocchio's LOCAL frame velocity and acceleration; 3.7-3.9
+        before the selection S).
         """
-        model, data = self.model, self.data
-        pin.forwardKinematics(model, data, self.configuration(q), self._S @ qd, self._S @ qdd)
-        frames = [pin.updateFramePlacement(model, data, f).homogeneous for f in self.contact_frames]
-        twist = [pin.getFrameVelocity(model, data, f, pin.LOCAL).vector for f in self.contact_frames]
-        rate = [pin.getFrameAcceleration(model, data, f, pin.LOCAL).vector for f in self.contact_frames]
-        return np.array(frames), np.array(twist), np.array(rate)
+        model, data, frames, local = self.model, self.data, self.contact_frames, pin.LOCAL
+        configurations = q @ self._S.T + self._s0
+        rates, accelerations = qd @ self._S.T, qdd @ self._S.T
+        samples = len(configurations)
+        T_wc = np.empty((samples, len(frames), 4, 4))
+        twist, rate = np.empty((samples, len(frames), 6)), np.empty((samples, len(frames), 6))
+        for k in range(samples):
+            pin.forwardKinematics(model, data, configurations[k], rates[k], accelerations[k])
+            for i, frame in enumerate(frames):
+                T_wc[k, i] = pin.updateFramePlacement(model, data, frame).homogeneous
+                twist[k, i] = pin.getFrameVelocity(model, data, frame, local).vector
+                rate[k, i] = pin.getFrameAcceleration(model, data, frame, local).vector
+        return T_wc, twist, rate
 
     def frame_poses(self, q, name):
         """T_w,name (T, 4, 4) of a model frame (a link, finger or contact) for joint vectors q (T, n)."""
