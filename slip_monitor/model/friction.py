@@ -72,10 +72,11 @@ def friction_quality(f_t, m_n, f_t_max, m_n_max):
     """Q_i = (f_t / f_t,max)^2 + (m_n / m_n,max)^2, eq. (3.22); Q_i >= 1 is slip (3.7).
 
     All (T, 2). A contact with no normal force can hold nothing: Q_i = inf.
+    (Unit denominators stand in where the limits vanish, so nothing divides by zero.)
     """
-    with np.errstate(divide='ignore', invalid='ignore'):
-        quality = (f_t / f_t_max) ** 2 + (m_n / m_n_max) ** 2
-    return np.where(f_t_max > 0.0, quality, np.inf)
+    holds = (f_t_max > 0.0) & (m_n_max > 0.0)
+    quality = (f_t / np.where(holds, f_t_max, 1.0)) ** 2 + (m_n / np.where(holds, m_n_max, 1.0)) ** 2
+    return np.where(holds, quality, np.inf)
 
 
 def grasp_quality(quality_contacts, tightness):
@@ -83,5 +84,5 @@ def grasp_quality(quality_contacts, tightness):
 
     quality_contacts (T, 2); tightness f (T,), by default F_ob [N].
     """
-    margin = np.clip(1.0 - quality_contacts, 0.0, None)
-    return np.prod(margin, axis=-1) * tightness
+    margin = np.maximum(1.0 - quality_contacts, 0.0)
+    return np.multiply.reduce(margin, axis=-1) * tightness
