@@ -13,6 +13,11 @@
       # arm joints in the order of the joint vector (default: the model's
       # order); base_xyz [m] and base_rpy_deg, the URDF root in the world.
       source: dh
+      urdf_file: ''
+      description_timeout: 10.0         # s the monitor waits for /robot_description
+      # Prepended to the TF frames the contact outputs name (the finger
+      # links), as robot_state_publisher's frame_prefix parameter.
+      frame_prefix: ''
       # Standard DH table, Table 3.2 with the gripper's finger joint as link 7.
       # theta_i = joint_scale_i * q_i + theta_offset_i (revolute),
       # d_i     = joint_scale_i * q_i + d_i            (prismatic).

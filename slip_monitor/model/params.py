@@ -64,7 +64,9 @@ class RobotParams:
     text in ``urdf``) or 'robot_description' (the node fills ``urdf`` from
     that topic). joints: the arm joints in the order of the joint vector
     (default: the model's movable joints less the fingers); base_xyz [m] and
-    base_rpy [rad]: the URDF root in the world frame.
+    base_rpy [rad]: the URDF root in the world frame; description_timeout
+    [s]: how long the monitor waits for /robot_description; frame_prefix:
+    prepended to the TF frames of the outputs.
     DH rows: theta_i = joint_scale_i q_i + theta_offset_i for a revolute
     joint, d_i = joint_scale_i q_i + d_i for a prismatic one; the last row is
     the finger. Lengths in m, angles in rad (the file holds degrees in
@@ -84,6 +86,8 @@ class RobotParams:
     joints: tuple = ()
     base_xyz: tuple = (0.0, 0.0, 0.0)
     base_rpy: tuple = (0.0, 0.0, 0.0)
+    description_timeout: float = 10.0   # s the monitor waits for /robot_description
+    frame_prefix: str = ''              # prepended to TF frame names, as robot_state_publisher's frame_prefix
 
     def __post_init__(self):
         check_choice('robot.source', self.source, ROBOT_SOURCES)
@@ -92,7 +96,10 @@ class RobotParams:
         object.__setattr__(self, 'base_xyz', check_vector('robot.base_xyz', self.base_xyz, 3))
         object.__setattr__(self, 'base_rpy', check_vector('robot.base_rpy', self.base_rpy, 3))
         object.__setattr__(self, 'joints', check_names('robot.joints', self.joints))
-        for key in ('urdf_file', 'urdf'):
+        object.__setattr__(self, 'description_timeout',
+                           check_range('robot.description_timeout', self.description_timeout, 0.0, 600.0,
+                                       lo_open=True))
+        for key in ('urdf_file', 'urdf', 'frame_prefix'):
             if not isinstance(getattr(self, key), str):
                 raise ValueError(f'robot.{key}={getattr(self, key)!r}; expected a string')
         if self.source == 'urdf_file' and not self.urdf_file:
