@@ -154,6 +154,9 @@ def gap_shares(finger_joints, mimics, scale=None):
     The gap is the sum of the finger joints; a joint that mimics another one
     follows it (Franka's finger_joint2 mimics finger_joint1: q_7 = 2 q_1).
     scale: the DH table's joint scale of the finger row, which fixes the leader's share.
+
+    >>> gap_shares(['finger_joint1', 'finger_joint2'], {'finger_joint2': Mimic('finger_joint1')})[0]
+    {'finger_joint1': 0.5, 'finger_joint2': 0.5}
     """
     followers = {j: mimics[j] for j in finger_joints if j in mimics and mimics[j].leader in finger_joints}
     leaders = [j for j in finger_joints if j not in followers]
@@ -210,9 +213,9 @@ class Robot:
             S[model.joints[model.getJointId(name)].idx_q, -1] = share[name]
             s0[model.joints[model.getJointId(name)].idx_q] = offset[name]
         self._S, self._s0 = S, s0
-        signs = (gripper.squeeze_axis_1, gripper.squeeze_axis_2)
+        squeeze_axes = (gripper.squeeze_axis_1, gripper.squeeze_axis_2)
         self._finger_contact = [contact_placement(squeeze, gripper.approach_axis, gripper.contact_offset)
-                                for squeeze in signs]
+                                for squeeze in squeeze_axes]
         self.contact_frames = []
         for i, link in enumerate(finger_links):
             finger_id = _find(model, 'link', f'gripper.finger_links[{i}]', link)
