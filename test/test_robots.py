@@ -202,3 +202,11 @@ def test_gap_from_the_finger_joints_of_a_joint_state():
     assert franka.gap_from_joints({'panda_joint1': 0.3}) is None
     # The DH gripper: finger_joint_1 = q7 / 2 (joint_scale 0.5).
     assert robot_model(THESIS.robot, THESIS.gripper).gap_from_joints({'finger_joint_1': 0.02}) == pytest.approx(0.04)
+
+
+def test_limits_in_finger_link_keep_their_lengths():
+    robot = robot_model(FRANKA.robot, FRANKA.gripper)
+    # Contact 1: x = -y_finger (the squeeze), z = z_finger (approach), y = z x x = +x_finger.
+    force, torque = robot.limit_in_finger(0, [2.0, 0.5, 0.7], [0.01, 0.0, 0.0])
+    np.testing.assert_allclose(force, [0.5, 2.0, 0.7], atol=1e-15)
+    np.testing.assert_allclose(torque, [0.0, 0.01, 0.0], atol=1e-15)

@@ -246,6 +246,16 @@ class Robot:
         """TF frames of the contact outputs: the finger links, prefixed as robot_state_publisher prefixes them."""
         return tuple(frame_prefix + link for link in self.finger_links)
 
+    def limit_in_finger(self, i, force_axes, torque_axes):
+        """Contact i's friction-limit semi-axes (3,) each, along the finger link's axes: |R| a (3.16, 3.20).
+
+        The limits are lengths, not a force at a point, so they are only
+        turned: with the contact axes along the finger's (as for parallel
+        grippers), each semi-axis lands on the finger axis it lies along.
+        """
+        turn = np.abs(self._finger_contact[i].rotation)
+        return turn @ np.asarray(force_axes, dtype=float), turn @ np.asarray(torque_axes, dtype=float)
+
     def wrench_in_finger(self, i, lam):
         """Contact i's local wrench lambda_i = (f_x, f_y, f_z, tau_x) as (force, torque) (3,) each in its finger link.
 
