@@ -210,3 +210,16 @@ def test_limits_in_finger_link_keep_their_lengths():
     force, torque = robot.limit_in_finger(0, [2.0, 0.5, 0.7], [0.01, 0.0, 0.0])
     np.testing.assert_allclose(force, [0.5, 2.0, 0.7], atol=1e-15)
     np.testing.assert_allclose(torque, [0.0, 0.01, 0.0], atol=1e-15)
+
+
+def test_joint_state_names_from_the_model_unless_configured():
+    default = tuple(f'joint_{k}' for k in range(1, 7))
+    franka = robot_model(FRANKA.robot, FRANKA.gripper)
+    assert franka.arm_joint_names(default, default) == tuple(f'panda_joint{k}' for k in range(1, 8))
+    mapped = tuple(f'arm_{k}' for k in range(7))
+    assert franka.arm_joint_names(mapped, default) == mapped
+    with pytest.raises(ValueError, match=r'monitor\.joint_names has 2 names \(a, b\); the robot model has 7 arm '
+                                         r'joints \(panda_joint1, '):
+        franka.arm_joint_names(('a', 'b'), default)
+    irb = robot_model(THESIS.robot, THESIS.gripper)
+    assert irb.arm_joint_names(default, default) == default
