@@ -87,3 +87,13 @@ def test_node_sections_are_ignored():
     raw = document()['/**']['ros__parameters']
     raw['monitor'] = {'warn_quality': 0.8}
     assert params_from_dict(raw) == load_params(THESIS_FILE)
+
+
+def test_a_urdf_robot_from_a_file_keeps_its_dh_keys_hashable(tmp_path):
+    doc = document()
+    doc['/**']['ros__parameters']['robot'].update(source='urdf_file', urdf_file='../urdf/irb140_pg70.urdf')
+    path = tmp_path / 'config'
+    path.mkdir()
+    params = load_params(write(path, doc))
+    assert hash(params.robot) == hash(params.robot)
+    assert params.robot.urdf_file == str((path / '../urdf/irb140_pg70.urdf').resolve())

@@ -107,6 +107,8 @@ class RobotParams:
         if self.source == 'urdf' and not self.urdf:
             raise ValueError("robot.urdf is empty; robot.source='urdf' needs the URDF text")
         if self.source != 'dh':
+            for name in ('a', 'alpha', 'd', 'theta_offset', 'joint_scale'):  # unused, but kept hashable
+                object.__setattr__(self, name, tuple(getattr(self, name)))
             return
         n = len(self.joint_type)
         if n < 1:
