@@ -28,9 +28,10 @@ from visualization_msgs.msg import MarkerArray
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.grasp_outputs import CONTACT_FRAMES, friction_markers, grasp_messages, grip_advice_message
 from msg_bridge.parameters import declare_section, declare_tree
+from msg_bridge.robot_description import params_with_robot_description
 from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
-from slip_monitor.model import params_from_dict
+from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.model.params import default_params_path, ros_parameters
@@ -76,9 +77,15 @@ class SlipMonitorNode(Node):
             self._settings = MonitorSettings(**tree['monitor'])
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
+        # The robot model (a URDF from /robot_description, when robot.source says so) names and counts the joints.
+        self._params = params_with_robot_description(self, self._params)
+        self._robot = robot_model(self._params.robot, self._params.gripper)
+        self._settings = replace(self._settings, joint_names=self._robot.arm_joint_names(
+            self._settings.joint_names, node_defaults('monitor')['joint_names']))
         settings = self._settings
         self._online = OnlineGrasp(self._params)
         self._arm_map = JointNameMap(settings.joint_names)
+        self._finger_joints = set(self._robot.finger_joints)
         self._gap_map = JointNameMap([settings.gripper_joint]) if settings.gripper_joint else None
         self._gap = settings.finger_gap
         self._stats = InputStats(time.monotonic())
@@ -105,8 +112,9 @@ class SlipMonitorNode(Node):
         self.create_timer(settings.diagnostics_period, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(f'{self._online.mode} mode, window {self._params.estimation.window} samples, '
-                               f'delay {self._params.estimation.delay:g} s; joints {list(settings.joint_names)}, '
-                               f'finger gap from {settings.gripper_joint!r} else {self._gap:g} m')
+                               f'delay {self._params.estimation.delay:g} s; robot from {self._params.robot.source}, '
+                               f'joints {list(settings.joint_names)}, finger gap from {settings.gripper_joint!r} '
+                               f'or {list(self._robot.finger_joints)} else {self._gap:g} m')
 
     def _on_set_parameters(self, parameters):
         for parameter in parameters:
@@ -132,7 +140,10 @@ class SlipMonitorNode(Node):
             if self._gap_map is not None and self._settings.gripper_joint in msg.name:
                 gap = read_joint_state(msg, self._gap_map)[1]
             else:
-                gap = (self._gap,)
+                # The fingers' own joints when the message has them (a URDF gripper), else the parameter.
+                fingers = {name: value for name, value in zip(msg.name, msg.position) if name in self._finger_joints}
+                finger_gap = self._robot.gap_from_joints(fingers)
+                gap = (self._gap if finger_gap is None else finger_gap,)
         except JointStateError as err:
             self._skip(err.reason, str(err))
             return

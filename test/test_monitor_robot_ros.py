@@ -1,0 +1,63 @@
+"""slip_monitor_node with its robot from /robot_description, over real DDS: joints and finger gap from the URDF."""
+
+import numpy as np
+import pytest
+import yaml
+from model_cases import FRANKA_GRIPPER, FRANKA_READY, FRANKA_URDF, THESIS
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from test_monitor_ros import RELIABLE, STARTUP_S, collect, log_text, spin_until
+from test_monitor_ros import processes, ros  # noqa: F401 (fixtures)
+
+from msg_bridge.grasp_outputs import read_state
+from msg_bridge.joint_state import joint_state_from_arrays
+from msg_bridge.robot_description import ROBOT_DESCRIPTION_QOS
+from slip_monitor.model.friction import object_force
+
+pytestmark = pytest.mark.ros
+M, G = THESIS.object.mass, 9.81
+FINGER = 0.02  # each Franka finger's joint [m]: the gap is 40 mm
+
+
+def franka_params_file(tmp_path, timeout):
+    gripper = {key: list(value) if isinstance(value, tuple) else value
+               for key, value in vars(FRANKA_GRIPPER).items()}
+    document = {'/**': {'ros__parameters': {
+        'robot': {'source': 'robot_description', 'description_timeout': timeout},
+        'gripper': gripper,
+        'monitor': {'qos_reliability': 'reliable', 'gripper_joint': ''},
+    }}}
+    path = tmp_path / 'franka.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return path
+
+
+def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_fingers(ros, processes, tmp_path):  # noqa: F811
+    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
+    description.publish(String(data=FRANKA_URDF.read_text()))
+    states = collect(ros, JointState, '/slip_monitor/state')
+    processes('slip_monitor_node', '--params-file', str(franka_params_file(tmp_path, 20.0)))
+    publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
+    spin_until(ros, lambda: publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor to subscribe')
+    names = [f'panda_joint{k}' for k in range(1, 8)] + ['panda_finger_joint1', 'panda_finger_joint2']
+    for k in range(60):
+        msg = joint_state_from_arrays(10**9 + k * 10_000_000, names, np.r_[FRANKA_READY, FINGER, FINGER])
+        publisher.publish(msg)
+        spin_until(ros, lambda: True, 0.0, '')
+    spin_until(ros, lambda: len(states) >= 10, 20.0, f'the monitor\'s answers\n{log_text(tmp_path)}')
+    values = read_state(states[-1])[1]
+    # The hand points down: each contact carries m g / 2 along the approach axis; the grip is F_ob at 40 mm.
+    grip = float(object_force(2 * FINGER, THESIS.object.diameter, THESIS.object.force_poly))
+    assert values['grip_force'] == pytest.approx(grip, rel=1e-9)
+    assert values['tangential_1'] == pytest.approx(M * G / 2, rel=1e-6)
+    assert values['normal_2'] == pytest.approx(grip, rel=1e-6)
+    assert 'robot from robot_description' in log_text(tmp_path)
+
+
+def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_path):  # noqa: F811
+    monitor = processes('slip_monitor_node', '--params-file', str(franka_params_file(tmp_path, 1.0)))
+    assert monitor.wait(STARTUP_S) == 2
+    text = log_text(tmp_path)
+    assert 'waiting up to 1 s for the URDF on /robot_description' in text
+    assert ('slip_monitor_node: /robot_description: no robot description within robot.description_timeout=1 s'
+            in text)
