@@ -3,7 +3,8 @@
 One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 
 - per contact i, in frame ``contact_i`` (x = normal into the object, z =
-  approach): ``WrenchStamped`` of the contact wrench, force (N_i, f_y, f_z)
+  approach), or in finger link i of the robot's TF tree (grasp_messages'
+  robot): ``WrenchStamped`` of the contact wrench, force (N_i, f_y, f_z)
   with N_i = lambda_i,fx + F_ob, torque (tau_x, 0, 0); ``WrenchStamped`` of the
   friction limit, the ellipsoid's semi-axes (N_i, f_t,max, f_t,max),
   (m_n,max, 0, 0); ``Float64`` Q_i and ``Bool`` slip;
@@ -65,16 +66,28 @@ def _wrench(stamp, frame_id, force, torque):
     return msg
 
 
-def grasp_messages(stamp_ns, result, k=0):
-    """Messages for sample k of a GraspResult, stamped stamp_ns [ns]."""
+def grasp_messages(stamp_ns, result, k=0, robot=None, frame_prefix=''):
+    """Messages for sample k of a GraspResult, stamped stamp_ns [ns].
+
+    robot: the model's Robot; then the wrenches and limits are expressed in
+    the finger links of the robot's TF tree (frame_prefix + link, as
+    robot_state_publisher names them): the wrench moved to the link's origin,
+    the limits' semi-axes turned onto its axes. Without it, in contact_i.
+    """
     stamp = ns_to_stamp(stamp_ns)
     lam = result.lam[k]
     normal, f_t_max, m_n_max = result.normal_force[k], result.f_t_max[k], result.m_n_max[k]
     quality_contacts, slip = result.quality_contacts[k], result.slip[k]
-    wrenches = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], lam[i, 1], lam[i, 2]), (lam[i, 3], 0.0, 0.0))
-                     for i in range(2))
-    limits = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], f_t_max[i], f_t_max[i]), (m_n_max[i], 0.0, 0.0))
-                   for i in range(2))
+    local = [((normal[i], lam[i, 1], lam[i, 2]), (lam[i, 3], 0.0, 0.0)) for i in range(2)]
+    semi_axes = [((normal[i], f_t_max[i], f_t_max[i]), (m_n_max[i], 0.0, 0.0)) for i in range(2)]
+    if robot is None:
+        frames = CONTACT_FRAMES
+    else:
+        frames = robot.tf_frames(frame_prefix)
+        local = [robot.wrench_in_finger(i, (*force, torque[0])) for i, (force, torque) in enumerate(local)]
+        semi_axes = [robot.limit_in_finger(i, *axes) for i, axes in enumerate(semi_axes)]
+    wrenches = tuple(_wrench(stamp, frames[i], *local[i]) for i in range(2))
+    limits = tuple(_wrench(stamp, frames[i], *semi_axes[i]) for i in range(2))
     state = JointState()
     state.header.stamp = stamp
     state.name = list(STATE_FIELDS)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import yaml
 from model_cases import FRANKA_GRIPPER, FRANKA_READY, FRANKA_URDF, THESIS
+from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from test_monitor_ros import RELIABLE, STARTUP_S, collect, log_text, spin_until
@@ -23,7 +24,7 @@ def franka_params_file(tmp_path, timeout):
     gripper = {key: list(value) if isinstance(value, tuple) else value
                for key, value in vars(FRANKA_GRIPPER).items()}
     document = {'/**': {'ros__parameters': {
-        'robot': {'source': 'robot_description', 'description_timeout': timeout},
+        'robot': {'source': 'robot_description', 'description_timeout': timeout, 'frame_prefix': 'arm/'},
         'gripper': gripper,
         'monitor': {'qos_reliability': 'reliable', 'gripper_joint': ''},
     }}}
@@ -36,6 +37,7 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
     description.publish(String(data=FRANKA_URDF.read_text()))
     states = collect(ros, JointState, '/slip_monitor/state')
+    wrenches = collect(ros, WrenchStamped, '/slip_monitor/contact_1/wrench')
     processes('slip_monitor_node', '--params-file', str(franka_params_file(tmp_path, 20.0)))
     publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
     spin_until(ros, lambda: publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor to subscribe')
@@ -52,6 +54,13 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     assert values['tangential_1'] == pytest.approx(M * G / 2, rel=1e-6)
     assert values['normal_2'] == pytest.approx(grip, rel=1e-6)
     assert 'robot from robot_description' in log_text(tmp_path)
+    # Contact 1's wrench in its finger link of the TF tree: the normal along -y (the squeeze axis), the
+    # tangential load across it; the torque about the link origin 45 mm behind the contact.
+    spin_until(ros, lambda: len(wrenches) >= 10, 5.0, 'contact wrenches')
+    wrench = wrenches[-1]
+    assert wrench.header.frame_id == 'arm/panda_leftfinger'
+    assert wrench.wrench.force.y == pytest.approx(-values['normal_1'], rel=1e-9)
+    assert np.hypot(wrench.wrench.force.x, wrench.wrench.force.z) == pytest.approx(values['tangential_1'], rel=1e-9)
 
 
 def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_path):  # noqa: F811

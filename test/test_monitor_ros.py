@@ -128,7 +128,7 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     assert np.all(np.abs(described[:, None] - sample_ns[None, :]).min(axis=1) < 1000)
     step = float(np.max(np.diff(log.t)))
     assert_regions_match(tracker.regions, offline_regions(log, PARAMS, 'direct'), step + PARAMS.estimation.delay)
-    assert wrenches and wrenches[0].header.frame_id == 'contact_1'
+    assert wrenches and wrenches[0].header.frame_id == 'finger_1'  # the DH model's finger link, in the TF tree
     assert stamp_to_ns(wrenches[-1].header.stamp) == stamps[-1]
 
 

@@ -161,7 +161,7 @@ class SlipMonitorNode(Node):
             self._stats.done(time.perf_counter() - arrival)
 
     def _publish(self, stamp_ns, result):
-        messages = grasp_messages(stamp_ns, result)
+        messages = grasp_messages(stamp_ns, result, robot=self._robot, frame_prefix=self._params.robot.frame_prefix)
         for i in range(2):
             self._wrench[i].publish(messages.wrenches[i])
             self._limit[i].publish(messages.limits[i])
