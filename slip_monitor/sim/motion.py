@@ -4,12 +4,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.kinematics import forward_kinematics
+from slip_monitor.model.params import GripperParams
+from slip_monitor.model.robot import robot_model
 
 
 def palm_poses(q, robot):
-    """Poses T_0,n-1 (T, 4, 4) of the palm (link frame n - 1, the finger axis) for joints q (T, n) (2.20)."""
-    return forward_kinematics(np.asarray(q, dtype=float), robot)[:, -2]
+    """Poses T_0,n-1 (T, 4, 4) of the palm (link frame n - 1, the finger axis) for joints q (T, n) (2.20).
+
+    robot: the DH table (RobotParams), whose pinocchio model names link k's frame link_k.
+    """
+    return robot_model(robot, GripperParams()).frame_poses(np.asarray(q, dtype=float), f'link_{robot.n_joints - 1}')
 
 
 @dataclass(frozen=True)
