@@ -74,8 +74,8 @@ def main():
     _, s_d, s_dd = fit(t)
     fd_d = np.gradient(q[:, 0], t)
     print(f'offline spaps {estimation.tolerance_pct:g} %: q_d {rms(s_d[:, 0] - q_d):.4f}, '
-          f'q_dd {rms(s_dd[:, 0] - q_dd):.3f}  (lam {fit.lam[0]:.3g} s^4, '
-          f'like cutoff {fit.lam[0]**-0.25 / (2 * np.pi):.0f} Hz)')
+          f'q_dd {rms(s_dd[:, 0] - q_dd):.3f}  (lam {fit.smoothing_lam[0]:.3g} s^4, '
+          f'like cutoff {fit.smoothing_lam[0]**-0.25 / (2 * np.pi):.0f} Hz)')
     print(f'np.gradient (non-causal):  q_d {rms(fd_d - q_d):.4f}, q_dd {rms(np.gradient(fd_d, t) - q_dd):.3f}')
 
     delays = (0.0, 0.01, 0.02, 0.04)

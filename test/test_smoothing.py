@@ -126,10 +126,10 @@ def test_offline_error_meets_the_bound_and_is_the_smoothest():
     bound = (0.02 / 100 * (q.max(axis=0) - q.min(axis=0)))**2 * (t[-1] - t[0])
     np.testing.assert_allclose(fit.bound, bound, rtol=1e-12)
     for j in range(2):
-        ref = make_smoothing_spline(t, q[:, j], w, lam=fit.lam[j])
+        ref = make_smoothing_spline(t, q[:, j], w, lam=fit.smoothing_lam[j])
         error = np.sum(w * (q[:, j] - ref(t))**2)
         assert bound[j] * (1 - 1e-4) <= error <= bound[j], f'joint {j}: E={error:.6g}, bound {bound[j]:.6g}'
-        smoother = make_smoothing_spline(t, q[:, j], w, lam=fit.lam[j] * 1.01)
+        smoother = make_smoothing_spline(t, q[:, j], w, lam=fit.smoothing_lam[j] * 1.01)
         assert np.sum(w * (q[:, j] - smoother(t))**2) > bound[j], f'joint {j}: a smoother spline also fits'
         grid = np.linspace(t[0], t[-1], 2001)
         values = fit(grid)
@@ -143,7 +143,7 @@ def test_zero_tolerance_interpolates():
     q = np.c_[chirp(t)[0], jerk_limited_move(t)[0]]
     fit = smoothing.fit_joint_splines(t, q, 0.0)
     np.testing.assert_allclose(fit(t)[0], q, rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(fit.lam, 0.0)
+    np.testing.assert_array_equal(fit.smoothing_lam, 0.0)
 
 
 def test_large_tolerance_gives_the_least_squares_line():
@@ -156,7 +156,7 @@ def test_large_tolerance_gives_the_least_squares_line():
     np.testing.assert_allclose(q_fit[:, 0], slope * grid + offset, atol=1e-9)
     np.testing.assert_allclose(q_d[:, 0], slope, atol=1e-9)
     np.testing.assert_allclose(q_dd[:, 0], 0.0, atol=1e-9)
-    assert math.isinf(fit.lam[0])
+    assert math.isinf(fit.smoothing_lam[0])
 
 
 @pytest.mark.parametrize('fraction', [0.999, 1 - 1e-13])
@@ -278,7 +278,7 @@ def _stream(n=40, t0=0.0):
     return t, np.c_[np.sin(t), np.cos(t), t, t**2, -t, np.sin(2 * t), 0.03 + 0 * t]
 
 
-@pytest.mark.parametrize('jump, reason', [(-1.0, 'backwards'), (0.0, 'repeated'), (0.5, 'gap')])
+@pytest.mark.parametrize('jump, reason', [(-1.0, 'backwards'), (0.5, 'gap')])
 def test_online_resets_on_bad_time_and_keeps_working(jump, reason):
     estimator = smoothing.JointStateWindow(window=8, delay=0.008, max_gap=0.25)
     t, q = _stream()
@@ -290,6 +290,47 @@ def test_online_resets_on_bad_time_and_keeps_working(jump, reason):
     assert reason in estimator.last_reset_reason
     assert len(estimator) == 1
     _matches_fresh_estimator(estimator, t2, q2)
+
+
+def test_repeated_stamp_is_a_duplicate_or_a_correction_not_a_reset():
+    t, q = _stream()
+    estimator, reference = smoothing.JointStateWindow(window=8, delay=0.008), smoothing.JointStateWindow(window=8,
+                                                                                                          delay=0.008)
+    _run(estimator, t[:20], q[:20])
+    _run(reference, t[:19], q[:19])
+    assert estimator.add(t[19], q[19]) == 'duplicate' and estimator.duplicates == 1
+    corrected = q[19] + 1e-3
+    assert estimator.add(t[19], corrected) == 'restamped' and estimator.restamped == 1
+    reference.add(t[19], corrected)
+    assert estimator.resets == 0 and len(estimator) == len(reference) == 8
+    # The window now holds the corrected sample in place of the first: the same estimates as a stream that had it.
+    got, want = _run(estimator, t[20:], q[20:]), _run(reference, t[20:], q[20:])
+    assert len(got) == len(want) == 20
+    np.testing.assert_array_equal(np.array([e.q_d for e in got]), np.array([e.q_d for e in want]))
+
+
+@pytest.mark.parametrize('rate', [100.0, 1000.0, 5000.0])
+def test_window_covers_its_span_at_any_rate(rate):
+    # 32 samples at 5 kHz are 6 ms, less than the 20 ms delay: a count-only window would never answer.
+    span, delay = 0.128, 0.02
+    estimator = smoothing.JointStateWindow(window=32, delay=delay, cutoff=50.0, n_joints=1, span=span, capacity=2000)
+    t = np.arange(0.0, 0.6, 1 / rate)
+    q = chirp(t)[0][:, None]
+    estimates = _run(estimator, t, q)
+    covered = max(span, 31 / rate)
+    first = int(np.flatnonzero(t - t[0] >= covered - 1e-9)[0])
+    assert len(estimates) == t.size - first
+    assert estimator.covered_span == pytest.approx(covered, abs=1.5 / rate)
+    # Evaluated 20 ms back over the same stretch of motion, the velocity agrees with the analytic chirp rate.
+    exact = chirp(np.array([estimates[-1].t]))[1][0]
+    assert estimates[-1].q_d[0] == pytest.approx(exact, rel=0.02)
+
+
+def test_full_capacity_answers_with_a_shorter_span():
+    estimator = smoothing.JointStateWindow(window=8, delay=0.005, n_joints=1, span=1.0, capacity=50)
+    t = np.arange(0.0, 0.2, 0.001)
+    estimates = _run(estimator, t, np.sin(t)[:, None])
+    assert len(estimates) == t.size - 49 and estimator.covered_span == pytest.approx(0.049)
 
 
 def test_online_gap_at_max_gap_is_accepted():
@@ -349,7 +390,7 @@ def test_online_from_params():
     params = EstimationParams(window=16, delay=0.01, max_gap=0.1, online_cutoff=25.0)
     estimator = smoothing.JointStateWindow.from_params(params, n_joints=7)
     assert (estimator.window, estimator.delay, estimator.max_gap, estimator.cutoff) == (16, 0.01, 0.1, 25.0)
-    assert estimator.lam == pytest.approx((2 * np.pi * 25.0)**-4)
+    assert estimator.smoothing_lam == pytest.approx((2 * np.pi * 25.0)**-4)
 
 
 def test_parameter_file_estimation_block():
@@ -403,8 +444,8 @@ Q5 = np.zeros((5, 2))
     (lambda: smoothing.spaps(np.r_[0.0, T5[1:3], T5[2:4]], Q5, 0.0), 't'),
     (lambda: smoothing.spaps(T5, Q5, [1.0, 2.0, 3.0]), 'tol'),
     (lambda: smoothing.spaps(T5, Q5, -1.0), 'tol'),
-    (lambda: smoothing.spaps(T5, Q5, 0.0, w=-np.ones(5)), 'w'),
-    (lambda: smoothing.spaps(T5, Q5, 0.0, w=np.ones(4)), 'w'),
+    (lambda: smoothing.spaps(T5, Q5, 0.0, weights=-np.ones(5)), 'w'),
+    (lambda: smoothing.spaps(T5, Q5, 0.0, weights=np.ones(4)), 'w'),
     (lambda: smoothing.fit_joint_splines(T5, Q5, 0.0)(np.array([0.5])), r't\[0\]'),
 ])
 def test_offline_bad_arguments(call, name):

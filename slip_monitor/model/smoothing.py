@@ -167,28 +167,30 @@ def spaps_bound(t, q, tolerance_pct):
     return tol_abs**2 * (t[-1] - t[0])
 
 
-def smoothing_spline_knots(t, y, lam, w):
+def smoothing_spline_knots(t, y, smoothing_lam, weights):
     """Cubic smoothing spline at its knots, by the Reinsch algorithm.
 
-    Minimises sum_j w_j (y_j - f(t_j))^2 + lam * integral f''^2 dt over f; the
+    Minimises sum_j w_j (y_j - f(t_j))^2 + smoothing_lam * integral f''^2 dt over f
+    (w = weights); the
     minimiser is the natural cubic spline with knots t, given by its values g
     and second derivatives gamma there (gamma = 0 at both ends). It solves
-    (R + lam Q^T W^-1 Q) gamma = Q^T y and g = y - lam W^-1 Q gamma, with Q
-    the (T, T-2) second-divided-difference matrix and R the (T-2, T-2)
-    integral of products of hat functions (Green & Silverman 1994, ch. 2).
-    lam = 0 gives the natural cubic interpolant.
+    (R + lam Q^T W^-1 Q) gamma = Q^T y and g = y - lam W^-1 Q gamma
+    (lam = smoothing_lam, W = diag(weights)), with Q the (T, T-2)
+    second-divided-difference matrix and R the (T-2, T-2) integral of
+    products of hat functions (Green & Silverman 1994, ch. 2).
+    smoothing_lam = 0 gives the natural cubic interpolant.
 
     Inputs are trusted (no checks): this runs once per online sample.
 
     :param t: (T,) strictly increasing knots [s], T >= 3.
     :param y: (T, J) data, one column per joint.
-    :param lam: smoothing weight >= 0 [s^4 when w is in s].
-    :param w: (T,) positive error weights.
+    :param smoothing_lam: smoothing weight >= 0 [s^4 when weights are in s].
+    :param weights: (T,) positive error weights w_j.
     :return: (g, gamma), both (T, J): values and second derivatives at t.
     """
     h = t[1:] - t[:-1]
     a = 1 / h
-    lam_d = lam / w
+    lam_d = smoothing_lam / weights
     a_sum = a[:-1] + a[1:]
     # Upper band storage of R + lam Q^T W^-1 Q; LAPACK ignores ab[0, :2], ab[1, 0].
     ab = np.empty((3, t.size - 2))
@@ -201,7 +203,7 @@ def smoothing_spline_knots(t, y, lam, w):
     _, gamma_inner, info = dpbsv(ab, slope[1:] - slope[:-1])
     if info != 0:
         raise np.linalg.LinAlgError(f'smoothing system not positive definite (dpbsv info={info}); '
-                                    f'are t strictly increasing and w > 0?')
+                                    f'are t strictly increasing and weights > 0?')
     gamma = np.zeros_like(y)
     gamma[1:-1] = gamma_inner
     # Q gamma: differences of the curvature's slopes, taken as zero beyond the ends.
@@ -236,8 +238,8 @@ def natural_spline_at(t, g, gamma, t_eval):
     return q, q_d, q_dd
 
 
-def _weighted_error(t, y, w, lam):
-    g, _ = smoothing_spline_knots(t, y, lam, w)
+def _weighted_error(t, y, w, smoothing_lam):
+    g, _ = smoothing_spline_knots(t, y, smoothing_lam, w)
     return float(np.sum(w[:, None] * (y - g)**2))
 
 
@@ -288,7 +290,7 @@ class JointSplines:
     Attributes:
         spline: :class:`scipy.interpolate.CubicSpline` over (T', J) values;
             ``spline.x`` holds the sample times used.
-        lam: (J,) smoothing weight per joint [s^4]; 0 = interpolation,
+        smoothing_lam: (J,) smoothing weight per joint [s^4]; 0 = interpolation,
             inf = least-squares straight line.
         error: (J,) achieved E = sum w (q - f)^2 [(unit)^2 s].
         bound: (J,) the bound E was held to.
@@ -297,7 +299,7 @@ class JointSplines:
     """
 
     spline: CubicSpline
-    lam: np.ndarray
+    smoothing_lam: np.ndarray
     error: np.ndarray
     bound: np.ndarray
     n_dropped: int = 0
@@ -324,11 +326,11 @@ class JointSplines:
         return self.spline(t), self.spline(t, 1), self.spline(t, 2)
 
 
-def spaps(t, y, tol, w=None):
+def spaps(t, y, tol, weights=None):
     """Smoothest cubic spline per column with E(f) <= tol, MATLAB ``spaps`` semantics (3.8.1).
 
     For each column, minimises the integral of f''^2 subject to
-    E(f) = sum_j w_j |y_j - f(t_j)|^2 <= tol. The smoothing weight lam of the
+    E(f) = sum_j w_j |y_j - f(t_j)|^2 <= tol. The smoothing weight smoothing_lam of the
     penalised problem (see :func:`smoothing_spline_knots`) is found by
     :func:`scipy.optimize.brentq` on log(lam), E rising with lam. tol = 0
     interpolates (natural cubic spline); a tol at or above the error of the
@@ -338,11 +340,11 @@ def spaps(t, y, tol, w=None):
     :param y: (T, J) data.
     :param tol: bound on E, scalar or (J,), >= 0 [(unit of y)^2 s with the
         default weights]; :func:`spaps_bound` turns a percentage into it.
-    :param w: (T,) positive error weights; default :func:`trapezoid_weights`.
+    :param weights: (T,) positive error weights w_j; default :func:`trapezoid_weights`.
     :return: :class:`JointSplines`.
 
     >>> fit = spaps([0.0, 1.0, 2.0, 3.0], [[0.0], [1.0], [0.0], [1.0]], 1e3)
-    >>> fit.lam.tolist(), round(float(fit([1.5])[1][0, 0]), 6)
+    >>> fit.smoothing_lam.tolist(), round(float(fit([1.5])[1][0, 0]), 6)
     ([inf], 0.090909)
     """
     t = _as_times('t', t)
@@ -354,14 +356,15 @@ def spaps(t, y, tol, w=None):
         raise ValueError(f'tol must be scalar or (J,) with J={y.shape[1]}; got tol.shape={tol.shape}')
     if not np.all(np.isfinite(tol) & (tol >= 0)):
         raise ValueError(f'tol={tol.tolist()}; expected finite tol >= 0')
-    if w is None:
+    if weights is None:
         w = trapezoid_weights(t)
     else:
-        w = np.asarray(w, dtype=float)
+        w = np.asarray(weights, dtype=float)
         if w.shape != t.shape:
-            raise ValueError(f'w must match t; got w.shape={w.shape}, t.shape={t.shape}')
+            raise ValueError(f'weights must match t; got weights.shape={w.shape}, t.shape={t.shape}')
         if not np.all(np.isfinite(w) & (w > 0)):
-            raise ValueError(f'w has an entry {w[~(np.isfinite(w) & (w > 0))][0]!r}; expected finite w > 0')
+            raise ValueError(f'weights has an entry {w[~(np.isfinite(w) & (w > 0))][0]!r}; '
+                             'expected finite weights > 0')
     lam = np.array([_spaps_lam(t, y[:, [j]], w, float(tol[j])) for j in range(y.shape[1])])
     g = np.empty_like(y)
     error = np.empty(y.shape[1])
@@ -375,7 +378,7 @@ def spaps(t, y, tol, w=None):
         error[j] = np.sum(w * (y[:, j] - g[:, j])**2)
     # The smoothing spline is the natural cubic interpolant of its own values.
     spline = CubicSpline(t, g, axis=0, bc_type='natural')
-    return JointSplines(spline=spline, lam=lam, error=error, bound=tol.copy())
+    return JointSplines(spline=spline, smoothing_lam=lam, error=error, bound=tol.copy())
 
 
 def fit_joint_splines(t, q, tolerance_pct):
@@ -397,11 +400,12 @@ def fit_joint_splines(t, q, tolerance_pct):
     """
     t, q, n_dropped = drop_repeated_stamps(t, q)
     fit = spaps(t, q, spaps_bound(t, q, tolerance_pct))
-    return JointSplines(spline=fit.spline, lam=fit.lam, error=fit.error, bound=fit.bound, n_dropped=n_dropped)
+    return JointSplines(spline=fit.spline, smoothing_lam=fit.smoothing_lam, error=fit.error, bound=fit.bound,
+                        n_dropped=n_dropped)
 
 
 def cutoff_to_lam(cutoff):
-    """Smoothing weight lam whose spline halves a sinusoid of frequency ``cutoff``.
+    """Smoothing weight smoothing_lam whose spline halves a sinusoid of frequency ``cutoff``.
 
     With trapezoidal weights the penalised problem is, for densely sampled
     data, min integral (y - f)^2 + lam (f'')^2 dt, whose gain at angular
@@ -431,12 +435,20 @@ class JointEstimate(NamedTuple):
 class JointStateWindow:
     """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1, DESIGN "joint derivatives").
 
-    Holds the last ``window`` samples in a ring buffer; every accepted sample
-    refits the cubic smoothing spline over them (:func:`smoothing_spline_knots`,
-    trapezoidal weights, fixed lam = :func:`cutoff_to_lam` of ``cutoff``) and
-    evaluates it ``delay`` seconds behind the newest sample. Cost per sample
-    depends on ``window`` only. A fixed lam, rather than the offline tolerance
-    search, keeps that cost bounded and the smoothing the same in every window.
+    The window is the newest samples covering ``span`` seconds, and never
+    fewer than ``window`` samples: at a low rate the sample count rules, at
+    a high one the time, so any input rate gets estimates over the same
+    stretch of motion. It holds at most ``capacity`` samples (a ring
+    buffer); beyond that the span it covers shrinks.
+
+    :meth:`add` stores a sample (cheap: a copy); :meth:`estimate` refits the
+    cubic smoothing spline over the window (:func:`smoothing_spline_knots`,
+    trapezoidal weights, fixed smoothing_lam = :func:`cutoff_to_lam` of
+    ``cutoff``) and evaluates it ``delay`` seconds behind the newest sample.
+    A caller that falls behind adds every pending sample and estimates once.
+    :meth:`push` does both. A fixed smoothing_lam, rather than the offline
+    tolerance search, keeps the cost bounded and the smoothing the same in
+    every window; trapezoidal weights in seconds make it rate-independent.
 
     The natural spline has zero curvature at its ends, so q_dd at delay = 0
     is 0 by construction. The end's pull decays over about 0.7 / cutoff
@@ -444,55 +456,66 @@ class JointStateWindow:
     about three sample intervals: delay should exceed both. q_d is usable at
     delay = 0 (a few % off, bench/bench_smoothing.py).
 
-    Time going backwards, repeating (closer than :data:`MIN_STEP`), or
-    jumping by more than ``max_gap`` empties the window (``resets``,
-    ``last_reset_reason``); the sample that caused it starts the new window. Samples with a non-finite value or the
-    wrong shape are skipped (``rejected``, ``last_reject_reason``). Neither
-    raises.
+    Repeated stamps (closer than :data:`MIN_STEP`) are one sample sent
+    twice, not a new start: an exact repeat is dropped (``duplicates``), a
+    repeat with other values replaces the newest sample, the later message
+    being the correction (``restamped``). Time going backwards or jumping by
+    more than ``max_gap`` empties the window (``resets``,
+    ``last_reset_reason``); the sample that caused it starts the new window.
+    Samples with a non-finite value or the wrong shape are skipped
+    (``rejected``, ``last_reject_reason``). None of it raises.
 
-    :param window: samples per fit, >= 5.
+    :param window: fewest samples per fit, >= 5.
     :param delay: evaluation time behind the newest sample [s], >= 0.
     :param max_gap: longest accepted interval between samples [s], > 0.
     :param cutoff: smoothing cutoff frequency [Hz], > 0 (see :func:`cutoff_to_lam`).
     :param n_joints: J, joints per sample, >= 1.
+    :param span: time the window covers [s], >= 0 (0: ``window`` samples only).
+    :param capacity: most samples held, >= window.
     """
 
-    def __init__(self, window=32, delay=0.02, max_gap=0.25, cutoff=50.0, n_joints=7):
-        if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 5:
-            raise ValueError(f'window={window!r}; expected an integer window >= 5')
-        if isinstance(n_joints, bool) or not isinstance(n_joints, (int, np.integer)) or n_joints < 1:
-            raise ValueError(f'n_joints={n_joints!r}; expected an integer n_joints >= 1')
-        for name, value, ok in (('delay', delay, lambda v: v >= 0), ('max_gap', max_gap, lambda v: v > 0),
-                                ('cutoff', cutoff, lambda v: v > 0)):
+    def __init__(self, window=32, delay=0.02, max_gap=0.25, cutoff=50.0, n_joints=7, span=0.0, capacity=None):
+        capacity = window if capacity is None else capacity
+        for name, value, least in (('window', window, 5), ('n_joints', n_joints, 1), ('capacity', capacity, window)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not value >= least:
+                raise ValueError(f'{name}={value!r}; expected an integer {name} >= {least!r}')
+        for name, value, ok, bound in (('delay', delay, lambda v: v >= 0, '>= 0'),
+                                       ('max_gap', max_gap, lambda v: v > 0, '> 0'),
+                                       ('cutoff', cutoff, lambda v: v > 0, '> 0'),
+                                       ('span', span, lambda v: v >= 0, '>= 0')):
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
                     or not math.isfinite(value) or not ok(value):
-                raise ValueError(f'{name}={value!r}; expected a finite {name} {"> 0" if name != "delay" else ">= 0"}')
+                raise ValueError(f'{name}={value!r}; expected a finite {name} {bound}')
         self.window = int(window)
         self.delay = float(delay)
         self.max_gap = float(max_gap)
         self.cutoff = float(cutoff)
         self.n_joints = int(n_joints)
-        self.lam = cutoff_to_lam(self.cutoff)
-        # Each sample is written twice, W apart, so the last W samples are
-        # always one contiguous slice: no copy, no reordering per push.
-        self._t = np.zeros(2 * self.window)
-        self._q = np.zeros((2 * self.window, self.n_joints))
+        self.span = float(span)
+        self.capacity = int(capacity)
+        self.smoothing_lam = cutoff_to_lam(self.cutoff)
+        # Each sample is written twice, capacity apart, so the newest n
+        # samples are always one contiguous slice: no copy, no reordering.
+        self._t = np.zeros(2 * self.capacity)
+        self._q = np.zeros((2 * self.capacity, self.n_joints))
         self._count = 0
         self._t_last = None
         self.resets = 0
         self.last_reset_reason = ''
         self.rejected = 0
         self.last_reject_reason = ''
+        self.duplicates = 0
+        self.restamped = 0
 
     @classmethod
-    def from_params(cls, params, n_joints=7):
-        """Build from :class:`slip_monitor.model.params.EstimationParams`."""
+    def from_params(cls, params, n_joints=7, span=0.0, capacity=None):
+        """Build from :class:`slip_monitor.model.params.EstimationParams` (and the time span, capacity)."""
         return cls(window=params.window, delay=params.delay, max_gap=params.max_gap,
-                   cutoff=params.online_cutoff, n_joints=n_joints)
+                   cutoff=params.online_cutoff, n_joints=n_joints, span=span, capacity=capacity)
 
     def __len__(self):
-        """Samples currently in the window (0 after a reset, at most ``window``)."""
-        return min(self._count, self.window)
+        """Samples held now (0 after a reset, at most ``capacity``)."""
+        return min(self._count, self.capacity)
 
     def reset(self, reason='requested'):
         """Empty the window; count it and remember why."""
@@ -504,49 +527,97 @@ class JointStateWindow:
     def _reject(self, reason):
         self.rejected += 1
         self.last_reject_reason = reason
+        return 'rejected'
+
+    def add(self, t, q):
+        """Store one sample; returns what became of it.
+
+        'added'; 'duplicate' (an exact repeat, dropped); 'restamped' (the
+        newest sample's stamp with other values, which replace it); 'reset'
+        (backwards or gapped time: the window restarted with this sample);
+        'rejected' (non-numeric, non-finite or wrongly shaped, dropped).
+
+        :param t: sample time [s].
+        :param q: (J,) joint positions.
+        """
+        try:
+            t = float(t)
+            q = np.asarray(q, dtype=float)
+        except (TypeError, ValueError, OverflowError):
+            return self._reject(f'not numeric: t={t!r}')
+        if q.shape != (self.n_joints,):
+            return self._reject(f'q.shape={q.shape}; expected ({self.n_joints},)')
+        if not (math.isfinite(t) and np.isfinite(q).all()):
+            return self._reject(f'non-finite sample at t={t!r}')
+        outcome = 'added'
+        if self._t_last is not None:
+            if abs(t - self._t_last) < MIN_STEP:
+                newest = (self._count - 1) % self.capacity
+                if np.array_equal(self._q[newest], q):
+                    self.duplicates += 1
+                    return 'duplicate'
+                self._q[newest] = self._q[newest + self.capacity] = q
+                self.restamped += 1
+                return 'restamped'
+            if t < self._t_last:
+                self.reset(f'time went backwards: t={t!r} < previous {self._t_last!r}')
+                outcome = 'reset'
+            elif t - self._t_last > self.max_gap:
+                self.reset(f'gap {t - self._t_last:g} s > max_gap={self.max_gap:g} s at t={t!r}')
+                outcome = 'reset'
+        slot = self._count % self.capacity
+        self._t[slot] = self._t[slot + self.capacity] = t
+        self._q[slot] = self._q[slot + self.capacity] = q
+        self._count += 1
+        self._t_last = t
+        return outcome
+
+    def _window_slice(self):
+        """Slice of the doubled buffers holding the window, oldest first, or None while it fills."""
+        held = len(self)
+        if held < self.window:
+            return None
+        end = (self._count - 1) % self.capacity + self.capacity + 1
+        times = self._t[end - held:end]
+        covered = times[-1] - times[0]
+        if covered < self.span - MIN_STEP and held < self.capacity:
+            return None
+        # The newest samples within span, but at least `window` of them.
+        first = min(int(np.searchsorted(times, times[-1] - self.span, side='left')), held - self.window)
+        return slice(end - held + first, end)
+
+    @property
+    def covered_span(self):
+        """Time [s] the current window covers (0 while it fills)."""
+        window = self._window_slice()
+        return 0.0 if window is None else float(self._t[window.stop - 1] - self._t[window.start])
+
+    def estimate(self):
+        """The estimate at newest - delay over the current window, or None.
+
+        None while the window fills (fewer than ``window`` samples or less
+        than ``span`` seconds since the start or the last reset, unless
+        ``capacity`` is reached) and while it spans less than ``delay``.
+
+        :return: :class:`JointEstimate` or None.
+        """
+        window = self._window_slice()
+        if window is None:
+            return None
+        t_win = self._t[window]
+        t_eval = t_win[-1] - self.delay
+        if t_eval < t_win[0]:
+            return None
+        g, gamma = smoothing_spline_knots(t_win, self._q[window], self.smoothing_lam, trapezoid_weights(t_win))
+        return JointEstimate(t_eval, *natural_spline_at(t_win, g, gamma, t_eval))
 
     def push(self, t, q):
-        """Add one sample; return the estimate at t - delay, or None.
-
-        None while the window fills (fewer than ``window`` samples since the
-        start or the last reset), while it spans less than ``delay``, and for
-        a rejected sample.
+        """:meth:`add` then :meth:`estimate`; None for a sample that was not added or replaced.
 
         :param t: sample time [s].
         :param q: (J,) joint positions.
         :return: :class:`JointEstimate` or None.
         """
-        try:
-            t = float(t)
-            q = np.asarray(q, dtype=float)
-        except (TypeError, ValueError):
-            self._reject(f'not numeric: t={t!r}')
+        if self.add(t, q) in ('rejected', 'duplicate'):
             return None
-        if q.shape != (self.n_joints,):
-            self._reject(f'q.shape={q.shape}; expected ({self.n_joints},)')
-            return None
-        if not (math.isfinite(t) and np.isfinite(q).all()):
-            self._reject(f'non-finite sample at t={t!r}')
-            return None
-        if self._t_last is not None:
-            if t < self._t_last:
-                self.reset(f'time went backwards: t={t!r} < previous {self._t_last!r}')
-            elif t - self._t_last < MIN_STEP:
-                self.reset(f'repeated time stamp t={t!r} (previous {self._t_last!r})')
-            elif t - self._t_last > self.max_gap:
-                self.reset(f'gap {t - self._t_last:g} s > max_gap={self.max_gap:g} s at t={t!r}')
-        slot = self._count % self.window
-        self._t[slot] = self._t[slot + self.window] = t
-        self._q[slot] = self._q[slot + self.window] = q
-        self._count += 1
-        self._t_last = t
-        if self._count < self.window:
-            return None
-        start = slot + 1
-        t_win = self._t[start:start + self.window]
-        t_eval = t - self.delay
-        if t_eval < t_win[0]:
-            return None
-        g, gamma = smoothing_spline_knots(t_win, self._q[start:start + self.window], self.lam,
-                                          trapezoid_weights(t_win))
-        return JointEstimate(t_eval, *natural_spline_at(t_win, g, gamma, t_eval))
+        return self.estimate()

@@ -148,7 +148,7 @@ def result_json(analysis, comparison=None):
         'motion_start_s': analysis.motion_start,
         'first_slip_s': min((r.start for r in analysis.result.regions), default=None),
         'result': _jsonable(analysis.result),
-        'joints': _jsonable(dict(zip(('q', 'qd', 'qdd'), fit(analysis.result.t)), spline_lam=fit.lam,
+        'joints': _jsonable(dict(zip(('q', 'qd', 'qdd'), fit(analysis.result.t)), spline_lam=fit.smoothing_lam,
                                      spline_error=fit.error, spline_bound=fit.bound)),
     }
     if comparison is not None:
