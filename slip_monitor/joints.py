@@ -11,7 +11,8 @@ Every refusal is a :class:`JointStateError` (a ``ValueError``) whose
 
 - ``missing_joint``: a mapped joint is not in the message;
 - ``duplicate_name``: a name appears twice (in the message or the map);
-- ``length_mismatch``: position / velocity / effort lengths disagree with the names;
+- ``length_mismatch``: position / velocity / effort lengths disagree with the names
+  (velocity and effort may be empty, as JointState allows);
 - ``non_finite``: a mapped value is NaN or infinite.
 
 Units are whatever the message carries (rad, m, rad/s, m/s for JointState
@@ -19,9 +20,15 @@ by REP 103); nothing is converted here. Times: ``stamp_ns`` is integer
 nanoseconds of ROS time, ``t`` float seconds.
 """
 
+from collections import OrderedDict
+
 import numpy as np
 
 from slip_monitor.units import NS_PER_S
+
+# Name orders remembered per map: a driver sends one, a bag a few; a stream
+# whose order changes every message must not grow memory without bound.
+NAME_ORDERS_CACHED = 32
 
 
 class JointStateError(ValueError):
@@ -53,8 +60,9 @@ class JointNameMap:
 
     names: the joint names in the order the caller's arrays use, e.g.
     ``('joint_1', ..., 'joint_6')``; column i of the result is joint names[i].
-    The index lookup is cached per message name order, so reading a stream
-    from one driver costs one dict lookup per message.
+    The index lookup is cached per message name order (the last
+    :data:`NAME_ORDERS_CACHED` orders, least recently used dropped), so
+    reading a stream from one driver costs one dict lookup per message.
 
     Example: JointNameMap(['b', 'a']).indices(['a', 'x', 'b']) -> array([2, 0]).
     """
@@ -63,7 +71,7 @@ class JointNameMap:
         self.names = unique_names(names, 'the joint map')
         if not self.names:
             raise ValueError('JointNameMap: no joint names; expected at least one')
-        self._cache = {}
+        self._cache = OrderedDict()
 
     def __len__(self):
         return len(self.names)
@@ -78,7 +86,9 @@ class JointNameMap:
         """
         key = tuple(message_names)
         found = self._cache.get(key)
-        if found is None:
+        if found is not None:
+            self._cache.move_to_end(key)
+        else:
             position = {name: i for i, name in enumerate(unique_names(key, 'JointState'))}
             missing = [name for name in self.names if name not in position]
             if missing:
@@ -88,6 +98,8 @@ class JointNameMap:
             found = np.array([position[name] for name in self.names], dtype=np.intp)
             found.flags.writeable = False
             self._cache[key] = found
+            if len(self._cache) > NAME_ORDERS_CACHED:
+                self._cache.popitem(last=False)
         return found
 
 
@@ -95,11 +107,26 @@ def _as_map(joint_map):
     return joint_map if isinstance(joint_map, JointNameMap) else JointNameMap(joint_map)
 
 
-def _mapped(msg, joint_map, field):
-    values = np.asarray(getattr(msg, field), dtype=np.float64)
-    if values.size != len(msg.name):
+def _values(msg, field):
+    try:
+        values = np.asarray(getattr(msg, field), dtype=np.float64)
+    except (TypeError, ValueError) as err:
+        raise JointStateError('non_finite', f'JointState {field} is not numeric ({err})') from None
+    if values.ndim != 1 or values.size != len(msg.name):
         raise JointStateError('length_mismatch', f'JointState has {len(msg.name)} names but '
                               f'{values.size} {field} values')
+    return values
+
+
+def check_lengths(msg):
+    """JointStateError(length_mismatch) unless velocity and effort are empty or one per name."""
+    for field in ('velocity', 'effort'):
+        if len(getattr(msg, field)):
+            _values(msg, field)
+
+
+def _mapped(msg, joint_map, field):
+    values = _values(msg, field)
     index = joint_map.indices(msg.name)
     picked = values[index]
     bad = ~np.isfinite(picked)
@@ -115,7 +142,8 @@ def read_joint_state(msg, joint_map):
 
     joint_map: a JointNameMap, or a sequence of names (a map is then built
     each call; keep a JointNameMap for streams). Extra joints in the message
-    are ignored, as are their values (NaN there is fine).
+    are ignored, as are their values (NaN there is fine). Velocity and
+    effort are not read, but must be empty or one per name.
     Raises JointStateError (missing_joint, duplicate_name, length_mismatch,
     non_finite).
 
@@ -124,6 +152,7 @@ def read_joint_state(msg, joint_map):
     """
     joint_map = _as_map(joint_map)
     q = _mapped(msg, joint_map, 'position')
+    check_lengths(msg)
     return stamp_to_ns(msg.header.stamp) / NS_PER_S, q
 
 
