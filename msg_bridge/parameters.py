@@ -7,7 +7,10 @@ ranged descriptors; :func:`declare_tree` declares free-form sections (the
 model's) with typed, read-only descriptors, their ranges being checked by
 ``slip_monitor.model.params_from_dict`` at start-up. Both turn every ROS
 refusal (wrong type, out of range) into a ValueError that names the
-parameter and what it accepts.
+parameter and what it accepts. :func:`check_unknown_parameters` names the
+parameters a file or ``-p`` gave a node that it never declared (a misspelt
+``object.mas``), as a warning, or as a refusal when the node's
+``<section>.strict_parameters`` is true.
 """
 
 import math
@@ -16,7 +19,7 @@ from dataclasses import fields
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 
-from slip_monitor.settings import allowed
+from slip_monitor.settings import allowed, package_sections
 
 _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: 'a bool', ParameterType.PARAMETER_INTEGER: 'an integer',
                ParameterType.PARAMETER_DOUBLE: 'a double (write 1.0, not 1)',  # the usual slip in YAML and -p
@@ -110,3 +113,31 @@ def declare_tree(node, tree, description):
         descriptor = ParameterDescriptor(name=name, type=kind, description=description, read_only=True)
         values[name] = _declare(node, name, default, descriptor)
     return nest(values)
+
+
+def unknown_parameters(node, foreign_sections=()):
+    """Sorted names given to node (parameter files, -p) that it did not declare.
+
+    A name in one of foreign_sections that the node declares nothing in is
+    another node's setting in a shared file (``/**``), not a mistake, and is
+    left out.
+    """
+    # rclpy keeps every override addressed to the node here, declared or not; it has no public accessor.
+    given = node._parameter_overrides
+    own = {name.split('.', 1)[0] for name in node.list_parameters([], 0).names if '.' in name}
+    return sorted(name for name in given if not node.has_parameter(name)
+                  and not ('.' in name and name.split('.', 1)[0] in set(foreign_sections) - own))
+
+
+def check_unknown_parameters(node):
+    """Warn naming each unknown parameter of node; ValueError instead when it declared a true *.strict_parameters."""
+    unknown = unknown_parameters(node, package_sections())
+    if not unknown:
+        return
+    strict = [name for name in node.list_parameters([], 0).names if name.endswith('.strict_parameters')
+              and node.get_parameter(name).value]
+    text = (f'unknown parameter{"s" if len(unknown) > 1 else ""} {", ".join(unknown)}: {node.get_name()} '
+            'reads no such parameter (misspelt, or in the wrong section?)')
+    if strict:
+        raise ValueError(f'{text}; refused because {strict[0]} is true')
+    node.get_logger().warning(text)

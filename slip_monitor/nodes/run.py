@@ -11,21 +11,29 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
+from msg_bridge.parameters import check_unknown_parameters
+
 
 def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     """Parse the non-ROS arguments (only --help), build the node and spin it.
 
     make_node: () -> Node, raising ValueError for bad settings (printed,
-    exit 2); spin: (node) -> None, rclpy.spin unless the node ends itself.
+    exit 2); parameters given to the node that it never declared are named
+    in a warning (exit 2 with a true ``*.strict_parameters``); spin:
+    (node) -> None, rclpy.spin unless the node ends itself.
     Returns the exit code.
     """
     args = sys.argv if args is None else args
     argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(remove_ros_args(args)[1:])
     rclpy.init(args=args)
+    node = None
     try:
         node = make_node()
+        check_unknown_parameters(node)
     except ValueError as err:
         print(f'{prog}: {err}', file=sys.stderr)
+        if node is not None:
+            node.destroy_node()
         rclpy.try_shutdown()
         return 2
     try:
