@@ -9,6 +9,15 @@
       joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
       gripper_joint: gripper_finger_gap
       finger_gap: 0.0457                # q7 [m]: Table 5.1's most common gap
+      gap_min: 0.001                    # [m]: a closed PG 70 reads 0; 1 mm holds no object worth modelling
+      gap_bound: 0.5                    # [m]: far beyond any parallel gripper's stroke
+      joint_bound: 12.6                 # [rad]: two turns, beyond any arm joint's range (IRB 140 axis 6: +-400 deg)
+      window_span: 0.128                # [s]: 32 samples at 250 Hz, as estimation.window
+      window_capacity: 2000             # 0.128 s up to 15 kHz
+      max_latency: 0.02                 # [s] stamp -> answer
+      output_period: 0.004              # [s]: 250 Hz per-contact topics; ~/state every sample
+      expected_rate: 0.0                # [Hz]: Fast DDS gives sequence numbers, so losses are counted anyway
+      strict_parameters: false
       warn_quality: 0.8
       advice_target: 0.5                # half the friction limit, as a margin
       advice_period: 0.02               # [s] of sample time: 50 Hz is plenty for a gripper

@@ -2,14 +2,17 @@
 
 One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 
-- per contact i, in frame ``contact_i`` (x = normal into the object, z =
-  approach): ``WrenchStamped`` of the contact wrench, force (N_i, f_y, f_z)
-  with N_i = lambda_i,fx + F_ob, torque (tau_x, 0, 0); ``WrenchStamped`` of the
-  friction limit, the ellipsoid's semi-axes (N_i, f_t,max, f_t,max),
-  (m_n,max, 0, 0); ``Float64`` Q_i and ``Bool`` slip;
-- for the grasp: ``Float64`` Q (7.1), ``Bool`` slip (any contact);
-- ``JointState`` "state": the per-sample numbers with a stamp (std_msgs
-  scalars carry none), one named entry each in :data:`STATE_FIELDS`;
+- :func:`sample_messages`, every answered sample: ``JointState`` "state",
+  the per-sample numbers with a stamp (std_msgs scalars carry none), one
+  named entry each in :data:`STATE_FIELDS`, and ``Bool`` slip (any contact);
+- :func:`contact_messages`, per contact i, in frame ``contact_i`` (x = normal
+  into the object, z = approach): ``WrenchStamped`` of the contact wrench,
+  force (N_i, f_y, f_z) with N_i = lambda_i,fx + F_ob, torque (tau_x, 0, 0);
+  ``WrenchStamped`` of the friction limit, the ellipsoid's semi-axes
+  (N_i, f_t,max, f_t,max), (m_n,max, 0, 0); ``Float64`` friction use Q_i
+  (3.22: dimensionless, 0 = no load, 1 = slip, higher is worse) and
+  ``Bool`` slip; and for the grasp ``Float64`` grasp margin Q (7.1: N,
+  higher is better, 0 when a contact slips);
 - ``MarkerArray``: the friction ellipsoids at the contacts scaled by their
   limits (thesis Fig. 3.6) and the tangential force as an arrow; an arrow
   inside its ellipsoid holds;
@@ -19,7 +22,6 @@ One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 Units SI; stamps are integer ns of ROS time.
 """
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,8 +35,11 @@ from slip_monitor.joints import stamp_to_ns
 from slip_monitor.model.rotations import rot_to_quat
 
 CONTACT_FRAMES = ('contact_1', 'contact_2')
-STATE_FIELDS = ('quality', 'quality_1', 'quality_2', 'slip', 'slip_1', 'slip_2', 'grasp_lost', 'grip_force',
-                'normal_1', 'normal_2', 'tangential_1', 'tangential_2', 'f_t_max_1', 'f_t_max_2')
+# grasp_margin = Q (7.1) [N]; friction_use_i = Q_i (3.22), 1 = slip; no_object: the gripper is closed.
+STATE_FIELDS = ('grasp_margin', 'friction_use_1', 'friction_use_2', 'slip', 'slip_1', 'slip_2', 'grasp_lost',
+                'no_object', 'grip_force', 'normal_1', 'normal_2', 'tangential_1', 'tangential_2', 'f_t_max_1',
+                'f_t_max_2')
+FLAG_FIELDS = ('slip', 'slip_1', 'slip_2', 'grasp_lost', 'no_object')
 # RGBA of the markers: holding well, near the limit (above warn_quality), slipping.
 COLOR_OK = (0.1, 0.8, 0.1, 0.6)
 COLOR_WARN = (1.0, 0.7, 0.0, 0.6)
@@ -44,16 +49,14 @@ ARROW_SHAFT, ARROW_HEAD = 0.1, 0.2
 
 
 @dataclass(frozen=True)
-class GraspMessages:
-    """Messages of one sample; per-contact tuples are (contact 1, contact 2)."""
+class ContactMessages:
+    """Per-contact messages of one sample, tuples of (contact 1, contact 2), and the grasp margin."""
 
     wrenches: tuple
     limits: tuple
-    qualities: tuple
+    friction_use: tuple
     slips: tuple
-    quality: Float64
-    slip: Bool
-    state: JointState
+    grasp_margin: Float64
 
 
 def _wrench(stamp, frame_id, force, torque):
@@ -65,43 +68,41 @@ def _wrench(stamp, frame_id, force, torque):
     return msg
 
 
-def grasp_messages(stamp_ns, result, k=0):
-    """Messages for sample k of a GraspResult, stamped stamp_ns [ns]."""
+def sample_messages(stamp_ns, result, k=0):
+    """(state JointState, slip Bool) for sample k of a GraspResult, stamped stamp_ns [ns]."""
+    normal, f_t_max, slip = result.normal_force[k], result.f_t_max[k], result.slip[k]
+    state = JointState()
+    state.header.stamp = ns_to_stamp(stamp_ns)
+    state.name = list(STATE_FIELDS)
+    state.position = [float(v) for v in (
+        result.quality[k], result.quality_contacts[k, 0], result.quality_contacts[k, 1], bool(slip.any()), slip[0],
+        slip[1], result.grasp_lost[k], result.mode == 'no_object', result.grip_force[k], normal[0], normal[1],
+        result.tangential_force[k, 0], result.tangential_force[k, 1], f_t_max[0], f_t_max[1])]
+    return state, Bool(data=bool(slip.any()))
+
+
+def contact_messages(stamp_ns, result, k=0):
+    """:class:`ContactMessages` for sample k of a GraspResult, stamped stamp_ns [ns]."""
     stamp = ns_to_stamp(stamp_ns)
     lam = result.lam[k]
     normal, f_t_max, m_n_max = result.normal_force[k], result.f_t_max[k], result.m_n_max[k]
-    quality_contacts, slip = result.quality_contacts[k], result.slip[k]
     wrenches = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], lam[i, 1], lam[i, 2]), (lam[i, 3], 0.0, 0.0))
                      for i in range(2))
     limits = tuple(_wrench(stamp, CONTACT_FRAMES[i], (normal[i], f_t_max[i], f_t_max[i]), (m_n_max[i], 0.0, 0.0))
                    for i in range(2))
-    state = JointState()
-    state.header.stamp = stamp
-    state.name = list(STATE_FIELDS)
-    state.position = [float(v) for v in (
-        result.quality[k], quality_contacts[0], quality_contacts[1], bool(slip.any()), slip[0], slip[1],
-        result.grasp_lost[k], result.grip_force[k], normal[0], normal[1], result.tangential_force[k, 0],
-        result.tangential_force[k, 1], f_t_max[0], f_t_max[1])]
-    return GraspMessages(wrenches=wrenches, limits=limits,
-                         qualities=tuple(Float64(data=float(v)) for v in quality_contacts),
-                         slips=tuple(Bool(data=bool(v)) for v in slip),
-                         quality=Float64(data=float(result.quality[k])), slip=Bool(data=bool(slip.any())),
-                         state=state)
+    return ContactMessages(wrenches=wrenches, limits=limits,
+                           friction_use=tuple(Float64(data=float(v)) for v in result.quality_contacts[k]),
+                           slips=tuple(Bool(data=bool(v)) for v in result.slip[k]),
+                           grasp_margin=Float64(data=float(result.quality[k])))
 
 
 def read_state(msg):
     """(stamp_ns, {field: value}) of a "state" JointState; flags come back as bool."""
     values = dict(zip(msg.name, msg.position))
-    for name in ('slip', 'slip_1', 'slip_2', 'grasp_lost'):
+    for name in FLAG_FIELDS:
         if name in values:
             values[name] = values[name] != 0.0
     return stamp_to_ns(msg.header.stamp), values
-
-
-def read_contact_wrench(msg):
-    """(stamp_ns, frame_id, normal N [N], tangential |(f_y, f_z)| [N], torsion tau_x [N m])."""
-    force, torque = msg.wrench.force, msg.wrench.torque
-    return stamp_to_ns(msg.header.stamp), msg.header.frame_id, force.x, math.hypot(force.y, force.z), torque.x
 
 
 def _color(rgba):

@@ -71,7 +71,27 @@ class MonitorSettings:
     gripper_joint: str = setting("JointState name carrying the finger gap q7 [m]; a message without it uses "
                                  "monitor.finger_gap; '' never reads it")
     finger_gap: float = setting('finger gap q7 [m] when the message carries none (the IRC5 does not report '
-                                'the gripper); changeable at run time', 0.0, 0.5, lo_open=True, dynamic=True)
+                                'the gripper); changeable at run time; must lie in (gap_min, object.diameter)',
+                                0.0, 0.5, lo_open=True, dynamic=True)
+    gap_min: float = setting('finger gap [m] at or below which the gripper is closed and holds nothing: reported '
+                             'as a lost grasp (Q_i = inf) without running the model', 0.0, 0.5, hi_open=True)
+    gap_bound: float = setting('finger gap [m] above which a sample is not believed and is skipped (out_of_range)',
+                               0.0, 10.0, lo_open=True)
+    joint_bound: float = setting('|q_i| [rad] of an arm joint above which a sample is not believed and is skipped '
+                                 '(out_of_range); the parameter file holds no joint limits', 0.0, lo_open=True)
+    window_span: float = setting('time [s] the online estimator\'s window covers, at least estimation.window '
+                                 'samples; must exceed estimation.delay', 0.0, 10.0, lo_open=True)
+    window_capacity: int = setting('most samples the estimator\'s window holds; above window_span * rate the '
+                                   'span shrinks', 5, 100000)
+    max_latency: float = setting('[s] from a sample\'s stamp to its answer: a later answer is not published '
+                                 '(counted late); a backlog is decimated to its newest sample', 0.0, 10.0,
+                                 lo_open=True)
+    output_period: float = setting('sample time [s] between the per-contact topics and ~/grasp_margin; ~/state '
+                                   'and ~/slip go every answered sample; 0 = every sample', 0.0, 10.0)
+    expected_rate: float = setting('[Hz] input rate for counting lost samples from stamp gaps when the middleware '
+                                   'gives no publication sequence numbers; 0 = do not count then', 0.0, 100000.0)
+    strict_parameters: bool = setting('refuse to start when a parameter file or -p names an unknown parameter '
+                                      '(otherwise a warning names it)')
     warn_quality: float = setting('Q_i above which a contact is reported WARN on /diagnostics (1 is slip)',
                                   0.0, 1.0, lo_open=True)
     advice_target: float = setting('Q_i target of ~/grip_advice: the widest gap keeping both Q_i at or below it',
@@ -160,3 +180,11 @@ def node_defaults(section):
     if not isinstance(raw.get(section), dict):
         raise ValueError(f'{path}: no {section} section')
     return raw[section]
+
+
+def package_sections():
+    """The top-level sections of the package's parameter files: the model's and every node's settings."""
+    sections = set()
+    for path in (default_params_path(), nodes_config_path()):
+        sections.update(ros_parameters(yaml.safe_load(Path(path).read_text()), path))
+    return sections

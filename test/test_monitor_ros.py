@@ -20,7 +20,6 @@ from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
-from msg_bridge.joint_state import joint_state_from_arrays
 from slip_monitor.commands.demo import offline_regions
 from slip_monitor.experiments.synthetic import UpDownMotion, write_updown_log
 from slip_monitor.joints import stamp_to_ns
@@ -110,7 +109,8 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     spin_until(ros, lambda: replay.poll() is not None, 120.0, 'the replay to finish')
     assert replay.returncode == 0, log_text(tmp_path)
     log = read_joint_log(log_path)
-    expected = log.t.size - PARAMS.estimation.window + 1
+    # With /clock the log's own times are the stamps: a sample at t = 0 is unstamped to the monitor (bad_stamp).
+    expected = np.count_nonzero(log.t > 0) - PARAMS.estimation.window + 1
     spin_until(ros, lambda: len(states) >= expected, 10.0, f'{expected} outputs (have {len(states)})')
     assert monitor.poll() is None
 
@@ -120,7 +120,7 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
         stamp_ns, values = read_state(msg)
         stamps.append(stamp_ns)
         tracker.update(stamp_ns / NS, (values['slip_1'], values['slip_2']),
-                       (values['quality_1'], values['quality_2']))
+                       (values['friction_use_1'], values['friction_use_2']))
     tracker.close()
     # Stamped with the sample each output describes: newest - delay, here a logged sample time.
     sample_ns = np.round(log.t * NS).astype(np.int64)
@@ -129,7 +129,10 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     step = float(np.max(np.diff(log.t)))
     assert_regions_match(tracker.regions, offline_regions(log, PARAMS, 'direct'), step + PARAMS.estimation.delay)
     assert wrenches and wrenches[0].header.frame_id == 'contact_1'
-    assert stamp_to_ns(wrenches[-1].header.stamp) == stamps[-1]
+    # The per-contact topics go every monitor.output_period of sample time, each stamped like a ~/state.
+    assert {stamp_to_ns(w.header.stamp) for w in wrenches} <= set(stamps)
+    period = node_defaults('monitor')['output_period']
+    assert len(wrenches) >= (stamps[-1] - stamps[0]) / NS / max(period, step) * 0.9
 
 
 def live_regions(states):
@@ -137,7 +140,7 @@ def live_regions(states):
     for msg in states:
         stamp_ns, values = read_state(msg)
         tracker.update(stamp_ns / NS, (values['slip_1'], values['slip_2']),
-                       (values['quality_1'], values['quality_2']))
+                       (values['friction_use_1'], values['friction_use_2']))
     tracker.close()
     return tracker.regions
 
@@ -160,8 +163,8 @@ def test_resampled_ud_replay_gives_the_regions_of_analyze(ros, processes, tmp_pa
     spin_until(ros, lambda: replay.poll() is not None, 60.0, 'the replay to finish')
     assert replay.returncode == 0, log_text(tmp_path)
     source = load_replay_source(UD_LOG, ARM, GAP_JOINT)
-    published = resample_source(source, rate, PARAMS).source.stamps_ns.size
-    expected = published - estimation.window + 1
+    published = resample_source(source, rate, PARAMS).source.stamps_ns
+    expected = np.count_nonzero(published > 0) - estimation.window + 1
     spin_until(ros, lambda: len(states) >= expected, 10.0, f'{expected} outputs (have {len(states)})')
     assert monitor.poll() is None
     assert 'resampled at 100 Hz' in log_text(tmp_path) and '0.002 %' in log_text(tmp_path)
@@ -204,6 +207,69 @@ def test_csv_and_bags_replay_the_same_joint_states(ros, processes, tmp_path):
         assert np.allclose([s[2] for s in other], [s[2] for s in streams[0]], atol=1e-9)
 
 
+def input_status(reports, node='/slip_monitor'):
+    """The newest '<node>: input' status (level, message, values) in reports, or None."""
+    for msg in reversed(reports):
+        status = read_diagnostic_array(msg).get(f'{node}: input')
+        if status:
+            return status
+    return None
+
+
+def accounted(values):
+    """received = processed + decimated + skipped, from one input status's totals."""
+    return int(values['received']) == int(values['processed']) + int(values['decimated']) + int(values['skipped'])
+
+
+class Feeder:
+    """Publishes JointState to the monitor stamped on the wall clock, 10 ms apart, and waits for its answers."""
+
+    STEP_NS = 10_000_000
+
+    def __init__(self, node, states, topic='/joint_states'):
+        self.node, self.states = node, states
+        self.publisher = node.create_publisher(JointState, topic, RELIABLE)
+        self.ns = time.time_ns()
+        self.last_good = None
+
+    def wait_for_monitor(self):
+        spin_until(self.node, lambda: self.publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor')
+        self.ns = time.time_ns()
+
+    def send(self, names=ARM, positions=LEVEL, velocity=(), effort=(), stamp_ns=None, sec=None, spin=True):
+        if stamp_ns is None:
+            self.ns += self.STEP_NS
+            stamp_ns = self.ns
+        msg = JointState(name=list(names), position=[float(v) for v in positions], velocity=list(velocity),
+                         effort=list(effort))
+        if sec is None:
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, NS)
+        else:
+            msg.header.stamp.sec = sec
+        self.publisher.publish(msg)
+        if spin:
+            rclpy.spin_once(self.node, timeout_sec=0.001)
+        return stamp_ns
+
+    def good(self, n=1, gap=None, wait=True):
+        """n good samples (gap [m] in the message if given); with wait, until the last one is answered."""
+        for _ in range(n):
+            if gap is None:
+                self.last_good = (self.send(), LEVEL)
+            else:
+                self.last_good = (self.send(names=ARM + [GAP_JOINT], positions=np.r_[LEVEL, gap]), np.r_[LEVEL, gap])
+        if wait:
+            stamp = self.last_good[0]
+            spin_until(self.node, lambda: any(described(m) >= stamp for m in self.states), 10.0,
+                       f'the answer to the sample stamped {stamp}')
+        return self.last_good[0]
+
+
+def described(state):
+    """The stamp of the input sample a ~/state answers (its stamp + estimation.delay) [ns]."""
+    return stamp_to_ns(state.header.stamp) + round(PARAMS.estimation.delay * NS)
+
+
 def _set_gap(node, client, value):
     request = SetParameters.Request(parameters=[Parameter(
         name='monitor.finger_gap', value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))])
@@ -212,65 +278,202 @@ def _set_gap(node, client, value):
     return future.result().results[0]
 
 
+def _with_joint(value, joint=1):
+    positions = LEVEL.copy()
+    positions[joint] = value
+    return positions
+
+
+# Each sample that crashed the node before, and the reason it is now counted under.
+BAD_SAMPLES = [
+    ('missing_joint', dict(names=ARM[:2] + ARM[3:], positions=LEVEL[:5])),
+    ('non_finite', dict(positions=_with_joint(np.nan))),
+    ('length_mismatch', dict(positions=LEVEL[:4])),
+    ('length_mismatch', dict(velocity=[0.0] * 3)),
+    ('length_mismatch', dict(effort=[0.0] * 7)),
+    ('out_of_range', dict(positions=_with_joint(1e155))),
+    ('out_of_range', dict(positions=_with_joint(1e308))),
+    ('out_of_range', dict(positions=_with_joint(-1e308))),
+    ('out_of_range', dict(names=ARM + [GAP_JOINT], positions=np.r_[LEVEL, 1e6])),
+    ('bad_stamp', dict(sec=-5)),
+    ('bad_stamp', dict(stamp_ns=0)),
+]
+
+
 @pytest.mark.ros
-def test_bad_input_is_skipped_counted_and_survived(ros, processes, tmp_path):
+def test_bad_samples_are_counted_by_reason_and_the_node_answers_after_each(ros, processes, tmp_path):
     monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
                         '-p', 'monitor.diagnostics_period:=0.2')
     states = collect(ros, JointState, '/slip_monitor/state')
     reports = collect(ros, DiagnosticArray, '/diagnostics')
-    publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
-    spin_until(ros, lambda: publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor to subscribe')
-    clock = {'ns': 10 * NS}
+    feed = Feeder(ros, states)
+    feed.wait_for_monitor()
+    feed.good(PARAMS.estimation.window + 5)
+    expected = {}
+    for reason, sample in BAD_SAMPLES:
+        feed.send(**sample)
+        expected[reason] = expected.get(reason, 0) + 1
+        after = feed.good(2)
+        assert any(described(m) == after for m in states), f'no answer after a {reason} sample'
+    stamp, positions = feed.last_good
+    feed.send(stamp_ns=stamp, positions=positions)                                  # an exact repeat: dropped
+    feed.send(stamp_ns=stamp, positions=_with_joint(1e-4, joint=0))                 # a correction: kept
+    expected['duplicate'] = 1
+    feed.good(2)
 
-    def send(names=ARM, positions=LEVEL, stamp_ns=None, step_ns=10_000_000):
-        if stamp_ns is None:
-            clock['ns'] += step_ns
-            stamp_ns = clock['ns']
-        msg = JointState(name=list(names), position=[float(v) for v in positions])
-        msg.header.stamp = joint_state_from_arrays(stamp_ns, ['x'], [0.0]).header.stamp
-        publisher.publish(msg)
-        rclpy.spin_once(ros, timeout_sec=0.002)
-
+    # A closed, empty gripper for a whole window (0, -0.0, 1e-12 m, negative): a state, answered as such.
+    closed_from = feed.ns
+    for gap in [0.0, -0.0, 1e-12, -0.01] * 12:
+        feed.good(gap=gap, wait=False)
+    feed.good(gap=0.0)
+    closed = [read_state(m)[1] for m in states if described(m) > closed_from + 0.2 * NS]
+    assert closed and all(v['no_object'] and v['grasp_lost'] and v['slip'] and v['friction_use_1'] == np.inf
+                          for v in closed)
+    # Open beyond the object: no squeeze, a lost grasp with the object still there.
+    open_from = feed.ns
     for _ in range(40):
-        send()
-    last_good = clock['ns']
-    send(names=[n for n in ARM if n != 'joint_3'], positions=LEVEL[:5])       # missing joint
-    send(positions=np.r_[LEVEL[:1], np.nan, LEVEL[2:]])                        # NaN
-    send(positions=LEVEL[:4])                                                  # wrong lengths
-    send(stamp_ns=last_good)                                                   # duplicated stamp
-    send(stamp_ns=clock['ns'] - 200_000_000)                                   # backwards
-    for _ in range(40):
-        send()
-    lost_from = clock['ns']
-    for _ in range(40):
-        send(names=ARM + [GAP_JOINT], positions=np.r_[LEVEL, PARAMS.object.diameter + 0.005])   # no squeeze
+        feed.good(gap=PARAMS.object.diameter + 0.005, wait=False)
+    feed.good(gap=PARAMS.object.diameter + 0.005)
+    lost = [read_state(m)[1] for m in states if described(m) > open_from + 0.2 * NS]
+    assert lost and all(v['grasp_lost'] and not v['no_object'] and v['friction_use_2'] == np.inf for v in lost)
+    held_from = feed.ns
+    feed.good(40, gap=0.0457)
+    held = [read_state(m)[1] for m in states if described(m) > held_from + 0.2 * NS]
+    assert held and not any(v['grasp_lost'] or v['slip'] for v in held)
 
-    def input_status():
-        for msg in reversed(reports):
-            status = read_diagnostic_array(msg).get('slip_monitor: input')
-            if status and int(status[2]['skipped']) == 3 and int(status[2]['estimator_resets']) == 2 \
-                    and any(stamp_to_ns(m.header.stamp) > lost_from for m in states):
-                return status
-        return None
+    def counted():
+        status = input_status(reports)
+        if status is None:
+            return False
+        values = status[2]
+        return all(int(values.get(f'skipped_{reason}', 0)) == count for reason, count in expected.items()) \
+            and int(values['processed']) >= len(states) and accounted(values)
 
-    spin_until(ros, lambda: input_status() is not None, 10.0, 'a report of the skipped samples and resets')
-    level, message, values = input_status()
-    assert level == 'WARN' and '3 samples skipped' in message
-    assert values['skipped_missing_joint'] == values['skipped_non_finite'] == values['skipped_length_mismatch'] == '1'
-    assert int(values['estimator_resets']) == 2
-    lost = [read_state(m)[1] for m in states if stamp_to_ns(m.header.stamp) > lost_from]
-    assert lost and all(v['grasp_lost'] and v['slip'] for v in lost)
-    spin_until(ros, lambda: any(read_diagnostic_array(m).get('slip_monitor: contact 1', ('',))[0] == 'ERROR'
-                                for m in reports), 5.0, 'contact 1 reported ERROR')
+    spin_until(ros, counted, 10.0, f'a report counting {expected}')
+    level, message, values = input_status(reports)
+    assert int(values['state_restamped']) == 1 and int(values['state_gripper_closed']) == 49
+    assert int(values['state_no_squeeze']) == 41 and int(values['estimator_resets']) == 0
+    assert values['last_model_error'] == ''
 
     client = ros.create_client(SetParameters, '/slip_monitor/set_parameters')
     assert client.wait_for_service(timeout_sec=10.0)
-    assert not _set_gap(ros, client, 0.7).successful                           # outside the descriptor's range
+    for refused in (1e-300, 0.0, PARAMS.object.diameter, 0.7):
+        result = _set_gap(ros, client, refused)
+        assert not result.successful, refused
+    assert 'gap_min' in _set_gap(ros, client, 1e-300).reason
     assert _set_gap(ros, client, 0.046).successful
+    spin_until(ros, lambda: input_status(reports)[2].get('finger_gap_m') == '0.046', 5.0, 'the new gap reported')
+    # With nothing arriving the input is WARN, not OK.
     del reports[:]
-    spin_until(ros, lambda: any(read_diagnostic_array(m).get('slip_monitor: input', ('', '', {}))[2]
-                                .get('finger_gap_m') == '0.046' for m in reports), 5.0, 'the new gap in diagnostics')
+    spin_until(ros, lambda: input_status(reports) is not None and input_status(reports)[0] == 'WARN'
+               and 'no joint_states sample' in input_status(reports)[1], 5.0, 'an idle input reported WARN')
     assert monitor.poll() is None
+
+
+@pytest.mark.ros
+def test_a_model_failure_costs_samples_not_the_node(ros, processes):
+    # With the sanity bound lifted, 1e155 rad reaches the model, whose wrench QP has no answer for it.
+    monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
+                        '-p', 'monitor.diagnostics_period:=0.2', '-p', 'monitor.joint_bound:=1e300')
+    states = collect(ros, JointState, '/slip_monitor/state')
+    reports = collect(ros, DiagnosticArray, '/diagnostics')
+    feed = Feeder(ros, states)
+    feed.wait_for_monitor()
+    feed.good(PARAMS.estimation.window + 5)
+    spike = feed.send(positions=_with_joint(1e155))
+    feed.good(PARAMS.estimation.window + 10)
+    spin_until(ros, lambda: input_status(reports) and int(input_status(reports)[2].get('skipped_model_error', 0)),
+               10.0, 'a model error reported')
+    errors = [read_diagnostic_array(m)['/slip_monitor: input'] for m in reports
+              if '/slip_monitor: input' in read_diagnostic_array(m)]
+    assert any(level == 'ERROR' and 'model failed' in message for level, message, _ in errors)
+    assert input_status(reports)[2]['last_model_error']
+    # Once the spike has left the window, answers resume.
+    assert any(described(m) > spike + 0.4 * NS for m in states)
+    assert monitor.poll() is None
+
+
+def _overload_status(reports):
+    return [status for status in (read_diagnostic_array(m).get('/slip_monitor: input') for m in reports) if status]
+
+
+@pytest.mark.ros
+def test_overload_is_decimated_within_max_latency_and_clears(ros, processes):
+    # Reference mode (RK4 per sample) makes the node slow; the publisher sends as fast as Python can.
+    max_latency = 0.02
+    monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
+                        '-p', 'monitor.qos_depth:=1000', '-p', 'monitor.diagnostics_period:=0.5',
+                        '-p', 'simulation.mode:=reference', '-p', f'monitor.max_latency:={max_latency}')
+    states = collect(ros, JointState, '/slip_monitor/state')
+    reports = collect(ros, DiagnosticArray, '/diagnostics')
+    feed = Feeder(ros, states)
+    feed.wait_for_monitor()
+    feed.good(PARAMS.estimation.window + 5)
+    # Published back to back, stamped on the wall clock, so the latency from the stamp is real.
+    start_ns, sent = time.time_ns(), 0
+    while time.time_ns() - start_ns < 3 * NS:
+        feed.send(stamp_ns=time.time_ns(), spin=sent % 20 == 0)
+        sent += 1
+    end_ns = time.time_ns()
+    spin_until(ros, lambda: any(s[0] == 'WARN' and 'decimated' in s[1] for s in _overload_status(reports)), 5.0,
+               'an overload WARN')
+    answered = sum(start_ns <= described(m) <= end_ns for m in states)
+    assert sent >= 3 * answered > 0, f'{sent} sent, {answered} answered: the publisher did not overload the node'
+    # Back to 50 Hz: a report period without trouble is OK again.
+    deadline = time.monotonic() + 15.0
+    while _overload_status(reports)[-1][0] != 'OK':
+        assert time.monotonic() < deadline, f'no OK after the overload: {_overload_status(reports)[-1]}'
+        feed.send(stamp_ns=time.time_ns())
+        pause = time.monotonic() + 0.02
+        while time.monotonic() < pause:
+            rclpy.spin_once(ros, timeout_sec=0.005)
+    values = _overload_status(reports)[-1][2]
+    assert accounted(values) and int(values['decimated']) > int(values['processed']) - answered
+    # No answer went out later than max_latency after its sample's stamp: the node refuses to publish later.
+    peaks = [float(s[2]['latency_max_ms']) for s in _overload_status(reports) if 'latency_max_ms' in s[2]]
+    assert peaks and max(peaks) <= max_latency * 1e3
+    assert monitor.poll() is None
+
+
+@pytest.mark.ros
+def test_two_monitors_in_two_namespaces_report_distinct_names(ros, processes):
+    for ns in ('left', 'right'):
+        processes('slip_monitor_node', '-r', f'__ns:=/{ns}', '-p', 'monitor.diagnostics_period:=0.2')
+    reports = collect(ros, DiagnosticArray, '/diagnostics')
+    names = set()
+
+    def both():
+        for msg in reports:
+            names.update(read_diagnostic_array(msg))
+        return {'/left/slip_monitor: input', '/right/slip_monitor: input'} <= names
+
+    spin_until(ros, both, STARTUP_S, 'reports of both monitors')
+    assert {'/left/slip_monitor: contact 1', '/right/slip_monitor: contact 1'} <= names
+    # Stamped with the report's time, not a sample's: wall time here, as no sample came.
+    assert abs(stamp_to_ns(reports[-1].header.stamp) - time.time_ns()) < 60 * NS
+
+
+@pytest.mark.ros
+def test_a_misspelt_key_is_named_and_refused_when_strict(tmp_path):
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    object:\n      mas: 0.08\n    monitor:\n      finger_gapp: 0.04\n'
+                      '    replay:\n      rate: 2.0\n')
+    node = subprocess.Popen([str(BIN / 'slip_monitor_node'), '--ros-args', '--params-file', str(params)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.monotonic() + STARTUP_S
+        lines = []
+        while not any('unknown parameter' in line for line in lines):
+            assert time.monotonic() < deadline and node.poll() is None, '\n'.join(lines)
+            lines.append(node.stdout.readline())
+    finally:
+        node.send_signal(signal.SIGINT)
+        node.wait(10)
+    warning = next(line for line in lines if 'unknown parameter' in line)
+    assert 'object.mas' in warning and 'monitor.finger_gapp' in warning and 'replay.rate' not in warning
+    result = subprocess.run([str(BIN / 'slip_monitor_node'), '--ros-args', '--params-file', str(params),
+                             '-p', 'monitor.strict_parameters:=true'], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and 'object.mas' in result.stderr
 
 
 @pytest.mark.ros

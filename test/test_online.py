@@ -74,14 +74,15 @@ def test_bad_samples_rejected_and_stamps_reset_cleanly():
     assert online.push(round(t[50] * NS), nan).rejected
     assert online.push(round(t[50] * NS), q[50, :6]).rejected
     duplicate = online.push(round(t[49] * NS), q[49])
-    assert 'repeated' in duplicate.reset or 'backwards' in duplicate.reset
+    assert 'repeat' in duplicate.rejected and not duplicate.reset
+    assert online.window.duplicates == 1
     backwards = online.push(round(t[10] * NS), q[10])
     assert 'backwards' in backwards.reset and backwards.result is None
     # After a reset the window refills: no stale derivatives come out before it is full.
     outputs = [online.push(round(t[k] * NS), q[k]).result for k in range(11, 11 + PARAMS.estimation.window)]
     assert all(r is None for r in outputs[:PARAMS.estimation.window - 2])
     assert outputs[-1] is not None
-    assert online.window.resets == 2 and online.window.rejected == 2
+    assert online.window.resets == 1 and online.window.rejected == 2
 
 
 def test_gap_at_or_above_diameter_is_grasp_lost_not_a_crash():

@@ -58,7 +58,7 @@ STOP_TIMEOUT = 10.0
 SPIN_STEP = 0.05
 # Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
 STATE_DEPTH = 1000
-INPUT_STATUS = 'slip_monitor: input'
+INPUT_STATUS = f'{NAMESPACE}/slip_monitor: input'
 
 
 def default_log():
@@ -132,9 +132,9 @@ class _Listener:
         stamp_ns, values = read_state(msg)
         t = stamp_ns / NS_PER_S
         self.rows.append((t, values['tangential_1'] + values['tangential_2'], values['f_t_max_1'] + values['f_t_max_2'],
-                          values['quality_1'], values['quality_2'], values['slip_1'], values['slip_2']))
+                          values['friction_use_1'], values['friction_use_2'], values['slip_1'], values['slip_2']))
         for event in self.tracker.update(t, (values['slip_1'], values['slip_2']),
-                                         (values['quality_1'], values['quality_2']), values['grasp_lost']):
+                                         (values['friction_use_1'], values['friction_use_2']), values['grasp_lost']):
             print(_describe(event), flush=True)
 
     def spin(self, seconds):
@@ -145,10 +145,10 @@ def _describe(event):
     if event.kind == 'start':
         note = ', grasp lost' if event.grasp_lost else ''
         return (f'  {event.t:8.3f} s  slip START  contact {event.contact}  '
-                f'(Q_{event.contact} = {event.quality:.3g}{note})')
+                f'(friction use Q_{event.contact} = {event.quality:.3g}{note})')
     region = event.region
     return (f'  {event.t:8.3f} s  slip END    contact {event.contact}  ({region.start:.3f} -> {region.end:.3f} s, '
-            f'peak Q = {region.peak_quality:.3g})')
+            f'peak friction use {region.peak_quality:.3g})')
 
 
 def offline_regions(log, params, mode):
@@ -288,7 +288,7 @@ def run(args):
     if status:
         latency = ', '.join(f'{key[8:-3]} {float(status[key]):.2f} ms' for key in status if key.startswith('latency_'))
         print(f'  monitor input        {status.get("received")} received, {status.get("skipped")} skipped, '
-              f'{status.get("estimator_resets")} estimator resets; processing latency (last report) {latency}')
+              f'{status.get("estimator_resets")} estimator resets; latency stamp to answer (last report) {latency}')
     title = f'{Path(log_path).name}{" (SYNTHETIC)" if synthetic else ""}: live monitor, {mode} mode'
     plot_run(plot_path, listener.rows, title)
     print(f'  plot                 {plot_path}')

@@ -2,11 +2,20 @@
 
 :class:`OnlineGrasp` feeds each joint sample to the online estimator
 (:class:`~slip_monitor.model.smoothing.JointStateWindow`, 3.8.1) and runs the
-grasp model on every estimate it returns, in direct mode (all of a sample
-at once) or reference mode (the RK4 of 3.8.3 carried from one sample to the
-next). :class:`SlipEdgeTracker` turns the per-sample slip flags into region
-start and end events, the online counterpart of
+grasp model on the estimate, in direct mode (all of a sample at once) or
+reference mode (the RK4 of 3.8.3 carried from one sample to the next).
+Adding a sample and answering are separate steps, so a caller that falls
+behind adds every pending sample and answers only the newest.
+:class:`SlipEdgeTracker` turns the per-sample slip flags into region start
+and end events, the online counterpart of
 :func:`~slip_monitor.model.slip.slip_regions`.
+
+A gripper closed to ``gap_min`` or less holds nothing: that is a state, not
+an error. The answer is then :func:`no_object_result` (grasp lost, Q_i =
+inf, slip true, no wrench) without running the model, whose grasp matrix is
+singular when the two contacts meet. Any exception the model raises on one
+sample is caught and returned as :attr:`OnlineStep.error`, so one bad
+estimate never ends a stream.
 
 Times: the caller passes integer nanoseconds (ROS stamps); the model sees
 seconds since the first sample of the current window, so a stamp near 1.7e9 s
@@ -18,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.analysis import MODES, analyze, result_from_motion
+from slip_monitor.model.analysis import MODES, GraspResult, analyze, friction_state, result_from_motion
 from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.slip import SlipRegion
 from slip_monitor.model.smoothing import JointStateWindow
@@ -90,10 +99,19 @@ class SlipEdgeTracker:
         """End every open region at its last slipping sample; returns those events."""
         return [self._end(i) for i in range(self.n_contacts) if self._open[i] is not None]
 
-    @property
-    def slipping(self):
-        """(n,) bool: which contacts are inside a region now."""
-        return np.array([region is not None for region in self._open])
+
+def no_object_result(t, params):
+    """The answer for an empty gripper at times t (T,): grasp lost, Q_i = inf, slip, zero wrenches.
+
+    Built as the model's own answer for a gap with no squeeze (F_ob = 0,
+    4.3), with no contact wrench, contact frames at the base (T_wc = I) and
+    no object motion (``motion`` None).
+    """
+    t = np.asarray(t, dtype=float)
+    lam = np.zeros((t.size, 2, 4))
+    state = friction_state(t, lam, np.full(t.size, params.object.diameter), params)
+    return GraspResult(t=t, lam=lam, wrench=np.zeros((t.size, 6)), motion=None,
+                       T_wc=np.broadcast_to(np.eye(4), (t.size, 2, 4, 4)).copy(), mode='no_object', **state)
 
 
 @dataclass(frozen=True)
@@ -101,10 +119,12 @@ class OnlineStep:
     """What one sample produced.
 
     stamp_ns: the stamp the outputs describe (newest sample - delay), or
-    None while the estimator warms up or after a rejected sample; result:
-    GraspResult with T = 1 at that time, or None; events: SlipEvents;
-    reset: why the estimator restarted on this sample ('' if it did not);
-    rejected: why the sample was dropped ('' if it was not).
+    None while the estimator warms up, after a rejected sample or a model
+    error; result: GraspResult with T = 1 at that time, or None; events:
+    SlipEvents; reset: why the estimator restarted on this sample ('' if
+    it did not); rejected: why the sample was dropped ('' if it was not);
+    error: the model's exception on this sample as 'Type: message' ('' if
+    none); no_object: the gripper was closed (gap <= gap_min).
     """
 
     stamp_ns: int
@@ -112,60 +132,96 @@ class OnlineStep:
     events: tuple
     reset: str
     rejected: str
+    error: str = ''
+    no_object: bool = False
 
 
 class OnlineGrasp:
     """Estimator plus grasp model, per joint sample.
 
-    :param params: Params; estimation section sizes the window.
+    :param params: Params; the estimation section sizes the window.
     :param mode: 'direct' or 'reference' (default params.simulation.mode).
+    :param span: time the estimator's window covers [s] (0: estimation.window samples).
+    :param capacity: most samples the window holds (default estimation.window).
+    :param gap_min: finger gap [m] at or below which the gripper holds nothing, >= 0.
     """
 
-    def __init__(self, params, mode=None):
+    def __init__(self, params, mode=None, span=0.0, capacity=None, gap_min=0.0):
         mode = params.simulation.mode if mode is None else mode
         if mode not in MODES:
             raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
+        if not (isinstance(gap_min, (int, float)) and 0.0 <= gap_min < params.object.diameter):
+            raise ValueError(f'gap_min={gap_min!r}; expected 0 <= gap_min < object.diameter='
+                             f'{params.object.diameter:g}')
         self.params = params
         self.mode = mode
-        self.window = JointStateWindow.from_params(params.estimation, n_joints=params.robot.n_joints)
+        self.gap_min = float(gap_min)
+        self.window = JointStateWindow.from_params(params.estimation, n_joints=params.robot.n_joints, span=span,
+                                                   capacity=capacity)
         self.tracker = SlipEdgeTracker()
         self._origin_ns = None
         self._reference = None
         self._resets_seen = 0
+        self._pending_reset = ''
+        self._pending_events = []
         self.processed = 0
 
-    def push(self, stamp_ns, q):
-        """One sample: stamp_ns [ns], q (n,) joints [rad, m] -> :class:`OnlineStep`."""
+    def add(self, stamp_ns, q):
+        """Store one sample, stamp_ns [ns], q (n,) joints [rad, m]; returns the window's outcome.
+
+        'added', 'duplicate', 'restamped', 'reset' or 'rejected' (see
+        :meth:`JointStateWindow.add`); a reset closes the open slip regions,
+        whose events the next :meth:`answer` returns.
+        """
         if self._origin_ns is None:
             self._origin_ns = int(stamp_ns)
-        rejected_before = self.window.rejected
-        estimate = self.window.push((int(stamp_ns) - self._origin_ns) / NS_PER_S, q)
-        if self.window.rejected != rejected_before:
-            return OnlineStep(None, None, (), '', self.window.last_reject_reason)
-        events, reset = [], ''
+        outcome = self.window.add((int(stamp_ns) - self._origin_ns) / NS_PER_S, q)
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
-            reset = self.window.last_reset_reason
-            events += self.tracker.close()
+            self._pending_reset = self.window.last_reset_reason
+            self._pending_events += self.tracker.close()
             self._reference = None
+        return outcome
+
+    def answer(self):
+        """The model at the newest sample - delay -> :class:`OnlineStep` (result None while warming up)."""
+        events, reset = tuple(self._pending_events), self._pending_reset
+        self._pending_events, self._pending_reset = [], ''
+        estimate = self.window.estimate()
         if estimate is None:
-            return OnlineStep(None, None, tuple(events), reset, '')
+            return OnlineStep(None, None, events, reset, '')
         t = np.array([estimate.t])
-        q_e, qd_e, qdd_e = estimate.q[None], estimate.q_d[None], estimate.q_dd[None]
-        if self.mode == 'direct':
-            result = analyze(t, q_e, qd_e, qdd_e, self.params, mode='direct')
-        else:
-            if self._reference is None:
-                self._reference = ReferenceMotion(self.params)
-            arm = arm_motion(q_e, qd_e, qdd_e, self.params.robot, self.params.gripper)
-            motion = self._reference.run(t, q_e, qd_e, qdd_e, arm=arm)
-            result = result_from_motion(t, q_e[:, -1], arm, motion, self.params, 'reference',
-                                        self.params.simulation.wrench_solver)
+        no_object = bool(estimate.q[-1] <= self.gap_min)
+        try:
+            result = no_object_result(t, self.params) if no_object else self._model(t, estimate)
+        # Whatever the model raises costs this sample, never the stream.
+        except Exception as err:
+            self._reference = None
+            return OnlineStep(None, None, events, reset, '', error=f'{type(err).__name__}: {err}')
         self.processed += 1
         stamp_ns = self._origin_ns + round(estimate.t * NS_PER_S)
-        events += self.tracker.update(stamp_ns / NS_PER_S, result.slip[0], result.quality_contacts[0],
-                                      result.grasp_lost[0])
-        return OnlineStep(stamp_ns, result, tuple(events), reset, '')
+        events += tuple(self.tracker.update(stamp_ns / NS_PER_S, result.slip[0], result.quality_contacts[0],
+                                            result.grasp_lost[0]))
+        return OnlineStep(stamp_ns, result, events, reset, '', no_object=no_object)
+
+    def _model(self, t, estimate):
+        q_e, qd_e, qdd_e = estimate.q[None], estimate.q_d[None], estimate.q_dd[None]
+        if self.mode == 'direct':
+            return analyze(t, q_e, qd_e, qdd_e, self.params, mode='direct')
+        if self._reference is None:
+            self._reference = ReferenceMotion(self.params)
+        arm = arm_motion(q_e, qd_e, qdd_e, self.params.robot, self.params.gripper)
+        motion = self._reference.run(t, q_e, qd_e, qdd_e, arm=arm)
+        return result_from_motion(t, q_e[:, -1], arm, motion, self.params, 'reference',
+                                  self.params.simulation.wrench_solver)
+
+    def push(self, stamp_ns, q):
+        """:meth:`add` then :meth:`answer`: one sample, stamp_ns [ns], q (n,) -> :class:`OnlineStep`."""
+        outcome = self.add(stamp_ns, q)
+        if outcome in ('rejected', 'duplicate'):
+            reason = self.window.last_reject_reason if outcome == 'rejected' else 'exact repeat of the last sample'
+            return OnlineStep(None, None, (), '', reason)
+        return self.answer()
 
     def finish(self):
         """Close the regions still open (end of input); returns their events."""

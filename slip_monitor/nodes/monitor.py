@@ -3,17 +3,21 @@ r"""The ``slip_monitor_node``: joint states in, slip prediction out, sample by s
     slip_monitor_node --ros-args --params-file config/irb140_pg70_ball.yaml \
         -p monitor.finger_gap:=0.0457 -r joint_states:=/robot/joint_states
 
-Subscribes ``joint_states`` (sensor_msgs/JointState). For every sample the
-online estimator (3.8.1) and the grasp model run (slip_monitor.model.online);
-each output is stamped with the time it describes (newest sample minus
-``estimation.delay``). Topics, parameters and QoS: README "ROS interface".
+Subscribes ``joint_states`` (sensor_msgs/JointState). Every sample passes
+one guarded path: read and bounded (slip_monitor.live.samples), into the
+online estimator (3.8.1), and the grasp model on the newest sample
+(slip_monitor.model.online); when samples queue up, all of them enter the
+estimator and only the newest is answered, the rest counted as decimated,
+and no answer goes out later than ``monitor.max_latency`` after its
+sample's stamp. Each output is stamped with the time it describes (newest
+sample minus ``estimation.delay``). Topics, parameters and QoS: README
+"ROS interface".
 """
 
 import sys
 import time
 from dataclasses import replace
 
-import numpy as np
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -26,10 +30,12 @@ from std_msgs.msg import Bool, Float64
 from visualization_msgs.msg import MarkerArray
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
-from msg_bridge.grasp_outputs import CONTACT_FRAMES, friction_markers, grasp_messages, grip_advice_message
+from msg_bridge.grasp_outputs import (CONTACT_FRAMES, contact_messages, friction_markers, grip_advice_message,
+                                      sample_messages)
 from msg_bridge.parameters import declare_section, declare_tree
-from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
+from slip_monitor.joints import JointStateError
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
+from slip_monitor.live.samples import SampleReader
 from slip_monitor.model import params_from_dict
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.online import OnlineGrasp
@@ -41,6 +47,9 @@ NODE_NAME = 'slip_monitor'
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
 # Outputs are published reliably with room for a short stall of the reader.
 OUTPUT_DEPTH = 50
+# What the window's outcome of an added sample counts as on /diagnostics.
+OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
+GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
 
 
 def model_defaults():
@@ -52,11 +61,11 @@ def model_defaults():
 def describe_event(event):
     """One log line for a SlipEvent."""
     if event.kind == 'start':
-        what = 'grasp lost (no squeeze)' if event.grasp_lost else f'Q_{event.contact} = {event.quality:.3g}'
+        what = 'grasp lost (no squeeze)' if event.grasp_lost else f'friction use {event.quality:.3g}'
         return f'slip START contact {event.contact} at t = {event.t:.3f} s ({what})'
     region = event.region
     return (f'slip END   contact {event.contact}: {region.start:.3f} -> {region.end:.3f} s '
-            f'({region.end - region.start:.3f} s, peak Q_{event.contact} = {region.peak_quality:.3g} '
+            f'({region.end - region.start:.3f} s, peak friction use {region.peak_quality:.3g} '
             f'at {region.peak_time:.3f} s)')
 
 
@@ -74,48 +83,72 @@ class SlipMonitorNode(Node):
         try:
             self._params = params_from_dict(tree)
             self._settings = MonitorSettings(**tree['monitor'])
+            self._check_against_model(self._settings)
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         settings = self._settings
-        self._online = OnlineGrasp(self._params)
-        self._arm_map = JointNameMap(settings.joint_names)
-        self._gap_map = JointNameMap([settings.gripper_joint]) if settings.gripper_joint else None
+        self._online = OnlineGrasp(self._params, span=settings.window_span, capacity=settings.window_capacity,
+                                   gap_min=settings.gap_min)
+        self._reader = SampleReader(settings.joint_names, settings.gripper_joint, settings.joint_bound,
+                                    settings.gap_min, settings.gap_bound, self._params.object.diameter)
         self._gap = settings.finger_gap
-        self._stats = InputStats(time.monotonic())
+        self._max_latency_ns = round(settings.max_latency * 1e9)
+        expected = 1.0 / settings.expected_rate if settings.expected_rate > 0 else 0.0
+        self._stats = InputStats(time.monotonic(), expected_period=expected)
         self._contacts = [ContactReport(i + 1, settings.warn_quality) for i in range(2)]
+        self._contacts_due = SampleThrottle(settings.output_period)
         self._markers_due = SampleThrottle(settings.markers_period)
         self._advice_due = SampleThrottle(settings.advice_period)
         self._advice = None
-        self._latest_ns = None
+        self._prefix = self.get_fully_qualified_name()
 
         pub = self.create_publisher
         self._wrench = [pub(WrenchStamped, f'~/{frame}/wrench', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._limit = [pub(WrenchStamped, f'~/{frame}/friction_limit', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
-        self._quality_i = [pub(Float64, f'~/{frame}/quality', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
+        self._friction_use = [pub(Float64, f'~/{frame}/friction_use', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._slip_i = [pub(Bool, f'~/{frame}/slip', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
-        self._quality = pub(Float64, '~/quality', OUTPUT_DEPTH)
+        self._grasp_margin = pub(Float64, '~/grasp_margin', OUTPUT_DEPTH)
         self._slip = pub(Bool, '~/slip', OUTPUT_DEPTH)
         self._state = pub(JointState, '~/state', OUTPUT_DEPTH)
         self._markers = pub(MarkerArray, '~/markers', OUTPUT_DEPTH)
         self._grip_advice = pub(JointState, '~/grip_advice', OUTPUT_DEPTH)
         self._diagnostics = pub(DiagnosticArray, '/diagnostics', OUTPUT_DEPTH)
         qos = QoSProfile(depth=settings.qos_depth, reliability=RELIABILITY[settings.qos_reliability])
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos)
+        self._subscription = self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos)
         # Steady time: reports keep coming with use_sim_time and no /clock yet.
         self.create_timer(settings.diagnostics_period, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.get_logger().info(f'{self._online.mode} mode, window {self._params.estimation.window} samples, '
-                               f'delay {self._params.estimation.delay:g} s; joints {list(settings.joint_names)}, '
-                               f'finger gap from {settings.gripper_joint!r} else {self._gap:g} m')
+        estimation = self._params.estimation
+        self.get_logger().info(f'{self._online.mode} mode, window {settings.window_span:g} s and at least '
+                               f'{estimation.window} samples, delay {estimation.delay:g} s, answers within '
+                               f'{settings.max_latency:g} s; joints {list(settings.joint_names)}, finger gap from '
+                               f'{settings.gripper_joint!r} else {self._gap:g} m')
+
+    def _check_against_model(self, settings):
+        """The settings that depend on the model's parameters; ValueError naming key, value and range."""
+        diameter, delay = self._params.object.diameter, self._params.estimation.delay
+        if not settings.gap_min < settings.finger_gap < diameter:
+            raise ValueError(f'monitor.finger_gap={settings.finger_gap!r}; expected monitor.gap_min='
+                             f'{settings.gap_min:g} < finger_gap < object.diameter={diameter:g}')
+        if not settings.gap_min < diameter:
+            raise ValueError(f'monitor.gap_min={settings.gap_min!r}; expected gap_min < object.diameter={diameter:g}')
+        if not settings.window_span > delay:
+            raise ValueError(f'monitor.window_span={settings.window_span!r}; expected window_span > '
+                             f'estimation.delay={delay:g} (the estimate is taken that far back in the window)')
+        if settings.window_capacity < self._params.estimation.window:
+            raise ValueError(f'monitor.window_capacity={settings.window_capacity!r}; expected window_capacity >= '
+                             f'estimation.window={self._params.estimation.window}')
 
     def _on_set_parameters(self, parameters):
         for parameter in parameters:
             if parameter.name == 'monitor.finger_gap':
                 try:
-                    self._settings = replace(self._settings, finger_gap=parameter.value)
+                    settings = replace(self._settings, finger_gap=parameter.value)
+                    self._check_against_model(settings)
                 except ValueError as err:
                     return SetParametersResult(successful=False, reason=str(err))
-                self._gap = self._settings.finger_gap
+                self._settings = settings
+                self._gap = settings.finger_gap
                 self.get_logger().info(f'finger gap set to {self._gap:g} m')
         return SetParametersResult(successful=True)
 
@@ -124,44 +157,97 @@ class SlipMonitorNode(Node):
         self.get_logger().warning(f'sample skipped ({reason}): {detail} [{self._stats.skipped_total} skipped so far]',
                                   throttle_duration_sec=self._settings.log_throttle)
 
-    def _on_joint_state(self, msg):
-        arrival = time.perf_counter()
-        self._stats.receive()
+    def _pending(self):
+        """Messages already queued behind the one the executor handed over, oldest first."""
+        pending = []
+        with self._subscription.handle:
+            while len(pending) < self._settings.qos_depth:
+                taken = self._subscription.handle.take_message(JointState, self._subscription.raw)
+                if taken is None:
+                    break
+                pending.append(taken)
+        return pending
+
+    def _on_joint_state(self, msg, info):
+        usable = 0
+        newest_ns = None
+        for message, message_info in [(msg, info)] + self._pending():
+            stamp_ns = self._take(message, message_info)
+            if stamp_ns is not None:
+                usable += 1
+                newest_ns = stamp_ns
+        if not usable:
+            return
+        self._stats.decimated(usable - 1)
+        self._answer(newest_ns)
+
+    def _take(self, msg, info):
+        """One message into the estimator; its stamp [ns] if the window took it, else None (counted)."""
         try:
-            _, q_arm = read_joint_state(msg, self._arm_map)
-            if self._gap_map is not None and self._settings.gripper_joint in msg.name:
-                gap = read_joint_state(msg, self._gap_map)[1]
-            else:
-                gap = (self._gap,)
+            sample = self._reader.read(msg, self._gap)
         except JointStateError as err:
+            self._stats.receive(info.get('publication_sequence_number'))
             self._skip(err.reason, str(err))
+            return None
+        self._stats.receive(info.get('publication_sequence_number'), sample.stamp_ns)
+        outcome = self._online.add(sample.stamp_ns, sample.q)
+        if outcome in OUTCOME_SKIPS:
+            detail = self._online.window.last_reject_reason if outcome == 'rejected' else \
+                f'exact repeat of the sample stamped {sample.stamp_ns} ns'
+            self._skip(OUTCOME_SKIPS[outcome], detail)
+            return None
+        if outcome == 'restamped':
+            self._stats.state('restamped')
+        if sample.grasp:
+            self._stats.state(GRASP_STATES[sample.grasp])
+        return sample.stamp_ns
+
+    def _late(self, sample_ns):
+        return self.get_clock().now().nanoseconds - sample_ns > self._max_latency_ns
+
+    def _answer(self, sample_ns):
+        """Run the model on the newest sample (stamped sample_ns) and publish, unless it is too late."""
+        if self._late(sample_ns):
+            self._skip('late', f'sample stamped {sample_ns} ns is older than max_latency before the model ran')
             return
-        step = self._online.push(stamp_to_ns(msg.header.stamp), np.concatenate([q_arm, gap]))
-        if step.rejected:
-            self._skip('estimator', step.rejected)
-            return
+        step = self._online.answer()
         if step.reset:
             self._stats.reset(step.reset)
             self.get_logger().info(f'estimator reset: {step.reset}')
         for event in step.events:
             self.get_logger().info(describe_event(event))
-        if step.result is not None:
-            self._publish(step.stamp_ns, step.result)
-            self._stats.done(time.perf_counter() - arrival)
+        if step.error:
+            self._skip('model_error', step.error)
+            return
+        if step.result is None:
+            self._skip('warming_up', 'the estimator window is still filling')
+            return
+        # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
+        latency_ns = self.get_clock().now().nanoseconds - sample_ns
+        if latency_ns > self._max_latency_ns:
+            self._skip('late', f'answer for the sample stamped {sample_ns} ns would exceed max_latency')
+            return
+        self._publish(step.stamp_ns, step.result, step.no_object)
+        self._stats.processed(latency_ns / 1e9)
 
-    def _publish(self, stamp_ns, result):
-        messages = grasp_messages(stamp_ns, result)
-        for i in range(2):
-            self._wrench[i].publish(messages.wrenches[i])
-            self._limit[i].publish(messages.limits[i])
-            self._quality_i[i].publish(messages.qualities[i])
-            self._slip_i[i].publish(messages.slips[i])
-            self._contacts[i].update(result)
-        self._quality.publish(messages.quality)
-        self._slip.publish(messages.slip)
-        self._state.publish(messages.state)
-        self._latest_ns = stamp_ns
+    def _publish(self, stamp_ns, result, no_object):
+        state, slip = sample_messages(stamp_ns, result)
+        self._state.publish(state)
+        self._slip.publish(slip)
+        for report in self._contacts:
+            report.update(result)
         settings = self._settings
+        if self._contacts_due.due(stamp_ns):
+            messages = contact_messages(stamp_ns, result)
+            for i in range(2):
+                self._wrench[i].publish(messages.wrenches[i])
+                self._limit[i].publish(messages.limits[i])
+                self._friction_use[i].publish(messages.friction_use[i])
+                self._slip_i[i].publish(messages.slips[i])
+            self._grasp_margin.publish(messages.grasp_margin)
+        # An empty gripper has no contacts to draw and no wrench to advise on.
+        if no_object:
+            return
         if self._markers_due.due(stamp_ns):
             self._markers.publish(friction_markers(stamp_ns, result, settings.marker_frame,
                                                    settings.marker_force_scale, settings.marker_torque_scale,
@@ -173,25 +259,21 @@ class SlipMonitorNode(Node):
                 self._grip_advice.publish(advice)
 
     def _report(self):
-        stamp_ns = self._latest_ns if self._latest_ns is not None else self.get_clock().now().nanoseconds
         statuses = []
         for report in self._contacts:
             level, message, values = report.report()
-            statuses.append(diagnostic_status(f'{NODE_NAME}: contact {report.contact}', level, message, values,
+            statuses.append(diagnostic_status(f'{self._prefix}: contact {report.contact}', level, message, values,
                                               hardware_id=CONTACT_FRAMES[report.contact - 1]))
-        values = self._stats.report(time.monotonic())
-        skipped = values['skipped']
-        level = 'WARN' if skipped else 'OK'
-        message = (f'{skipped} samples skipped (last: {values["last_skip"]})' if skipped
-                   else f'{values["processed"]} samples processed')
-        statuses.append(diagnostic_status(f'{NODE_NAME}: input', level, message,
-                                          dict(values, mode=self._online.mode, finger_gap_m=self._gap)))
+        level, message, values = self._stats.report(time.monotonic())
+        statuses.append(diagnostic_status(f'{self._prefix}: input', level, message,
+                                          dict(values, mode=self._online.mode, finger_gap_m=self._gap,
+                                               window_span_s=self._online.window.covered_span)))
         if self._advice is not None:
             advice = self._advice
             statuses.append(diagnostic_status(
-                f'{NODE_NAME}: grip advice', 'OK' if advice.feasible else 'WARN', advice.reason,
+                f'{self._prefix}: grip advice', 'OK' if advice.feasible else 'WARN', advice.reason,
                 {'gap_m': advice.gap, 'grip_force_N': advice.grip_force, 'target': self._settings.advice_target}))
-        self._diagnostics.publish(diagnostic_array(stamp_ns, statuses))
+        self._diagnostics.publish(diagnostic_array(self.get_clock().now().nanoseconds, statuses))
 
     def destroy_node(self):
         """Log the slip regions still open when the node stops, then destroy it."""

@@ -1,0 +1,88 @@
+"""A joint message -> one model sample, or the reason it is not one (no ROS here).
+
+The monitor's single guarded path for what arrives on ``joint_states``:
+:meth:`SampleReader.read` either returns a :class:`Sample` the model can use
+or raises :class:`~slip_monitor.joints.JointStateError` whose ``reason`` the
+monitor counts. Reasons, besides those of :func:`~slip_monitor.joints.read_joint_state`
+(``missing_joint``, ``duplicate_name``, ``length_mismatch``, ``non_finite``):
+
+- ``bad_stamp``: a stamp at or before time zero (ROS time starts there; a
+  bag offset or an unset clock gives these);
+- ``out_of_range``: an arm joint beyond ``joint_bound`` or a finger gap
+  beyond ``gap_bound``, values no robot reports (a 1e308 from a broken
+  driver);
+- ``malformed``: fields of the wrong type (a message built by hand).
+
+A usable sample also says which grasp state its gap means: ``closed`` (gap
+<= gap_min: an empty gripper, nothing to model), ``open`` (gap >= d_e: the
+object is not squeezed), or '' (held). Those are states, not errors; a
+negative gap reads as 0 (closed).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
+
+
+@dataclass(frozen=True)
+class Sample:
+    """stamp_ns [ns]; q (n + 1,): the arm joints [rad] and the finger gap [m]; grasp: '', 'closed' or 'open'."""
+
+    stamp_ns: int
+    q: np.ndarray
+    grasp: str
+
+
+class SampleReader:
+    """Reads JointState-like messages through the monitor's joint map and bounds.
+
+    :param joint_names: the arm joints in model order.
+    :param gripper_joint: name of the finger gap joint ('' never reads it).
+    :param joint_bound: largest believable |q_i| of an arm joint [rad].
+    :param gap_min: gap [m] at or below which the gripper is closed.
+    :param gap_bound: largest believable gap [m].
+    :param diameter: the object's diameter d_e [m].
+    """
+
+    def __init__(self, joint_names, gripper_joint, joint_bound, gap_min, gap_bound, diameter):
+        self._arm = JointNameMap(joint_names)
+        self._gripper_joint = gripper_joint
+        self._gap = JointNameMap([gripper_joint]) if gripper_joint else None
+        self.joint_bound = joint_bound
+        self.gap_min = gap_min
+        self.gap_bound = gap_bound
+        self.diameter = diameter
+
+    def read(self, msg, finger_gap):
+        """:class:`Sample` of msg, the gap from the message when it has the gripper joint, else finger_gap [m].
+
+        Raises JointStateError (see the module's reasons); nothing else.
+        """
+        try:
+            return self._read(msg, finger_gap)
+        except JointStateError:
+            raise
+        except (TypeError, ValueError, AttributeError, OverflowError, IndexError) as err:
+            raise JointStateError('malformed', f'JointState not readable: {type(err).__name__}: {err}') from None
+
+    def _read(self, msg, finger_gap):
+        stamp_ns = stamp_to_ns(msg.header.stamp)
+        if stamp_ns <= 0:
+            raise JointStateError('bad_stamp', f'stamp {stamp_ns} ns; expected > 0 (after time zero)')
+        _, q_arm = read_joint_state(msg, self._arm)
+        beyond = np.flatnonzero(np.abs(q_arm) > self.joint_bound)
+        if beyond.size:
+            i = int(beyond[0])
+            raise JointStateError('out_of_range', f'joint {self._arm.names[i]!r} at {q_arm[i]:g} rad; expected '
+                                  f'|q| <= joint_bound={self.joint_bound:g}')
+        if self._gap is not None and self._gripper_joint in msg.name:
+            gap = float(read_joint_state(msg, self._gap)[1][0])
+        else:
+            gap = float(finger_gap)
+        if gap > self.gap_bound:
+            raise JointStateError('out_of_range', f'finger gap {gap:g} m; expected <= gap_bound={self.gap_bound:g}')
+        grasp = 'closed' if gap <= self.gap_min else 'open' if gap >= self.diameter else ''
+        # A negative reading is a closed gripper too; the estimator sees it closed, not beyond.
+        return Sample(stamp_ns=stamp_ns, q=np.append(q_arm, max(gap, 0.0)), grasp=grasp)
