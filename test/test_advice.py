@@ -36,7 +36,9 @@ def test_level_hold_gap_where_quality_meets_target(target):
     assert advice.feasible
     assert advice.gap == pytest.approx(D_E - squeeze_for(force), abs=2e-7)
     assert advice.grip_force == pytest.approx(force, rel=1e-4)
-    assert advice.quality_contacts == pytest.approx((target, target), rel=1e-4)
+    # One step of the search (d_e / 65 / 64^2 = 0.2 um) moves F_ob by about 650 N/m * 0.2 um near a 5 mm
+    # squeeze: 6e-5 of 2.1 N, so 1.2e-4 of Q_i ~ 1 / F_ob^2.
+    assert advice.quality_contacts == pytest.approx((target, target), rel=2.5e-4)
 
 
 def test_docstring_numbers():
@@ -52,9 +54,14 @@ def test_no_gap_suffices_says_so():
     assert 'no gap' in advice.reason and '0.5' in advice.reason
 
 
-def test_no_tangential_load_needs_no_squeeze():
+def test_no_tangential_load_gets_the_lightest_touch_never_d_e():
+    # At gap = d_e the monitor reports the grasp lost (no squeeze); the advice stays below it, within the
+    # search's resolution d_e / 65 / 64^2.
     advice = grip_advice(np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]), PARAMS, 0.5)
-    assert advice.feasible and advice.gap == D_E and advice.grip_force == 0.0
+    assert advice.feasible and advice.gap < D_E
+    assert D_E - advice.gap <= D_E / 65 / 64**2 * (1 + 1e-9)
+    assert advice.grip_force > 0.0 and advice.quality_contacts == (0.0, 0.0)
+    assert 'lightest touch' in advice.reason
 
 
 def test_quality_at_gaps_matches_hand_formula():

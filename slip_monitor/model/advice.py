@@ -7,6 +7,10 @@ geometry and inertia with q_7 is ignored), the gap q_7 enters only through
 the grip force, N_i(q_7) = lambda_i,fx + F_ob(d_e - q_7) (4.3), and with it
 f_t,max = mu N_i (3.16) and m_n,max (3.20). The advice is the *widest* gap,
 i.e. the gentlest grip, whose Q_i (3.22) are all at or below the target.
+Gaps are searched in (0, d_e): at d_e itself the fingers do not squeeze and
+the monitor reports the grasp lost (Q_i = inf), so d_e is never advised;
+when the wrench alone meets the target, the answer is the widest gap the
+search resolves below d_e (the lightest touch).
 """
 
 import math
@@ -16,13 +20,14 @@ import numpy as np
 
 from slip_monitor.model.friction import friction_limits, friction_quality, object_force
 
-# Gaps tried across (0, d_e), then across each refined bracket. F_ob of a
-# fitted polynomial need not be monotone over the whole range; the first
-# grid finds the widest feasible stretch, and every further grid narrows its
-# upper edge 63-fold. Grids rather than brentq: one vectorised evaluation a
-# level costs the monitor far less than a dozen scalar ones (it runs online).
+# Gaps tried across (0, d_e), then across each refined bracket [lo, hi),
+# hi excluded (infeasible, or d_e). F_ob of a fitted polynomial need not be
+# monotone over the whole range; the first grid finds the widest feasible
+# stretch, and every further grid narrows its upper edge 64-fold. Grids
+# rather than brentq: one vectorised evaluation a level costs the monitor
+# far less than a dozen scalar ones (it runs online).
 GRID_POINTS = 64
-# Upper edge to within 0.2 um (52.7 mm / 65 / 63^2), below what a gripper
+# Upper edge to within 0.2 um (52.7 mm / 65 / 64^2), below what a gripper
 # resolves (the PG 70 positions to 10 um); the feasible end is returned.
 REFINEMENTS = 2
 
@@ -32,7 +37,7 @@ class GripAdvice:
     """Answer of :func:`grip_advice`.
 
     gap: advised finger gap q_7 [m] (nan when none suffices); feasible: a gap
-    in (0, d_e] meets the target; grip_force: F_ob at that gap [N];
+    in (0, d_e) meets the target; grip_force: F_ob at that gap [N];
     quality_contacts: (Q_1, Q_2) there; reason: one line saying why when not
     feasible, or what limited the gap.
     """
@@ -67,7 +72,7 @@ def _advice(gap, lam, params, reason):
 
 
 def grip_advice(lam, params, target):
-    """Widest finger gap in (0, d_e] whose Q_1 and Q_2 are both <= target, at the wrench lam.
+    """Widest finger gap in (0, d_e) whose Q_1 and Q_2 are both <= target, at the wrench lam.
 
     :param lam: (2, 4) local contact wrenches before the grip force [N, N m].
     :param params: Params (object.diameter, object.force_poly, friction).
@@ -89,8 +94,6 @@ def grip_advice(lam, params, target):
     def worst(gaps):
         return np.max(quality_at_gaps(gaps, lam, params), axis=1)
 
-    if worst([diameter])[0] <= target:
-        return _advice(diameter, lam, params, 'no squeeze needed: the normal wrench alone meets the target')
     gaps = diameter * np.arange(1, GRID_POINTS + 1) / (GRID_POINTS + 1)
     quality = worst(gaps)
     ok = np.flatnonzero(quality <= target)
@@ -102,7 +105,10 @@ def grip_advice(lam, params, target):
     hi = float(gaps[ok[-1] + 1]) if ok[-1] + 1 < gaps.size else diameter
     for _ in range(REFINEMENTS):
         # Inside the bracket Q_i grows with the gap (less squeeze), so the feasible points come first.
-        grid = np.linspace(lo, hi, GRID_POINTS)
+        grid = np.linspace(lo, hi, GRID_POINTS, endpoint=False)
         last = int(np.flatnonzero(worst(grid) <= target)[-1])
-        lo, hi = float(grid[last]), float(grid[min(last + 1, GRID_POINTS - 1)])
-    return _advice(lo, lam, params, f'widest gap with max Q_i <= {target:g}')
+        lo, hi = float(grid[last]), float(grid[last + 1]) if last + 1 < GRID_POINTS else hi
+    reason = f'widest gap with max Q_i <= {target:g}'
+    if hi == diameter:
+        reason += ': the wrench alone meets it, so the lightest touch below d_e holds'
+    return _advice(lo, lam, params, reason)
