@@ -4,6 +4,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from region_match import assert_regions_match
 
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
@@ -127,3 +129,68 @@ def test_settings_refuse_out_of_range_naming_key():
     settings = MonitorSettings(**defaults)
     with pytest.raises(ValueError, match='finger_gap'):
         dataclasses.replace(settings, finger_gap=0.0)
+
+
+def level_stream(n, gap, step_ns=10_000_000):
+    q = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, np.radians(-26.0), gap]
+    return [(10 * NS + k * step_ns, q.copy()) for k in range(n)]
+
+
+@pytest.mark.parametrize('gap', [0.0, -0.0, 1e-12, 1e-300, PARAMS.object.diameter * 0.01])
+def test_closed_gripper_is_a_no_object_state(gap):
+    online = OnlineGrasp(PARAMS, gap_min=PARAMS.object.diameter * 0.02)
+    steps = [online.push(*sample) for sample in level_stream(60, gap)]
+    answered = [s for s in steps if s.result is not None]
+    assert answered and not any(s.error for s in steps)
+    for step in answered:
+        result = step.result
+        assert step.no_object and result.grasp_lost[0] and result.slip[0].all()
+        assert np.all(np.isinf(result.quality_contacts[0])) and result.grip_force[0] == 0.0
+        assert result.quality[0] == 0.0
+
+
+def test_a_model_failure_is_one_lost_answer_and_the_stream_goes_on():
+    # 1e155 rad: the wrench QP finds no answer with both normals >= 0 (the crash of the issue).
+    online = OnlineGrasp(PARAMS)
+    samples = level_stream(120, 0.0457)
+    samples[40][1][1] = 1e155
+    steps = [online.push(*sample) for sample in samples]
+    errors = [k for k, s in enumerate(steps) if s.error]
+    assert errors and errors[0] == 40 and all(s.result is None for s in steps if s.error)
+    # Answers resume once the spike has left the window (32 samples), and are those of a clean stream.
+    assert steps[-1].result is not None and not steps[-1].error
+    clean = OnlineGrasp(PARAMS)
+    for sample in level_stream(120, 0.0457)[80:]:
+        reference = clean.push(*sample)
+    np.testing.assert_allclose(steps[-1].result.quality_contacts, reference.result.quality_contacts, rtol=1e-9)
+
+
+def test_time_window_answers_at_5_khz():
+    # 32 samples at 5 kHz span 6 ms, less than the 20 ms delay: only a window covering time answers.
+    counted = OnlineGrasp(PARAMS)
+    timed = OnlineGrasp(PARAMS, span=0.128, capacity=2000)
+    samples = level_stream(1000, 0.0457, step_ns=200_000)
+    assert all(counted.push(*s).result is None for s in samples)
+    answers = [timed.push(*s).result for s in samples]
+    assert sum(r is not None for r in answers) == 1000 - 640
+
+
+VALUES = st.floats(allow_nan=True, allow_infinity=True) | st.floats(-4.0, 4.0) | st.sampled_from([0.0, -0.0, 1e155])
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(-2**62, 2**62),
+       st.lists(st.tuples(st.integers(-10**8, 10**8) | st.sampled_from([0, 1, 4_000_000]),
+                          st.lists(VALUES, min_size=7, max_size=7) | st.lists(VALUES, max_size=9)),
+                min_size=1, max_size=80))
+def test_online_grasp_never_raises(start_ns, samples):
+    # Stamps step by random amounts (repeats, backwards, gaps); values anything, of any length.
+    online = OnlineGrasp(PARAMS, span=0.05, capacity=200, gap_min=0.001)
+    stamp_ns = start_ns
+    for step_ns, q in samples:
+        stamp_ns += step_ns
+        step = online.push(stamp_ns, np.array(q))
+        assert (step.result is None) == (step.stamp_ns is None)
+        if step.result is not None:
+            assert not np.isnan(step.result.quality_contacts).any()
+    online.finish()

@@ -100,6 +100,19 @@ class SlipEdgeTracker:
         return [self._end(i) for i in range(self.n_contacts) if self._open[i] is not None]
 
 
+def check_finite_result(result):
+    """ValueError unless the answer is usable: finite wrenches and grip force, Q_i finite or inf (no grasp), no NaN.
+
+    A NaN Q_i would read as "no slip" (NaN >= 1 is false), the one answer a
+    controller must never get from nonsense.
+    """
+    for name in ('lam', 'grip_force', 'normal_force', 'f_t_max', 'm_n_max'):
+        if not np.all(np.isfinite(getattr(result, name))):
+            raise ValueError(f'model answer {name} is not finite')
+    if np.any(np.isnan(result.quality_contacts)) or np.any(np.isnan(result.quality)):
+        raise ValueError('model answer Q_i or Q is NaN')
+
+
 def no_object_result(t, params):
     """The answer for an empty gripper at times t (T,): grasp lost, Q_i = inf, slip, zero wrenches.
 
@@ -193,7 +206,10 @@ class OnlineGrasp:
         t = np.array([estimate.t])
         no_object = bool(estimate.q[-1] <= self.gap_min)
         try:
-            result = no_object_result(t, self.params) if no_object else self._model(t, estimate)
+            # Overflow on absurd input is reported below as a non-finite answer, not as a warning per sample.
+            with np.errstate(all='ignore'):
+                result = no_object_result(t, self.params) if no_object else self._model(t, estimate)
+            check_finite_result(result)
         # Whatever the model raises costs this sample, never the stream.
         except Exception as err:
             self._reference = None
