@@ -1,33 +1,42 @@
 """End-to-end latency of slip_monitor_node: JointState in at a fixed rate, ~/state out, separate processes.
 
-    .venv/bin/python bench/bench_monitor.py                      # 250 Hz for 60 s, then a rate sweep
-    .venv/bin/python bench/bench_monitor.py --rate 250 --duration 60 --sweep
+    .venv/bin/python bench/bench_monitor.py                          # 250 Hz, 1, 2 and 5 kHz, 30 s each
+    .venv/bin/python bench/bench_monitor.py --rates 1000 --duration 10
+    .venv/bin/python bench/bench_monitor.py --soak 600               # 10 min at 250 Hz, one line per minute
 
-This script publishes JointState (a level-gripper up-down motion, stamped
-with wall time) from a thread and listens to the monitor's ~/state in its
-main thread. Latency = arrival of the output - (its stamp + estimation.delay),
-i.e. from the stamp of the input sample that produced it to the output on
-the reader's side, including both DDS hops and this process's executor.
-Dropped = inputs the monitor did not answer (after its warm-up window).
-CPU = the monitor process's user + system time over the run's wall time.
+A publisher process sends JointState (a level-gripper up-down motion,
+stamped with wall time when sent) at the given rate; this process listens
+to the monitor's ~/state and /diagnostics. Per run:
+
+- answered: inputs the monitor answered (an output describing their stamp);
+- decimated, skipped, lost: the monitor's own counts over the run (from its
+  /diagnostics totals), lost = samples that never reached its callback
+  (publication sequence gaps);
+- latency: arrival of the output here - (its stamp + estimation.delay), i.e.
+  from the stamp of the input it answers to the output on the reader's
+  side, both DDS hops and this process's executor included;
+- CPU: the monitor process's user + system time over the run's wall time;
+- RSS: the monitor's resident memory at the start and the end of the run.
 """
 
 import argparse
+import multiprocessing
 import os
 import signal
 import subprocess
 import sys
-import threading
 import time
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+from msg_bridge.diagnostics_reader import read_diagnostic_array  # noqa: E402
 from msg_bridge.joint_state import joint_state_from_arrays  # noqa: E402
 from slip_monitor.joints import stamp_to_ns  # noqa: E402
 from slip_monitor.model import load_params  # noqa: E402
@@ -38,8 +47,10 @@ PARAMS = load_params(default_params_path())
 DELAY_NS = round(PARAMS.estimation.delay * 1e9)
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-# Seconds without output that mark the monitor idle between runs.
+INPUT_STATUS = '/slip_monitor: input'
+# Seconds without output that mark the monitor idle between runs; the window restarts after max_gap.
 QUIET_S = 1.0
+COUNTS = ('received', 'processed', 'decimated', 'skipped', 'lost')
 
 
 def cpu_seconds(pid):
@@ -47,102 +58,174 @@ def cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / CLK_TCK
 
 
-def run(rate, duration, node, monitor_pid):
-    arrivals, stamps = [], []
+def rss_mib(pid):
+    for line in open(f'/proc/{pid}/status'):
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024
+    return float('nan')
 
-    def on_state(msg):
-        arrivals.append(time.time_ns())
-        stamps.append(stamp_to_ns(msg.header.stamp))
 
-    subscription = node.create_subscription(JointState, '/slip_monitor/state', on_state, QOS)
+def publish(rate, duration, ready, sent):
+    """Publisher process: rate [Hz] for duration [s] once `ready` is set; the count goes to `sent`."""
+    rclpy.init()
+    node = Node('bench_monitor_publisher')
     publisher = node.create_publisher(JointState, '/joint_states', QOS)
-    deadline = time.monotonic() + 10
-    while publisher.get_subscription_count() == 0 or node.count_publishers('/slip_monitor/state') == 0:
-        if time.monotonic() > deadline:
-            raise RuntimeError('the monitor did not come up')
+    while publisher.get_subscription_count() == 0:
         time.sleep(0.05)
-    n = int(rate * duration)
-    period = 1.0 / rate
-    sent = []
+    ready.wait()
+    n, period = int(rate * duration), 1.0 / rate
+    start = time.monotonic()
+    for k in range(n):
+        target = start + k * period
+        left = target - time.monotonic()
+        if left > 0:
+            time.sleep(left)
+        t = k * period
+        swing = np.sin(2 * np.pi * 0.8 * t)
+        q = np.r_[0.0, 0.15 * swing, -0.1 * swing, 0.0, -0.05 * swing, np.radians(-26.0)]
+        publisher.publish(joint_state_from_arrays(time.time_ns(), ARM, q))
+    sent.value = n
+    time.sleep(0.5)
+    node.destroy_node()
+    rclpy.try_shutdown()
 
-    def publish():
-        start = time.monotonic()
-        for k in range(n):
-            target = start + k * period
-            while time.monotonic() < target:
-                time.sleep(min(period / 4, max(0.0, target - time.monotonic())))
-            t = k * period
-            q = np.r_[0.0, 0.15 * np.sin(2 * np.pi * 0.8 * t), -0.1 * np.sin(2 * np.pi * 0.8 * t), 0.0,
-                      -0.05 * np.sin(2 * np.pi * 0.8 * t), np.radians(-26.0)]
-            stamp = time.time_ns()
-            publisher.publish(joint_state_from_arrays(stamp, ARM, q))
-            sent.append(stamp)
 
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    # The previous run's backlog must be out of the monitor before this one starts.
-    quiet_since, count = time.monotonic(), 0
-    while time.monotonic() - quiet_since < QUIET_S:
-        executor.spin_once(timeout_sec=0.05)
-        if len(stamps) != count:
-            quiet_since, count = time.monotonic(), len(stamps)
-    del arrivals[:], stamps[:]
-    cpu0, wall0 = cpu_seconds(monitor_pid), time.monotonic()
-    thread = threading.Thread(target=publish)
-    thread.start()
-    while thread.is_alive():
-        executor.spin_once(timeout_sec=0.01)
-    drain = time.monotonic() + 1.0
-    while time.monotonic() < drain:
-        executor.spin_once(timeout_sec=0.01)
+class Listener:
+    """The bench's reader of ~/state and /diagnostics."""
+
+    def __init__(self, node):
+        self.arrivals, self.stamps, self.totals = [], [], {}
+        node.create_subscription(JointState, '/slip_monitor/state', self._on_state, QOS)
+        node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QOS)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(node)
+
+    def _on_state(self, msg):
+        self.arrivals.append(time.time_ns())
+        self.stamps.append(stamp_to_ns(msg.header.stamp))
+
+    def _on_diagnostics(self, msg):
+        status = read_diagnostic_array(msg).get(INPUT_STATUS)
+        if status:
+            self.totals = {key: int(status[2][key]) for key in COUNTS}
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def wait_quiet(self):
+        quiet_since, count = time.monotonic(), len(self.stamps)
+        while time.monotonic() - quiet_since < QUIET_S:
+            self.executor.spin_once(timeout_sec=0.05)
+            if len(self.stamps) != count:
+                quiet_since, count = time.monotonic(), len(self.stamps)
+
+    def latencies_ms(self, since_ns, until_ns=None):
+        stamps, arrivals = np.array(self.stamps, dtype=np.int64), np.array(self.arrivals, dtype=np.int64)
+        mine = stamps + DELAY_NS >= since_ns
+        if until_ns is not None:
+            mine &= arrivals < until_ns
+        return (arrivals[mine] - stamps[mine] - DELAY_NS) / 1e6
+
+
+def percentiles(latency_ms):
+    if latency_ms.size == 0:
+        return dict(p50=float('nan'), p99=float('nan'), max=float('nan'))
+    return dict(p50=np.percentile(latency_ms, 50), p99=np.percentile(latency_ms, 99), max=latency_ms.max())
+
+
+def start_publisher(rate, duration):
+    context = multiprocessing.get_context('spawn')
+    ready, sent = context.Event(), context.Value('l', 0)
+    process = context.Process(target=publish, args=(rate, duration, ready, sent), daemon=True)
+    process.start()
+    return process, ready, sent
+
+
+def run(rate, duration, listener, monitor_pid, report_period):
+    listener.wait_quiet()
+    process, ready, sent = start_publisher(rate, duration)
+    time.sleep(2.0)                                    # discovery of the publisher
+    listener.spin_for(report_period * 1.5)
+    before = dict(listener.totals)
+    rss0, cpu0, wall0 = rss_mib(monitor_pid), cpu_seconds(monitor_pid), time.monotonic()
+    since_ns = time.time_ns()
+    ready.set()
+    while process.is_alive():
+        listener.spin_for(0.1)
+    listener.spin_for(report_period * 2.5)
     cpu = (cpu_seconds(monitor_pid) - cpu0) / (time.monotonic() - wall0)
-    executor.remove_node(node)
-    node.destroy_subscription(subscription)
-    node.destroy_publisher(publisher)
-    answered = set(s + DELAY_NS for s in stamps)
-    stamps_arr, arrivals_arr = np.array(stamps), np.array(arrivals)
-    mine = stamps_arr + DELAY_NS >= sent[0]
-    expected = sent[PARAMS.estimation.window - 1:]
-    dropped = sum(1 for s in expected if s not in answered)
-    latency_ms = (arrivals_arr[mine] - stamps_arr[mine] - DELAY_NS) / 1e6
-    return dict(rate=rate, duration=duration, sent=len(sent), outputs=int(mine.sum()), dropped=dropped,
-                p50=np.percentile(latency_ms, 50), p99=np.percentile(latency_ms, 99), max=latency_ms.max(),
-                cpu=100 * cpu)
+    after = listener.totals
+    counts = {key: after.get(key, 0) - before.get(key, 0) for key in COUNTS}
+    latency = listener.latencies_ms(since_ns)
+    return dict(rate=rate, duration=duration, sent=sent.value, answered=latency.size, cpu=100 * cpu, rss0=rss0,
+                rss1=rss_mib(monitor_pid), **counts, **percentiles(latency))
 
 
 def report(r):
-    print(f"{r['rate']:6.0f} Hz {r['duration']:4.0f} s  sent {r['sent']:6d}  outputs {r['outputs']:6d}  "
-          f"dropped {r['dropped']:5d}  latency p50 {r['p50']:7.2f} ms  p99 {r['p99']:7.2f} ms  "
-          f"max {r['max']:7.2f} ms  monitor CPU {r['cpu']:5.1f} %", flush=True)
+    print(f"{r['rate']:6.0f} Hz {r['duration']:4.0f} s  sent {r['sent']:6d}  answered {r['answered']:6d}  "
+          f"decimated {r['decimated']:6d}  skipped {r['skipped']:5d}  lost {r['lost']:5d}  "
+          f"latency p50 {r['p50']:6.2f} p99 {r['p99']:6.2f} max {r['max']:6.2f} ms  CPU {r['cpu']:5.1f} %  "
+          f"RSS {r['rss0']:.1f} -> {r['rss1']:.1f} MiB", flush=True)
+
+
+def soak(duration, listener, monitor_pid, rate, minute=60.0):
+    listener.wait_quiet()
+    process, ready, sent = start_publisher(rate, duration)
+    time.sleep(2.0)
+    start_ns, start = time.time_ns(), time.monotonic()
+    cpu0 = cpu_seconds(monitor_pid)
+    print(f'soak {rate:g} Hz for {duration:g} s; RSS at start {rss_mib(monitor_pid):.1f} MiB', flush=True)
+    ready.set()
+    for k in range(int(np.ceil(duration / minute))):
+        begin_ns = time.time_ns()
+        listener.spin_for(min(minute, duration - k * minute))
+        latency = listener.latencies_ms(begin_ns, time.time_ns())
+        stats = percentiles(latency)
+        print(f'  minute {k + 1:2d}: answered {latency.size:6d}  latency p50 {stats["p50"]:6.2f} p99 '
+              f'{stats["p99"]:6.2f} max {stats["max"]:6.2f} ms  RSS {rss_mib(monitor_pid):.1f} MiB', flush=True)
+    process.join(10)
+    listener.spin_for(2.0)
+    total = listener.latencies_ms(start_ns)
+    stats = percentiles(total)
+    print(f'soak total: sent {sent.value}  answered {total.size}  latency p50 {stats["p50"]:.2f} p99 '
+          f'{stats["p99"]:.2f} max {stats["max"]:.2f} ms  CPU '
+          f'{100 * (cpu_seconds(monitor_pid) - cpu0) / (time.monotonic() - start):.1f} %  monitor totals '
+          f'{listener.totals}', flush=True)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    parser.add_argument('--rate', type=float, default=250.0)
-    parser.add_argument('--duration', type=float, default=60.0)
-    parser.add_argument('--sweep', action='store_true', help='then try higher rates for --sweep-duration each')
-    parser.add_argument('--sweep-rates', type=float, nargs='+', default=[300.0, 400.0, 500.0])
-    parser.add_argument('--sweep-duration', type=float, default=15.0)
+    parser.add_argument('--rates', type=float, nargs='+', default=[250.0, 1000.0, 2000.0, 5000.0])
+    parser.add_argument('--duration', type=float, default=30.0)
+    parser.add_argument('--soak', type=float, default=0.0, help='instead: run this long [s] at --soak-rate')
+    parser.add_argument('--soak-rate', type=float, default=250.0)
     parser.add_argument('--mode', choices=('direct', 'reference'), default='direct')
     args = parser.parse_args()
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
     os.environ.update(env)
+    report_period = 1.0
     monitor = subprocess.Popen([os.path.join(os.path.dirname(sys.executable), 'slip_monitor_node'), '--ros-args',
                                 '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
+                                '-p', f'monitor.diagnostics_period:={report_period}',
                                 '-p', f'simulation.mode:={args.mode}'], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     rclpy.init()
     node = Node('bench_monitor')
     try:
-        print(f'slip_monitor_node ({args.mode} mode), window {PARAMS.estimation.window}, '
-              f'delay {PARAMS.estimation.delay} s, on {os.cpu_count()} cores; load average {os.getloadavg()}')
-        rates = [(args.rate, args.duration)] + ([(r, args.sweep_duration) for r in args.sweep_rates]
-                                                if args.sweep else [])
-        for rate, duration in rates:
-            # A fresh window each run: a gap > max_gap resets the estimator.
-            time.sleep(PARAMS.estimation.max_gap * 2)
-            report(run(rate, duration, node, monitor.pid))
+        listener = Listener(node)
+        print(f'slip_monitor_node ({args.mode} mode), delay {PARAMS.estimation.delay} s, on {os.cpu_count()} '
+              f'cores; load average {os.getloadavg()}', flush=True)
+        if args.soak:
+            soak(args.soak, listener, monitor.pid, args.soak_rate)
+        else:
+            for rate in args.rates:
+                # A fresh window each run: a gap > max_gap resets the estimator.
+                time.sleep(PARAMS.estimation.max_gap * 2)
+                report(run(rate, args.duration, listener, monitor.pid, report_period))
+        print(f'load average {os.getloadavg()}', flush=True)
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
