@@ -132,3 +132,17 @@ def test_joint_name_map_memory_stays_flat_with_ever_new_name_orders():
     tracemalloc.stop()
     assert grown < 50_000, f'{grown} bytes more after 3000 more name orders'
     assert joint_map.indices(list(reversed(ARM))).tolist() == [5, 4, 3, 2, 1, 0]
+
+
+def test_latencies_of_a_long_period_are_sampled_with_the_exact_maximum():
+    stats = InputStats(now=0.0)
+    latencies = np.random.default_rng(1).uniform(0.0, 0.01, 100_000)
+    latencies[77_777] = 0.0195
+    for latency in latencies:
+        stats.receive()
+        stats.processed(latency)
+    assert len(stats._period['latencies']) == 20_000
+    _, _, values = stats.report(now=1.0)
+    assert values['latency_max_ms'] == pytest.approx(19.5)
+    assert values['latency_p50_ms'] == pytest.approx(5.0, abs=0.15)      # uniform on [0, 10] ms
+    assert values['latency_p99_ms'] == pytest.approx(9.9, abs=0.05)

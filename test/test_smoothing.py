@@ -331,6 +331,14 @@ def test_full_capacity_answers_with_a_shorter_span():
     t = np.arange(0.0, 0.2, 0.001)
     estimates = _run(estimator, t, np.sin(t)[:, None])
     assert len(estimates) == t.size - 49 and estimator.covered_span == pytest.approx(0.049)
+    assert not estimator.short
+
+
+def test_a_full_window_shorter_than_the_delay_says_so():
+    estimator = smoothing.JointStateWindow(window=8, delay=0.02, n_joints=1, span=0.1, capacity=50)
+    t = np.arange(0.0, 0.1, 1e-4)
+    assert _run(estimator, t, np.sin(t)[:, None]) == []
+    assert estimator.short and estimator.covered_span == pytest.approx(0.0049)
 
 
 def test_online_gap_at_max_gap_is_accepted():

@@ -23,6 +23,9 @@ MS_PER_S = 1e3
 BENIGN_SKIPS = ('warming_up', 'duplicate')
 # A stamp gap this many expected intervals long counts the samples in between as lost.
 LOSS_GAP_INTERVALS = 1.5
+# Latencies kept per report period for its percentiles (a uniform sample beyond that, the maximum exact),
+# so a long period at a high rate keeps memory flat.
+LATENCIES_KEPT = 20000
 
 
 class LossCounter:
@@ -66,7 +69,8 @@ class InputStats:
     note samples that were used.
     """
 
-    def __init__(self, now, expected_period=0.0):
+    def __init__(self, now, expected_period=0.0, seed=0):
+        self._rng = np.random.default_rng(seed)
         self.total = {'received': 0, 'processed': 0, 'decimated': 0}
         self.skipped = {}
         self.states = {}
@@ -80,7 +84,8 @@ class InputStats:
 
     @staticmethod
     def _new_period():
-        return {'received': 0, 'processed': 0, 'decimated': 0, 'lost': 0, 'faults': {}, 'latencies': []}
+        return {'received': 0, 'processed': 0, 'decimated': 0, 'lost': 0, 'faults': {}, 'latencies': [],
+                'latency_max': -np.inf}
 
     def receive(self, sequence=None, stamp_ns=None):
         """A sample reached the callback; sequence: publication sequence number (None if unknown)."""
@@ -116,8 +121,17 @@ class InputStats:
     def processed(self, latency):
         """A sample answered, latency [s] from its stamp to the publication of its answer."""
         self.total['processed'] += 1
-        self._period['processed'] += 1
-        self._period['latencies'].append(latency)
+        period = self._period
+        period['processed'] += 1
+        period['latency_max'] = max(period['latency_max'], latency)
+        latencies = period['latencies']
+        if len(latencies) < LATENCIES_KEPT:
+            latencies.append(latency)
+        else:
+            # Reservoir sampling: every latency of the period equally likely to be kept.
+            slot = int(self._rng.integers(period['processed']))
+            if slot < LATENCIES_KEPT:
+                latencies[slot] = latency
 
     @property
     def skipped_total(self):
@@ -126,9 +140,9 @@ class InputStats:
     def report(self, now):
         """(level, message, values) for the period since the last report; then a new period starts.
 
-        ERROR: the model failed on a sample; WARN: no input, or samples
-        skipped (other than warming up and duplicates), decimated or lost;
-        OK otherwise.
+        ERROR: the model failed on a sample; WARN: no input, no sample
+        answered, or samples skipped (other than warming up and
+        duplicates), decimated or lost; OK otherwise.
         """
         period, elapsed = self._period, now - self._period_start
         values = {'input_rate_hz': period['received'] / elapsed if elapsed > 0 else 0.0,
@@ -141,7 +155,7 @@ class InputStats:
             latencies = np.asarray(period['latencies']) * MS_PER_S
             for p in LATENCY_PERCENTILES:
                 values[f'latency_p{p}_ms'] = float(np.percentile(latencies, p))
-            values['latency_max_ms'] = float(latencies.max())
+            values['latency_max_ms'] = period['latency_max'] * MS_PER_S
         values.update(last_skip=self.last_skip_reason, last_model_error=self.last_model_error,
                       estimator_resets=self.resets, last_reset=self.last_reset_reason)
         level, message = self._rate(period, elapsed)
@@ -156,6 +170,8 @@ class InputStats:
             return 'ERROR', f'model failed on {faults["model_error"]} samples in the last {elapsed:.3g} s'
         if not period['received']:
             return 'WARN', f'no joint_states sample in the last {elapsed:.3g} s'
+        if not period['processed']:
+            return 'WARN', f'none of {period["received"]} samples answered in the last {elapsed:.3g} s'
         trouble = [f'{count} {reason}' for reason, count in sorted(faults.items())]
         trouble += [f'{period[key]} {key}' for key in ('decimated', 'lost') if period[key]]
         if trouble:

@@ -23,6 +23,7 @@ of wall time loses no precision in the spline fit.
 """
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -62,11 +63,14 @@ class SlipEdgeTracker:
     open region (an estimator reset, the end of a run).
 
     :param n_contacts: contacts tracked (2 for the parallel gripper).
+    :param regions_kept: closed regions kept in ``regions`` (the newest);
+        None keeps all (an offline comparison), a number keeps a live
+        monitor's memory flat.
     """
 
-    def __init__(self, n_contacts=2):
+    def __init__(self, n_contacts=2, regions_kept=None):
         self.n_contacts = n_contacts
-        self.regions = []
+        self.regions = deque(maxlen=regions_kept)
         self._open = [None] * n_contacts   # per contact: [start, peak_quality, peak_time]
         self._last = [None] * n_contacts   # per contact: (t, quality) of the previous sample
 
@@ -157,9 +161,10 @@ class OnlineGrasp:
     :param span: time the estimator's window covers [s] (0: estimation.window samples).
     :param capacity: most samples the window holds (default estimation.window).
     :param gap_min: finger gap [m] at or below which the gripper holds nothing, >= 0.
+    :param regions_kept: closed slip regions kept (None: all; see :class:`SlipEdgeTracker`).
     """
 
-    def __init__(self, params, mode=None, span=0.0, capacity=None, gap_min=0.0):
+    def __init__(self, params, mode=None, span=0.0, capacity=None, gap_min=0.0, regions_kept=None):
         mode = params.simulation.mode if mode is None else mode
         if mode not in MODES:
             raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
@@ -171,7 +176,7 @@ class OnlineGrasp:
         self.gap_min = float(gap_min)
         self.window = JointStateWindow.from_params(params.estimation, n_joints=params.robot.n_joints, span=span,
                                                    capacity=capacity)
-        self.tracker = SlipEdgeTracker()
+        self.tracker = SlipEdgeTracker(regions_kept=regions_kept)
         self._origin_ns = None
         self._reference = None
         self._resets_seen = 0

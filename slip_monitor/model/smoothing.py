@@ -587,6 +587,13 @@ class JointStateWindow:
         return slice(end - held + first, end)
 
     @property
+    def short(self):
+        """The window is at capacity yet spans less than ``delay``: it cannot answer until the rate drops."""
+        window = self._window_slice()
+        return len(self) == self.capacity and (window is None or
+                                               self._t[window.stop - 1] - self._t[window.start] < self.delay)
+
+    @property
     def covered_span(self):
         """Time [s] the current window covers (0 while it fills)."""
         window = self._window_slice()

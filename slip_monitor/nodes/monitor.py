@@ -50,6 +50,8 @@ OUTPUT_DEPTH = 50
 # What the window's outcome of an added sample counts as on /diagnostics.
 OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
 GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
+# Slip regions are logged as they close; the node keeps only the newest few, so memory stays flat.
+REGIONS_KEPT = 100
 
 
 def model_defaults():
@@ -88,7 +90,7 @@ class SlipMonitorNode(Node):
             raise ValueError(f'parameter {err}') from None
         settings = self._settings
         self._online = OnlineGrasp(self._params, span=settings.window_span, capacity=settings.window_capacity,
-                                   gap_min=settings.gap_min)
+                                   gap_min=settings.gap_min, regions_kept=REGIONS_KEPT)
         self._reader = SampleReader(settings.joint_names, settings.gripper_joint, settings.joint_bound,
                                     settings.gap_min, settings.gap_bound, self._params.object.diameter)
         self._gap = settings.finger_gap
@@ -220,7 +222,11 @@ class SlipMonitorNode(Node):
             self._skip('model_error', step.error)
             return
         if step.result is None:
-            self._skip('warming_up', 'the estimator window is still filling')
+            if self._online.window.short:
+                self._skip('window_short', f'{self._settings.window_capacity} samples (window_capacity) span '
+                           f'{self._online.window.covered_span:g} s, less than estimation.delay')
+            else:
+                self._skip('warming_up', 'the estimator window is still filling')
             return
         # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
         latency_ns = self.get_clock().now().nanoseconds - sample_ns
