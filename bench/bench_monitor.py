@@ -14,7 +14,8 @@ to the monitor's ~/state and /diagnostics. Per run:
   (publication sequence gaps);
 - latency: arrival of the output here - (its stamp + estimation.delay), i.e.
   from the stamp of the input it answers to the output on the reader's
-  side, both DDS hops and this process's executor included;
+  side, both DDS hops and this process's executor included; and the
+  node's own maximum (stamp to hand-over, which max_latency bounds);
 - CPU: the monitor process's user + system time over the run's wall time;
 - RSS: the monitor's resident memory at the start and the end of the run.
 """
@@ -94,7 +95,7 @@ class Listener:
     """The bench's reader of ~/state and /diagnostics."""
 
     def __init__(self, node):
-        self.arrivals, self.stamps, self.totals = [], [], {}
+        self.arrivals, self.stamps, self.totals, self.node_max = [], [], {}, []
         node.create_subscription(JointState, '/slip_monitor/state', self._on_state, QOS)
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QOS)
         self.executor = SingleThreadedExecutor()
@@ -108,6 +109,8 @@ class Listener:
         status = read_diagnostic_array(msg).get(INPUT_STATUS)
         if status:
             self.totals = {key: int(status[2][key]) for key in COUNTS}
+            if 'latency_max_ms' in status[2]:
+                self.node_max.append(float(status[2]['latency_max_ms']))
 
     def spin_for(self, seconds):
         end = time.monotonic() + seconds
@@ -149,6 +152,7 @@ def run(rate, duration, listener, monitor_pid, report_period):
     time.sleep(2.0)                                    # discovery of the publisher
     listener.spin_for(report_period * 1.5)
     before = dict(listener.totals)
+    del listener.node_max[:]
     rss0, cpu0, wall0 = rss_mib(monitor_pid), cpu_seconds(monitor_pid), time.monotonic()
     since_ns = time.time_ns()
     ready.set()
@@ -160,13 +164,15 @@ def run(rate, duration, listener, monitor_pid, report_period):
     counts = {key: after.get(key, 0) - before.get(key, 0) for key in COUNTS}
     latency = listener.latencies_ms(since_ns)
     return dict(rate=rate, duration=duration, sent=sent.value, answered=latency.size, cpu=100 * cpu, rss0=rss0,
-                rss1=rss_mib(monitor_pid), **counts, **percentiles(latency))
+                rss1=rss_mib(monitor_pid), node_max=max(listener.node_max, default=float('nan')), **counts,
+                **percentiles(latency))
 
 
 def report(r):
     print(f"{r['rate']:6.0f} Hz {r['duration']:4.0f} s  sent {r['sent']:6d}  answered {r['answered']:6d}  "
           f"decimated {r['decimated']:6d}  skipped {r['skipped']:5d}  lost {r['lost']:5d}  "
-          f"latency p50 {r['p50']:6.2f} p99 {r['p99']:6.2f} max {r['max']:6.2f} ms  CPU {r['cpu']:5.1f} %  "
+          f"latency p50 {r['p50']:6.2f} p99 {r['p99']:6.2f} max {r['max']:6.2f} ms (node's max {r['node_max']:5.2f})  "
+          f"CPU {r['cpu']:5.1f} %  "
           f"RSS {r['rss0']:.1f} -> {r['rss1']:.1f} MiB", flush=True)
 
 
