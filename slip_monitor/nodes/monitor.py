@@ -42,6 +42,7 @@ from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
+from slip_monitor.units import NS_PER_S
 
 NODE_NAME = 'slip_monitor'
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
@@ -63,7 +64,7 @@ def model_defaults():
 def describe_event(event):
     """One log line for a SlipEvent."""
     if event.kind == 'start':
-        what = 'grasp lost (no squeeze)' if event.grasp_lost else f'friction use {event.quality:.3g}'
+        what = 'grasp lost: no squeeze or no object' if event.grasp_lost else f'friction use {event.quality:.3g}'
         return f'slip START contact {event.contact} at t = {event.t:.3f} s ({what})'
     region = event.region
     return (f'slip END   contact {event.contact}: {region.start:.3f} -> {region.end:.3f} s '
@@ -94,7 +95,7 @@ class SlipMonitorNode(Node):
         self._reader = SampleReader(settings.joint_names, settings.gripper_joint, settings.joint_bound,
                                     settings.gap_min, settings.gap_bound, self._params.object.diameter)
         self._gap = settings.finger_gap
-        self._max_latency_ns = round(settings.max_latency * 1e9)
+        self._max_latency_ns = round(settings.max_latency * NS_PER_S)
         expected = 1.0 / settings.expected_rate if settings.expected_rate > 0 else 0.0
         self._stats = InputStats(time.monotonic(), expected_period=expected)
         self._contacts = [ContactReport(i + 1, settings.warn_quality) for i in range(2)]
@@ -234,7 +235,7 @@ class SlipMonitorNode(Node):
             self._skip('late', f'answer for the sample stamped {sample_ns} ns would exceed max_latency')
             return
         self._publish(step.stamp_ns, step.result, step.no_object)
-        self._stats.processed(latency_ns / 1e9)
+        self._stats.processed(latency_ns / NS_PER_S)
 
     def _publish(self, stamp_ns, result, no_object):
         state, slip = sample_messages(stamp_ns, result)
