@@ -41,6 +41,8 @@ LEVEL = np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.radians(-26.0)])
 NS = 1_000_000_000
 RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
 STARTUP_S = 20.0
+# [s] max_latency for tests that wait for particular answers, so a stall of a loaded machine drops none.
+RELAXED_LATENCY = 10.0
 UD_LOG = Path(__file__).resolve().parents[1] / 'data' / 'experiments' / 'UD-7.csv'
 
 
@@ -302,8 +304,9 @@ BAD_SAMPLES = [
 
 @pytest.mark.ros
 def test_bad_samples_are_counted_by_reason_and_the_node_answers_after_each(ros, processes, tmp_path):
+    # A generous max_latency: on a loaded machine no answer here may be dropped as late.
     monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
-                        '-p', 'monitor.diagnostics_period:=0.2')
+                        '-p', 'monitor.diagnostics_period:=0.2', '-p', f'monitor.max_latency:={RELAXED_LATENCY}')
     states = collect(ros, JointState, '/slip_monitor/state')
     reports = collect(ros, DiagnosticArray, '/diagnostics')
     feed = Feeder(ros, states)
@@ -374,7 +377,8 @@ def test_bad_samples_are_counted_by_reason_and_the_node_answers_after_each(ros, 
 def test_a_model_failure_costs_samples_not_the_node(ros, processes):
     # With the sanity bound lifted, 1e155 rad reaches the model, whose wrench QP has no answer for it.
     monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
-                        '-p', 'monitor.diagnostics_period:=0.2', '-p', 'monitor.joint_bound:=1e300')
+                        '-p', 'monitor.diagnostics_period:=0.2', '-p', 'monitor.joint_bound:=1e300',
+                        '-p', f'monitor.max_latency:={RELAXED_LATENCY}')
     states = collect(ros, JointState, '/slip_monitor/state')
     reports = collect(ros, DiagnosticArray, '/diagnostics')
     feed = Feeder(ros, states)
