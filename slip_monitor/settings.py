@@ -93,6 +93,9 @@ class MonitorSettings:
     max_latency: float = setting('[s] from a sample\'s stamp to its answer: a later answer is not published '
                                  '(counted late); a backlog is decimated to its newest sample', 0.0, 10.0,
                                  lo_open=True)
+    decimate: bool = setting('when samples queue up, take them all into the estimator and answer the newest '
+                             '(the others counted decimated); false answers every sample in order, for lossless '
+                             'replays and comparisons (latency then grows with the backlog, up to max_latency)')
     output_period: float = setting('sample time [s] between the per-contact topics and ~/grasp_margin; ~/state '
                                    'and ~/slip go every answered sample; 0 = every sample', 0.0, 10.0)
     expected_rate: float = setting('[Hz] input rate for counting lost samples from stamp gaps when the middleware '

@@ -547,11 +547,12 @@ def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(r
     n = egm_stream(UD7).source.stamps_ns.size
     ros_node.states.clear()
     monitor_log = open(tmp_path / 'monitor.log', 'w')
-    # Reliable and deep on both sides, and no deadline: on a loaded machine the monitor may fall behind 250 Hz,
-    # but answers every sample.
+    # Reliable and deep on both sides, no deadline and no decimation: on a loaded machine the monitor may fall
+    # behind 250 Hz, but answers every sample.
     monitor = subprocess.Popen(
         [sys.executable, '-m', 'slip_monitor.nodes.monitor', '--ros-args', '--params-file', str(default_params_path()),
          '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=10000', '-p', 'monitor.max_latency:=10.0',
+         '-p', 'monitor.decimate:=false',
          '-p', f'monitor.finger_gap:={float(log.q[0, 6])!r}', '-p', 'simulation.mode:=direct',
          '-p', f'estimation.delay:={estimation.delay!r}', '-p', f'estimation.window:={estimation.window}'],
         cwd=ROOT, stdout=monitor_log, stderr=subprocess.STDOUT)

@@ -202,8 +202,8 @@ class SlipGuardNode(Node):
 
     def _on_reactive(self, msg):
         values = dict(zip(msg.name, msg.position))
-        if {'quality_1', 'quality_2', 'slip'} <= set(values):
-            self._reactive = (values['quality_1'], values['quality_2'], values['slip'] != 0.0)
+        if {'friction_use_1', 'friction_use_2', 'slip'} <= set(values):
+            self._reactive = (values['friction_use_1'], values['friction_use_2'], values['slip'] != 0.0)
 
     def _report(self):
         values = dict(self._counts, finger_gap_m=self._gap, active_plan=self._active is not None)

@@ -172,6 +172,11 @@ class SlipMonitorNode(Node):
         return pending
 
     def _on_joint_state(self, msg, info):
+        if not self._settings.decimate:
+            stamp_ns = self._take(msg, info)
+            if stamp_ns is not None:
+                self._answer(stamp_ns)
+            return
         usable = 0
         newest_ns = None
         for message, message_info in [(msg, info)] + self._pending():
