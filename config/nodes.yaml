@@ -88,3 +88,58 @@
       resample_rate: 100.0
       delay_intervals: 3.0              # 30 ms at 100 Hz (> 0.7 / online_cutoff = 14 ms)
       window_span: 0.3                  # [s]: 32 samples (the parameter file's window) cover 0.32 s
+    cell:
+      # The MuJoCo physics cell (slip_monitor.sim): the palm follows the arm's
+      # flange pose, two force-driven pads squeeze the ball with F_ob(q7).
+      timestep: 0.0005                  # [s]
+      palm_mass: 1.4                    # [kg], about a Schunk PG 70
+      palm_inertia: 0.002               # [kg m^2]
+      pad_mass: 0.05                    # [kg] each
+      pad_half_size: 0.015              # [m]
+      pad_half_thickness: 0.003         # [m]
+      tracking_frequency: 80.0          # [Hz] palm pose PD around the feed-forward (omega h = 0.25)
+      tracking_damping: 1.0
+      # MuJoCo's own contact law is not F_ob: the pads push with F_ob, the
+      # contact only has to hold. A stiff one loses a sliding ball within
+      # ~10 um (sliding pushes the surfaces apart); 15 ms holds for mm.
+      contact_timeconst: 0.015          # [s]
+      contact_dampratio: 1.0
+      contact_impedance: 0.95
+      impratio: 100.0                   # with the no-slip solver: no creep under gravity
+      noslip_iterations: 50
+      noslip_tolerance: 1.0e-15
+      min_gap: 0.0                      # [m] the PG 70's stroke
+      max_gap: 0.068
+      gripper_speed: 0.05               # [m/s] of the finger gap
+      gripper_force: 200.0              # [N] per pad, the PG 70's largest grip force
+      settle_time: 0.3                  # [s]
+      # Held still, the ball creeps < 1e-9 m/s; turning loads make it creep up to
+      # ~4e-5 m/s at Q_i ~ 0.25 (a 1 Hz twist of joint 6). A slide passes 1e-4 m/s
+      # within a few ms of Q_i >= 1 and is dated from where it left 1e-5 m/s
+      # (~0.5 ms after the onset on the vertical sine).
+      slide_speed: 1.0e-4               # [m/s] slip speed at a contact that counts as sliding
+      onset_speed: 1.0e-5               # [m/s] creep level a slide is dated from
+    grip_controller:
+      # grip_controller_node: the monitor's ~/grip_advice in, a finger-gap command out.
+      nominal_gap: 0.04765              # [m] Table 5.1's gap for experiments 6-9
+      min_gap: 0.035                    # [m]
+      max_gap: 0.068                    # [m] the PG 70's stroke
+      max_force: 20.0                   # [N] of F_ob: a soft ball, not the gripper's 200 N
+      speed: 0.05                       # [m/s] the PG 70 closes about this fast
+      close_margin: 0.0005              # [m] past the advised gap
+      open_hysteresis: 0.0005           # [m]
+      hold_time: 1.0                    # [s] a motion's next peak usually comes within a second
+      advice_timeout: 0.2               # [s] 10 advice periods of the monitor
+      period: 0.01                      # [s]
+      gripper_joint: gripper_finger_gap
+    sim_cell:
+      # sim_cell_node: the cell played in time, as a robot driver would.
+      joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
+      gripper_joint: gripper_finger_gap
+      initial_joints_deg: [0.0, 0.0, 0.0, 0.0, 0.0, -26.0]   # level gripper (q6 reads -26 deg at its zero)
+      initial_gap: 0.04765              # [m]
+      rate: 1.0
+      publish_rate: 250.0               # [Hz] as EGM
+      publish_clock: true
+      clock_start: 1.0                  # [s]
+      tick: 0.002                       # [s] wall
