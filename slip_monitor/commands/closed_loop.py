@@ -133,7 +133,7 @@ class _Recorder:
 
     def _on_state(self, msg):
         stamp_ns, values = read_state(msg)
-        self.monitor.append((stamp_ns / NS_PER_S, values['slip'], values['quality_1'], values['quality_2'],
+        self.monitor.append((stamp_ns / NS_PER_S, values['slip'], values['friction_use_1'], values['friction_use_2'],
                              values['normal_1'], values['tangential_1']))
         if values['slip'] and self.monitor_first_arrival is None and self.states:
             # When the prediction was there to act on: the cell's sim time at its arrival.
