@@ -7,7 +7,7 @@ from model_cases import FRANKA_GRIPPER, FRANKA_READY, FRANKA_URDF, THESIS
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from test_monitor_ros import RELIABLE, STARTUP_S, collect, log_text, spin_until
+from test_monitor_ros import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
 from test_monitor_ros import processes, ros  # noqa: F401 (fixtures)
 
 from msg_bridge.grasp_outputs import read_state
@@ -26,7 +26,9 @@ def franka_params_file(tmp_path, timeout):
     document = {'/**': {'ros__parameters': {
         'robot': {'source': 'robot_description', 'description_timeout': timeout, 'frame_prefix': 'arm/'},
         'gripper': gripper,
-        'monitor': {'qos_reliability': 'reliable', 'gripper_joint': ''},
+        # The samples go out in a burst: answer each (no decimation), however late a loaded machine makes it.
+        'monitor': {'qos_reliability': 'reliable', 'gripper_joint': '', 'max_latency': RELAXED_LATENCY,
+                    'decimate': False},
     }}}
     path = tmp_path / 'franka.yaml'
     path.write_text(yaml.safe_dump(document))
@@ -42,8 +44,10 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
     spin_until(ros, lambda: publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor to subscribe')
     names = [f'panda_joint{k}' for k in range(1, 8)] + ['panda_finger_joint1', 'panda_finger_joint2']
+    # Stamped on the node's clock: the monitor drops answers later than max_latency after their stamp.
+    start_ns = ros.get_clock().now().nanoseconds
     for k in range(60):
-        msg = joint_state_from_arrays(10**9 + k * 10_000_000, names, np.r_[FRANKA_READY, FINGER, FINGER])
+        msg = joint_state_from_arrays(start_ns + k * 10_000_000, names, np.r_[FRANKA_READY, FINGER, FINGER])
         publisher.publish(msg)
         spin_until(ros, lambda: True, 0.0, '')
     spin_until(ros, lambda: len(states) >= 10, 20.0, f'the monitor\'s answers\n{log_text(tmp_path)}')
