@@ -12,7 +12,7 @@ from slip_monitor.logs.motion_log import read_motion_log
 from slip_monitor.logs.replay_schedule import load_replay_source
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.offline import analyze_log
+from slip_monitor.report.log_analysis import analyze_log
 
 ARM = [f'joint_{i}' for i in range(1, 7)]
 # As the reconstructed experiments carry them (data/README.md); motion_start_s keeps its CSV spelling.

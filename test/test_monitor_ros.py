@@ -30,7 +30,7 @@ from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.offline import analyze_log
+from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
 
 BIN = Path(sys.executable).parent

@@ -1,4 +1,4 @@
-"""Calibration files: measurement CSVs in, parameter file and figures out (thesis Ch. 4).
+"""Calibration files: measurement CSVs in, the parameter file out (thesis Ch. 4).
 
 This is the edge around ``slip_monitor.model.calibration``: units are
 converted to SI here, and the parameter file is changed here and nowhere else.
@@ -23,13 +23,11 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from matplotlib.figure import Figure
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
 
 from slip_monitor.logs.joint_log import LENGTH_UNITS
-from slip_monitor.model.calibration import polynomial_force
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 
 FORCE_UNITS = {'N': 1.0}
@@ -294,62 +292,3 @@ def update_parameters(path, updates, note):
         raise ValueError(f'{path}: not written, the result would be invalid: {err}') from None
     _atomic_write(path, text)
     return params
-
-
-# --- Figures like the thesis's 4.2, 4.5 and 4.8 -----------------------------
-
-def plot_force_poly(path, displacement, force, fit):
-    """Figure 4.2: measured force, the polynomial of (4.1) over dd [mm], and its residuals, to a PNG."""
-    figure = Figure(figsize=(7.0, 6.0), layout='constrained')
-    top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 1))
-    dd_mm = np.asarray(displacement) * 1e3
-    dense = np.linspace(fit.displacement_range[0], fit.displacement_range[1], 400)
-    top.plot(dd_mm, force, 'o', ms=3, color='tab:red', label='measured')
-    top.plot(dense * 1e3, polynomial_force(fit.coefficients, dense), color='k',
-             label=f'degree {fit.degree} fit, RMS {fit.residual_rms:.3g} N')
-    for start, end in fit.decreasing:
-        for axis in (top, bottom):
-            axis.axvspan(start * 1e3, end * 1e3, color='tab:orange', alpha=0.3)
-    top.set_ylabel('F_ob [N]')
-    top.set_title('Force and displacement (4.1)')
-    top.legend()
-    bottom.axhline(0.0, color='k', lw=0.8)
-    bottom.plot(dd_mm, force - polynomial_force(fit.coefficients, displacement), 'o', ms=3, color='tab:red')
-    bottom.set_xlabel('displacement dd = d_e - d [mm]')
-    bottom.set_ylabel('residual [N]')
-    figure.savefig(path, dpi=120)
-
-
-def _finish(figure, axis, path, xlabel, ylabel, title):
-    axis.set_xlabel(xlabel)
-    axis.set_ylabel(ylabel)
-    axis.set_title(title)
-    axis.legend()
-    figure.savefig(path, dpi=120)
-
-
-def plot_friction(path, slip_load, fits):
-    """Figure 4.5: load at slip against normal force, one data set and line per route to N, to a PNG.
-
-    fits: {label: (normal (n,) [N], FrictionFit)}.
-    """
-    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
-    axis = figure.subplots()
-    for (label, (normal, fit)), color in zip(fits.items(), ('tab:red', 'tab:green', 'tab:blue'), strict=False):
-        axis.plot(normal, slip_load, 'o', color=color)
-        line = np.array([0.0, np.max(normal) * 1.05])
-        axis.plot(line, 2.0 * fit.mu * line - fit.weight, color=color,
-                  label=f'{label}: mu = {fit.mu:.3f} [{fit.mu_interval[0]:.3f}, {fit.mu_interval[1]:.3f}]')
-    _finish(figure, axis, path, 'normal force N [N]', 'load at slip F_s [N]', 'Static friction, F_s = 2 mu N - G_ob')
-
-
-def plot_power_law(path, normal, radius, fit):
-    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG."""
-    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
-    axis = figure.subplots()
-    dense = np.linspace(np.min(normal), np.max(normal), 200)
-    axis.plot(normal, np.asarray(radius) * 1e3, 'o', color='tab:red', label='measured')
-    axis.plot(dense, fit.c * dense ** fit.gamma * 1e3, '--', color='k',
-              label=f'a = {fit.c * 1e3:.4g} mm x (N / 1 N)^{fit.gamma:.4g}')
-    _finish(figure, axis, path, 'normal force N = m_b g + F_s [N]', 'contact radius a [mm]',
-            'Contact radius power law (3.18)')

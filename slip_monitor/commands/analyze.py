@@ -14,7 +14,10 @@ from slip_monitor.logs.motion_log import (
 from slip_monitor.model import load_params
 from slip_monitor.model.analysis import MODES
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.offline import analyze_log, comparison_for, plot_analysis, report_lines, result_json
+from slip_monitor.report.json_result import result_json
+from slip_monitor.report.log_analysis import analyze_log, comparison_for
+from slip_monitor.report.plots import plot_analysis
+from slip_monitor.report.text import report_lines
 
 
 def add_log_arguments(parser):

@@ -16,16 +16,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from slip_monitor.calibration.files import (
-    PROVENANCE,
-    plot_force_poly,
-    plot_friction,
-    plot_power_law,
-    read_measurements,
-    read_parameter_file,
-    update_parameters,
-)
+from slip_monitor.calibration.files import PROVENANCE, read_measurements, read_parameter_file, update_parameters
 from slip_monitor.model import calibration as cal
+from slip_monitor.report.plots import plot_force_poly, plot_friction, plot_power_law
 
 NORMAL_ROUTES = ('auto', 'load-cell', 'diameter')
 # How far a caliper reading of the gap may be off [m]; it sizes the error the diameter route passes to N.

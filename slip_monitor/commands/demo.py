@@ -24,7 +24,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
@@ -41,7 +40,8 @@ from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.offline import analyze_log
+from slip_monitor.report.log_analysis import analyze_log
+from slip_monitor.report.plots import plot_live_run
 from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.units import NS_PER_S
 
@@ -174,37 +174,6 @@ def _stream(log_path, resample_rate, params):
     return resampled.source.stamps_ns.size, resampled.describe(), estimation
 
 
-def plot_run(path, rows, title):
-    """Figure 6.1-style PNG: combined tangential force, friction limit, predicted slip regions; Q_i below."""
-    # Imported here: matplotlib takes longer to load than every other command needs.
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    data = np.array(rows, dtype=float)
-    t = data[:, 0]
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), height_ratios=(2, 1))
-    top.plot(t, data[:, 1], color='k', lw=1.0, label='combined tangential force f_t,1 + f_t,2')
-    top.plot(t, data[:, 2], color='tab:blue', lw=1.5, label='friction limit f_t,max,1 + f_t,max,2')
-    # Shaded half a sample either side of each slipping sample, so a one-sample region still shows.
-    top.fill_between(t, 0, 1, where=data[:, 5] > 0, step='mid', color='tab:green', alpha=0.4,
-                     transform=top.get_xaxis_transform(), label='predicted slip (live monitor)')
-    top.set_ylabel('force [N]')
-    top.legend(loc='upper left', fontsize='small')
-    top.set_title(title)
-    bottom.plot(t, data[:, 3], lw=1.0, label='Q_1')
-    bottom.plot(t, data[:, 4], lw=1.0, ls='--', label='Q_2')
-    bottom.axhline(1.0, color='tab:red', lw=1.0, label='slip (Q_i = 1)')
-    finite = data[:, 3:5][np.isfinite(data[:, 3:5])]
-    bottom.set_ylim(0.0, max(1.2, float(finite.max()) * 1.05) if finite.size else 1.2)
-    bottom.set_xlabel('time [s]')
-    bottom.set_ylabel('Q_i (3.22)')
-    bottom.legend(loc='upper left', fontsize='small')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
 def run(args):
     log_path = args.log or default_log()
     params_path = args.params or default_params_path()
@@ -290,6 +259,6 @@ def run(args):
         print(f'  monitor input        {status.get("received")} received, {status.get("skipped")} skipped, '
               f'{status.get("estimator_resets")} estimator resets; processing latency (last report) {latency}')
     title = f'{Path(log_path).name}{" (SYNTHETIC)" if synthetic else ""}: live monitor, {mode} mode'
-    plot_run(plot_path, listener.rows, title)
+    plot_live_run(plot_path, listener.rows, title)
     print(f'  plot                 {plot_path}')
     return 0

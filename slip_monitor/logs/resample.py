@@ -6,7 +6,7 @@ logged samples as they are makes the online estimator (3.8.1) evaluate its
 spline inside gaps of up to 160 ms, which no live stream has.
 :func:`resample_source` fits the log with the offline smoothing spline at the
 thesis's tolerance for its kind of motion (the fit ``slip-monitor analyze``
-makes, :func:`slip_monitor.report.offline.fit_motion_log`) and samples the spline's
+makes, :func:`slip_monitor.logs.motion_log.fit_motion_log`) and samples the spline's
 positions on a uniform grid: positions only, as EGM sends them.
 :func:`estimation_for_rate` sizes the online estimator for such a grid.
 """

@@ -8,7 +8,8 @@ force at the patch's rim. A dot marks the contact's load (f_y, f_z, tau_x / a)
 in the same scale: inside the ellipsoid the contact holds, and the ellipsoid
 turns red while Q_i >= 1. The view follows the ball.
 
-GIF through matplotlib's Pillow writer; MP4 when ffmpeg is installed.
+GIF through matplotlib's Pillow writer; MP4 when ffmpeg is installed. The
+frames are drawn on the package's off-screen figures (slip_monitor.report.plots).
 """
 
 import math
@@ -19,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from slip_monitor.model.friction import contact_radius
+from slip_monitor.report.plots import DPI, new_figure, size_in
 
 # Drawing scale of the friction ellipsoids and loads [m per N]: 13 mm for the
 # thesis's 1.33 N friction limit at q7 = 45.70 mm.
@@ -32,7 +34,6 @@ FINGER_REACH = (-0.045, 0.015)
 VIEW_HALF_WIDTH = 0.06
 # Mesh resolution of the drawn ellipsoids (meridians, parallels).
 MESH = (16, 9)
-DPI = 100
 SUFFIXES = ('.gif', '.mp4')
 
 
@@ -65,10 +66,7 @@ def animate_analysis(analysis, path, params, fps=20.0, speed=1.0, start=None, du
 
     start, duration: log seconds shown (default: all); size_px: (width, height).
     """
-    import matplotlib
-    matplotlib.use('Agg')
     from matplotlib import animation
-    from matplotlib import pyplot as plt
 
     path = Path(path)
     if path.suffix not in SUFFIXES:
@@ -85,7 +83,7 @@ def animate_analysis(analysis, path, params, fps=20.0, speed=1.0, start=None, du
                             params.friction.contact_radius_gamma)
     ball_semi = params.object.diameter / 2.0
 
-    fig = plt.figure(figsize=(width / DPI, height / DPI), dpi=DPI)
+    fig = new_figure(size_in(size_px))
     ax = fig.add_subplot(projection='3d')
 
     def draw(frame):
@@ -127,5 +125,4 @@ def animate_analysis(analysis, path, params, fps=20.0, speed=1.0, start=None, du
     writer = animation.PillowWriter(fps=fps) if path.suffix == '.gif' else animation.FFMpegWriter(fps=fps)
     with tqdm(total=times.size, desc='animate', unit='frame', delay=2.0, disable=None, file=sys.stderr) as bar:
         movie.save(path, writer=writer, dpi=DPI, progress_callback=lambda *_: bar.update(1))
-    plt.close(fig)
     return path
