@@ -27,6 +27,7 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
 
+from slip_monitor.logs.csv_table import TableFormatError, read_table, write_table
 from slip_monitor.logs.joint_log import LENGTH_UNITS
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 
@@ -46,7 +47,7 @@ PROVENANCE = 'calibrated from '
 SIGNIFICANT_DIGITS = 8
 
 
-class MeasurementFormatError(ValueError):
+class MeasurementFormatError(TableFormatError):
     """A malformed measurement file; the message starts with ``file:line:``."""
 
 
@@ -65,9 +66,9 @@ def _unit_names(quantity):
 
 
 def _parse_header(path, lineno, header, wanted):
-    """Column index -> (quantity, SI factor) for a header row such as ``gap_mm,slip_load_N``."""
+    """Column index -> (quantity, SI factor) for header columns such as ('gap_mm', 'slip_load_N')."""
     columns = {}
-    for index, column in enumerate(c.strip() for c in header.split(',')):
+    for index, column in enumerate(header):
         quantity, _, unit = column.rpartition('_')
         if quantity not in wanted:
             if column in wanted:
@@ -85,20 +86,14 @@ def _parse_header(path, lineno, header, wanted):
     return columns
 
 
-def _parse_row(path, lineno, line, columns):
-    cells = line.split(',')
-    if len(cells) != len(columns):
-        raise MeasurementFormatError(f'{path}:{lineno}: {len(cells)} cells; expected {len(columns)}')
+def _in_si(path, lineno, values, columns):
+    """One row's {quantity: value in SI}, each checked against its quantity's range."""
     row = {}
-    for index, cell in enumerate(cells):
+    for index, value in enumerate(values):
         quantity, factor = columns[index]
-        try:
-            value = float(cell)
-        except ValueError:
-            raise MeasurementFormatError(f'{path}:{lineno}: {cell.strip()!r} is not a number') from None
         _, lo, inclusive = QUANTITIES[quantity]
         if not np.isfinite(value) or value < lo or (value == lo and not inclusive):
-            raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={cell.strip()}; expected a finite '
+            raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={value:g}; expected a finite '
                                          f'{quantity} {">=" if inclusive else ">"} {lo:g}')
         row[quantity] = value * factor
     return row
@@ -112,29 +107,16 @@ def read_measurements(path, required, optional=(), increasing=()):
     :param increasing: quantities whose values must strictly increase down the file
     :return: Measurements; MeasurementFormatError naming file and line on anything malformed
     """
-    path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise MeasurementFormatError(f'{path}:0: cannot read ({err})') from None
-    wanted = tuple(required) + tuple(optional)
-    meta, columns, rows, numbers = {}, None, [], []
-    for lineno, line in enumerate(lines, start=1):
-        if line.startswith('#'):
-            key, sep, value = line[1:].partition(':')
-            if sep and columns is None:
-                meta[key.strip()] = value.strip()
-            continue
-        if not line.strip():
-            continue
-        if columns is None:
-            columns = _parse_header(path, lineno, line, wanted)
-            present = {quantity for quantity, _ in columns.values()}
-            missing = [q for q in required if q not in present]
-            if missing:
-                raise MeasurementFormatError(f'{path}:{lineno}: missing column {_unit_names(missing[0])}')
-            continue
-        row = _parse_row(path, lineno, line, columns)
+    table = read_table(path, MeasurementFormatError, ', '.join(map(_unit_names, required)))
+    path = table.path
+    columns = _parse_header(path, table.header_line, table.columns, tuple(required) + tuple(optional))
+    present = {quantity for quantity, _ in columns.values()}
+    missing = [q for q in required if q not in present]
+    if missing:
+        raise MeasurementFormatError(f'{path}:{table.header_line}: missing column {_unit_names(missing[0])}')
+    rows, numbers = [], []
+    for lineno, values in table.numbers():
+        row = _in_si(path, lineno, values, columns)
         for quantity in increasing:
             if rows and row[quantity] <= rows[-1][quantity]:
                 raise MeasurementFormatError(
@@ -142,12 +124,10 @@ def read_measurements(path, required, optional=(), increasing=()):
                     f'{rows[-1][quantity]:g}, SI units); expected sorted, distinct values')
         rows.append(row)
         numbers.append(lineno)
-    if columns is None:
-        raise MeasurementFormatError(f'{path}:{len(lines)}: no header row ({", ".join(map(_unit_names, required))})')
     if not rows:
-        raise MeasurementFormatError(f'{path}:{len(lines)}: no measurements after the header')
+        raise MeasurementFormatError(f'{path}:{table.n_lines}: no measurements after the header')
     values = {quantity: np.array([row[quantity] for row in rows]) for quantity, _ in columns.values()}
-    return Measurements(values=values, lines=tuple(numbers), meta=meta, path=str(path))
+    return Measurements(values=values, lines=tuple(numbers), meta=table.meta, path=path)
 
 
 def write_measurements(path, columns, comments=(), decimals=4):
@@ -163,9 +143,7 @@ def write_measurements(path, columns, comments=(), decimals=4):
             raise ValueError(f'write_measurements: column {name!r}; expected one of '
                              f'{", ".join(_unit_names(q) for q in QUANTITIES)}')
     table = np.column_stack([np.asarray(columns[name], dtype=float) for name in names])
-    text = ['# slip_monitor calibration measurements', *(f'# {line}' for line in comments), ','.join(names)]
-    text += [','.join(f'{v:.{decimals}f}' for v in row) for row in table]
-    Path(path).write_text('\n'.join(text) + '\n')
+    write_table(path, 'slip_monitor calibration measurements', comments, names, table, decimals)
 
 
 # --- Parameter file ---------------------------------------------------------

@@ -1,6 +1,7 @@
 """Joint logs as CSV, the format shared by replay, offline analysis and data generators.
 
-Documented in data/README.md.
+Documented in data/README.md; the file layout (metadata, header, rows) is
+slip_monitor.logs.csv_table's.
 
 This is an edge of the package: the IRC5 logs degrees and millimetres, the
 model takes radians and metres, and the conversion happens here.
@@ -18,9 +19,10 @@ metadata line gives a constant gap.
 """
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
+
+from slip_monitor.logs.csv_table import TableFormatError, read_table, write_table
 
 N_ARM_JOINTS = 6
 ANGLE_UNITS = {'deg': np.pi / 180.0, 'rad': 1.0}
@@ -29,7 +31,7 @@ ARM_COLUMNS = tuple(f'q{i}' for i in range(1, N_ARM_JOINTS + 1))
 GAP_COLUMN = 'q7'
 
 
-class LogFormatError(ValueError):
+class LogFormatError(TableFormatError):
     """A malformed joint log; the message starts with ``file:line:``."""
 
 
@@ -63,25 +65,8 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
     no unit suffix (a suffix in the file always wins).
     Raises LogFormatError naming the file and line on anything malformed.
     """
-    path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise LogFormatError(f'{path}:0: cannot read ({err})') from None
-    meta = {}
-    lineno = 0
-    for lineno, line in enumerate(lines, start=1):  # noqa: B007 (lineno is the header's line after the loop)
-        if line.startswith('#'):
-            key, sep, value = line[1:].partition(':')
-            if sep:
-                meta[key.strip()] = value.strip()
-            continue
-        if line.strip():
-            break
-    else:
-        raise LogFormatError(f'{path}:{lineno}: no header row (t_s,q1_deg,...)')
-    header_line = lineno
-    columns = [c.strip() for c in lines[header_line - 1].split(',')]
+    table = read_table(path, LogFormatError, 't_s,q1_deg,...')
+    path, meta, header_line, columns = table.path, table.meta, table.header_line, table.columns
     scale = {}
     for column in columns:
         if column.startswith('t'):
@@ -113,27 +98,17 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
             raise LogFormatError(f'{path}:{header_line}: no {GAP_COLUMN} column and no '
                                  'finger_gap_mm metadata line')
 
+    time = scale['t'][0]
     rows = []
-    for lineno in range(header_line + 1, len(lines) + 1):
-        line = lines[lineno - 1]
-        if not line.strip() or line.startswith('#'):
-            continue
-        cells = line.split(',')
-        if len(cells) != len(columns):
-            raise LogFormatError(f'{path}:{lineno}: {len(cells)} cells; expected {len(columns)}')
-        try:
-            values = [float(c) for c in cells]
-        except ValueError:
-            bad = next(c for c in cells if not _is_float(c))
-            raise LogFormatError(f'{path}:{lineno}: {bad.strip()!r} is not a number') from None
+    for lineno, values in table.numbers():
         if not np.all(np.isfinite(values)):
             raise LogFormatError(f'{path}:{lineno}: non-finite value')
-        if rows and values[scale['t'][0]] <= rows[-1][scale['t'][0]]:
-            raise LogFormatError(f'{path}:{lineno}: time {values[scale["t"][0]]} does not increase '
-                                 f'(previous {rows[-1][scale["t"][0]]})')
+        if rows and values[time] <= rows[-1][time]:
+            raise LogFormatError(f'{path}:{lineno}: time {values[time]} does not increase '
+                                 f'(previous {rows[-1][time]})')
         rows.append(values)
     if not rows:
-        raise LogFormatError(f'{path}:{len(lines)}: no samples after the header')
+        raise LogFormatError(f'{path}:{table.n_lines}: no samples after the header')
     data = np.asarray(rows)
     q = np.empty((len(rows), N_ARM_JOINTS + 1))
     for j, name in enumerate(ARM_COLUMNS):
@@ -144,16 +119,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
         q[:, N_ARM_JOINTS] = data[:, index] * factor
     else:
         q[:, N_ARM_JOINTS] = gap
-    index, _ = scale['t']
-    return JointLog(t=data[:, index].copy(), q=q, meta=meta, path=str(path))
-
-
-def _is_float(text):
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
+    return JointLog(t=data[:, time].copy(), q=q, meta=meta, path=path)
 
 
 def write_joint_log(path, t, q, meta=None, angle_unit='deg', length_unit='mm', decimals=6):
@@ -174,9 +140,5 @@ def write_joint_log(path, t, q, meta=None, angle_unit='deg', length_unit='mm', d
     values = np.column_stack([t, q[:, :N_ARM_JOINTS] / ANGLE_UNITS[angle_unit],
                               q[:, N_ARM_JOINTS] / LENGTH_UNITS[length_unit]])
     header = ['t_s'] + [f'{c}_{angle_unit}' for c in ARM_COLUMNS] + [f'{GAP_COLUMN}_{length_unit}']
-    lines = ['# slip_monitor joint log']
-    lines += [f'# {key}: {value}' for key, value in (meta or {}).items()]
-    lines.append(','.join(header))
-    fmt = f'{{:.{decimals}f}}'
-    lines += [','.join(fmt.format(v) for v in row) for row in values]
-    Path(path).write_text('\n'.join(lines) + '\n')
+    write_table(path, 'slip_monitor joint log', [f'{key}: {value}' for key, value in (meta or {}).items()],
+                header, values, decimals)
