@@ -14,10 +14,18 @@ from its motion program the way the IRC5 would have run and logged it:
   between 0.01 and 0.16 s (Ch. 6), from a seeded generator, so a rerun
   writes the same bytes.
 
-Speeds, accelerations and jerks come from the motion description and the
-IRB 140's published limits (the constants below, with their sources); they
-are not tuned to make predictions match the observations. Finger gaps and
-the "Start" offsets come from Tables 5.1 and 5.2 (data/observations.yaml).
+The thesis gives neither the programs nor its logs, so the programs are
+ours. Accelerations, jerks and axis speeds are the IRB 140's published limits
+(the constants below, with their sources). Two settings were fitted to the
+thesis rather than taken from a source: the UD stroke of 150 mm, set so that
+the motion lasts as long as the thesis's timeline needs (12.34 s; slides are
+seen up to 12.35 s after the start, Table 5.1), and the throws' zone z10,
+read off the bends of Figure 6.2. The UD logs all run one program at the
+same speeds (v100 ... v1500) and differ only in the finger gap q7 and their
+seeded sample times, so whether the model predicts slip in a UD log depends
+on its q7 alone; the throws likewise differ only in q7, the AccSet ramp of
+T-6 and T-7, and their sample times. Finger gaps and the "Start" offsets come
+from Tables 5.1 and 5.2 (data/observations.yaml).
 """
 
 import math

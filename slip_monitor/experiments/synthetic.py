@@ -1,7 +1,9 @@
-"""A SYNTHETIC up-down joint log like the thesis's linear motion (5.1), for the demo and tests.
+"""A SYNTHETIC up-down joint log like the thesis's linear motion (5.1), for the live tests and examples.
 
-Not a reconstruction of any experiment: a documented stand-in until the
-reconstructed logs (data/experiments/UD-*.csv) exist. The gripper is kept
+Not a reconstruction of any experiment (slip_monitor.experiments.reconstruct
+makes those): an analytic motion with a known shape, which the live tests
+generate in variants, and which the demo plays when data/experiments/ is
+absent. The gripper is kept
 level (q6 = -26 deg, the IRC5's reading at the gripper's true zero, closing
 axis horizontal, so gravity and the motion load the contacts tangentially
 only) and moved up and down along world z with a frequency rising linearly,
