@@ -1,1 +1,1 @@
-"""Offline reports of logs: analysis, comparison with observations, plots, animation."""
+"""Offline reports: one log through the model, its text and JSON, every experiment against the thesis, every figure."""
