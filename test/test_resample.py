@@ -9,7 +9,6 @@ from slip_monitor.logs.replay_schedule import ReplaySource
 from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.params import EstimationParams, default_params_path
-from slip_monitor.model.smoothing import fit_joint_splines
 
 PARAMS = load_params(default_params_path())
 NS = 1_000_000_000
@@ -35,21 +34,48 @@ def test_a_line_comes_back_exactly_on_the_grid():
                        atol=1e-12)
 
 
-@pytest.mark.parametrize('motion, tolerance', [('linear', 0.002), ('throw', 5e-4), (None, None)])
-def test_positions_are_the_offline_spline_at_the_motions_tolerance(motion, tolerance):
-    tolerance = PARAMS.estimation.tolerance_pct if tolerance is None else tolerance
-    source = irregular_source({'motion': motion} if motion else {}, t0_ns=1_700_000_000 * NS)
-    resampled = resample_source(source, 100.0, PARAMS)
+def on_grid_source(meta):
+    """A log whose irregular stamps (10-160 ms) all fall on the 100 Hz grid, so the stream passes every sample."""
+    steps_ms = np.random.default_rng(5).integers(1, 17, 40) * 10
+    t_ms = np.concatenate([[0], np.cumsum(steps_ms)])
+    t = t_ms / 1e3
+    q = np.column_stack([np.sin(2 * t), 0.3 * t**2, np.full(t.size, 0.0457)])
+    return ReplaySource(stamps_ns=START_NS + t_ms * 1_000_000, names=('a', 'b', 'gap'), positions=q,
+                        path='on_grid.csv', meta=meta), t, t_ms // 10
+
+
+# The package file's estimation.tolerance_pct for logs without a motion kind, made unlike both thesis values.
+OTHER_PARAMS = dataclasses.replace(PARAMS, estimation=dataclasses.replace(PARAMS.estimation, tolerance_pct=0.01))
+START_NS = 1_700_000_000 * NS
+
+
+@pytest.mark.parametrize('motion, tolerance', [('linear', 0.002), ('throw', 5e-4), (None, 0.01)])
+def test_positions_are_a_smoothing_spline_on_the_error_bound_of_the_motions_tolerance(motion, tolerance):
+    source, t, on_grid = on_grid_source({'motion': motion} if motion else {})
+    resampled = resample_source(source, 100.0, OTHER_PARAMS)
     out = resampled.source
     assert (resampled.tolerance_pct, resampled.motion, resampled.logged_samples) == (tolerance, motion, 41)
     assert (out.names, out.path, out.meta) == (source.names, source.path, source.meta)
-    assert out.stamps_ns[0] == source.stamps_ns[0] and out.stamps_ns[-1] <= source.stamps_ns[-1]
+    assert out.stamps_ns[0] == START_NS and out.stamps_ns[-1] == source.stamps_ns[-1]
     assert np.all(np.diff(out.stamps_ns) == NS // 100)
-    assert source.stamps_ns[-1] - out.stamps_ns[-1] < NS // 100
-    t = (source.stamps_ns - source.stamps_ns[0]) / NS
-    expected = fit_joint_splines(t, source.positions, tolerance)((out.stamps_ns - out.stamps_ns[0]) / NS)[0]
-    assert np.allclose(out.positions, expected, atol=1e-12)
+    # The README's reading of the thesis's tolerance (3.8.1), worked here from the logged samples:
+    # E = sum w_j (q_j - f(t_j))^2 with trapezoidal weights w reaches (tolerance / 100 * range)^2 * duration.
+    fitted = out.positions[on_grid]
+    weights = np.zeros(t.size)
+    weights[:-1] += np.diff(t) / 2
+    weights[1:] += np.diff(t) / 2
+    error = np.sum(weights[:, None] * (source.positions - fitted) ** 2, axis=0)
+    bound = (tolerance / 100 * np.ptp(source.positions, axis=0)) ** 2 * (t[-1] - t[0])
+    assert error[:2] == pytest.approx(bound[:2], rel=1e-4)
     assert np.all(out.positions[:, 2] == 0.0457)
+    # Between the samples the stream follows the motion that was logged: an RMS deviation of
+    # tolerance / 100 * range from the samples, several times that at the spline's free ends, plus a
+    # cubic's interpolation error over gaps up to 0.16 s (5/384 h^4 max |d^4q/dt^4| = 1.4e-4 rad for
+    # sin 2t) and the natural end's q'' = 0 where 0.3 t^2 has 0.6 rad/s^2 (3.5e-4 rad seen at any tolerance).
+    grid = (out.stamps_ns - START_NS) / NS
+    allowed = 10 * tolerance / 100 * np.ptp(source.positions, axis=0)[:2] + 5e-4
+    assert np.max(np.abs(out.positions[:, 0] - np.sin(2 * grid))) < allowed[0]
+    assert np.max(np.abs(out.positions[:, 1] - 0.3 * grid**2)) < allowed[1]
     assert f'{tolerance:g} %' in resampled.describe() and '100 Hz' in resampled.describe()
 
 
