@@ -2,7 +2,9 @@
 
 The known-slip log is made here: the level gripper's joints from a least-squares inverse
 kinematics written in this file on the model's forward kinematics, for a vertical acceleration
-profile whose slip window follows from the threshold a* = 2 mu F_ob / m - g worked below.
+profile whose slip window follows from the threshold a* = 2 mu F_ob / m - g worked below; its twin
+at a narrower gap holds. The window is read back from the JSON, from the plot's artists and from
+the PNG's pixels, and evaluate's table is checked against the answers worked by hand.
 The commands are driven through their own argparse registration, errors handled as cli.main does.
 """
 
@@ -32,11 +34,27 @@ CONFIG = ROOT / 'config' / 'irb140_pg70_ball.yaml'
 # so the grasp holds up to a* = 2 * 0.373 * 3.5587 / 0.0802 - 9.81 = 23.29 m/s^2 upwards.
 GAP = 45.70e-3
 A_STAR = 23.29
+# At q7 = 43.65 mm: dd = 9.05 mm, F_ob = 0.59214 - 2.11060 + 5.45608 + 1.36932 = 5.3069 N and
+# a* = 2 * 0.373 * 5.3069 / 0.0802 - 9.81 = 39.55 m/s^2: the same motion never slips.
+HOLD_GAP = 43.65e-3
+A_STAR_HOLD = 39.55
+# At +30 m/s^2 each finger carries m (a + g) / 2 = 0.0802 * 39.81 / 2 = 1.5964 N tangentially and no
+# torsion, so Q_i = (f_t / (mu F_ob))^2 (3.22): (1.5964 / (0.373 * 3.5587))^2 = 1.4464 slipping,
+# (1.5964 / (0.373 * 5.3069))^2 = 0.6504 holding.
+WINDOW_Q = {'known-slip': 1.4464, 'known-hold': 0.6504}
 # Vertical acceleration profile [s, m/s^2]: down at -5, up at +30 (above a*) for the slip
 # window, then -5 to a stop back at the start: +30 for 0.1 s turns -1.5 m/s into +1.5 m/s.
 PROFILE = ((0.5, 0.0), (0.3, -5.0), (0.1, 30.0), (0.3, -5.0), (0.5, 0.0))
 SLIP_WINDOW = (0.8, 0.9)
+DURATION = 1.7
 STEP = 0.01
+# What an observer of the known-slip motion might have reported, around the window: the prediction
+# lies inside it, as Table 6.1's "Predicted within observed".
+OBSERVATIONS = """
+experiments:
+  known-slip: {motion: linear, start_video_s: 0.0, finger_gap_mm: 45.70, first_slide_s: [0.75, 0.95]}
+  known-hold: {motion: linear, start_video_s: 0.0, finger_gap_mm: 43.65}
+"""
 
 
 def run(command, *argv):
@@ -66,11 +84,12 @@ def height_profile(t):
 
 
 @pytest.fixture(scope='module')
-def known_slip_log(tmp_path_factory):
+def known_dir(tmp_path_factory):
+    """A folder of NAME.csv logs of PROFILE (known-slip at GAP, known-hold at HOLD_GAP) and their observations."""
     robot = load_params(CONFIG).robot
     level = np.array([0.0, 0.0, 0.0, 0.0, 0.0, math.radians(-26.0), GAP])
     start = forward_kinematics(level[None], robot)[0]
-    t = np.round(np.arange(0.0, sum(d for d, _ in PROFILE) + STEP / 2, STEP), 6)
+    t = np.round(np.arange(0.0, DURATION + STEP / 2, STEP), 6)
     q = np.tile(level, (t.size, 1))
     guess = np.zeros(3)
 
@@ -84,10 +103,39 @@ def known_slip_log(tmp_path_factory):
     for k, dz in enumerate(height_profile(t)):
         guess = least_squares(pose_error, guess, args=(dz,), xtol=1e-15, ftol=1e-15, gtol=1e-15).x
         q[k, [1, 2, 4]] = guess
-    path = tmp_path_factory.mktemp('known') / 'known_slip.csv'
-    write_joint_log(path, t, q, {'experiment': 'known-slip', 'motion': 'linear', 'motion_start_s': '0.0'},
-                    decimals=8)
-    return path
+    folder = tmp_path_factory.mktemp('known')
+    for name, gap in (('known-slip', GAP), ('known-hold', HOLD_GAP)):
+        # The finger gap moves the fingers along the closing axis only: the arm joints stay the same.
+        q[:, 6] = gap
+        write_joint_log(folder / f'{name}.csv', t, q, {'experiment': name, 'motion': 'linear', 'motion_start_s': '0.0'},
+                        decimals=8)
+    (folder / 'observations.yaml').write_text(OBSERVATIONS)
+    return folder
+
+
+@pytest.fixture(scope='module')
+def known_slip_log(known_dir):
+    return known_dir / 'known-slip.csv'
+
+
+def band_times(png, duration, band='predicted'):
+    """(start, end) [s] of each predicted (green) or observed (red) band in an analysis plot, from its pixels alone.
+
+    The axes' left and right spines are the columns most full of black; the time axis runs from 0 at
+    the one to ``duration`` at the other. Bands are read along a row just above the bottom spine,
+    below every curve (the axes keep a margin under the lowest value). Over white, a translucent green
+    band lifts green above blue and a red one red above blue, where they overlap too.
+    """
+    rgb = np.asarray(Image.open(png).convert('RGB')).astype(int)
+    black = rgb.max(axis=2) < 60
+    columns = np.flatnonzero(black.sum(axis=0) > 0.8 * black.sum(axis=0).max())
+    rows = np.flatnonzero(black.sum(axis=1) > 0.8 * black.sum(axis=1).max())
+    left, right, bottom = columns[0], columns[-1], rows[-1]
+    line = rgb[bottom - 4, left + 2:right - 1]
+    tinted = line[:, 1 if band == 'predicted' else 0] > line[:, 2] + 20
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], tinted.astype(int), [0]])))
+    to_time = duration / (right - left)
+    return [((a + 2) * to_time, (b + 2) * to_time) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def test_analyze_finds_exactly_the_known_slip_window(known_slip_log, tmp_path, capsys):
@@ -110,11 +158,93 @@ def test_analyze_finds_exactly_the_known_slip_window(known_slip_log, tmp_path, c
     assert result['tolerance_pct'] == 0.002
 
 
+def test_json_shows_the_known_window_and_its_comparison(known_dir, tmp_path):
+    out = tmp_path / 'result.json'
+    assert run('analyze', known_dir / 'known-slip.csv', '--observations', known_dir / 'observations.yaml',
+               '--json', out) == 0
+    document = json.loads(out.read_text())
+    t = np.array(document['result']['t'])
+    slip = np.array(document['result']['slip'])
+    assert document['first_slip_s'] == pytest.approx(SLIP_WINDOW[0], abs=STEP)
+    # Every grid point well inside the window slips at both contacts, none well outside it does.
+    inside = (t > SLIP_WINDOW[0] + STEP) & (t < SLIP_WINDOW[1] - STEP)
+    outside = (t < SLIP_WINDOW[0] - STEP) | (t > SLIP_WINDOW[1] + STEP)
+    assert slip[inside].all() and not slip[outside].any()
+    # Away from the window's edges, where the spline's rounding of the acceleration steps has settled.
+    settled = (t > SLIP_WINDOW[0] + 2 * STEP) & (t < SLIP_WINDOW[1] - 2 * STEP)
+    assert np.allclose(np.array(document['result']['quality_contacts'])[settled], WINDOW_Q['known-slip'], rtol=0.02)
+    comparison = document['comparison']
+    (start, end), = comparison['predicted_since_start_s']
+    assert (start, end) == (pytest.approx(SLIP_WINDOW[0], abs=STEP), pytest.approx(SLIP_WINDOW[1], abs=STEP))
+    assert comparison['slip_within_observed'] is True and comparison['slip_at_object_loss'] is None
+    assert comparison['comment'] == 'Predicted within observed'
+
+
+def test_plot_shows_the_known_window_in_its_pixels(known_slip_log, tmp_path):
+    png = tmp_path / 'known.png'
+    assert run('analyze', known_slip_log, '--plot', png) == 0
+    (start, end), = band_times(png, DURATION)
+    # One log step of spline blur either side (as in the JSON), and a pixel (1.8 ms) of reading.
+    assert start == pytest.approx(SLIP_WINDOW[0], abs=STEP + 0.002)
+    assert end == pytest.approx(SLIP_WINDOW[1], abs=STEP + 0.002)
+
+
+def test_plot_artists_are_the_predicted_and_observed_windows(known_dir):
+    from matplotlib.colors import same_color
+
+    from slip_monitor.experiments.observations import load_observations
+    from slip_monitor.logs.motion_log import read_motion_log
+    from slip_monitor.report.log_analysis import analyze_log, comparison_for
+    from slip_monitor.report.plots import analysis_figure
+
+    analysis = analyze_log(read_motion_log(known_dir / 'known-slip.csv'), load_params(CONFIG))
+    comparison = comparison_for(analysis, load_observations(known_dir / 'observations.yaml'))
+    axis, = analysis_figure(analysis, comparison).axes
+    bands = {colour: [(p.get_x(), p.get_x() + p.get_width()) for p in axis.patches
+                      if same_color(p.get_facecolor()[:3], colour)] for colour in ('tab:green', 'tab:red')}
+    (start, end), = bands['tab:green']
+    assert (start, end) == (pytest.approx(SLIP_WINDOW[0], abs=STEP), pytest.approx(SLIP_WINDOW[1], abs=STEP))
+    assert bands['tab:red'] == [pytest.approx((0.75, 0.95))]
+
+
+def test_evaluate_gives_the_known_answers(known_dir, tmp_path, capsys):
+    md, plots = tmp_path / 'evaluate.md', tmp_path / 'plots'
+    assert run('evaluate', '--experiments', known_dir, '--observations', known_dir / 'observations.yaml',
+               '--out', md, '--plot-dir', plots) == 0
+    rows = {row.split('|')[1].strip(): [cell.strip() for cell in row.split('|')[2:-1]]
+            for row in md.read_text().splitlines() if row.startswith('| known-')}
+    # Columns of Table 6.1: q7, observed slide, observed loss, first slip (ours, thesis), within observed,
+    # at object loss, comment (ours, thesis).
+    slipping, holding = rows['known-slip'], rows['known-hold']
+    # The table rounds to 0.01 s.
+    assert float(slipping[3]) == pytest.approx(SLIP_WINDOW[0], abs=STEP + 0.005)
+    assert slipping[5:7] == ['Yes / -', '- / -'] and slipping[7] == 'Predicted within observed'
+    assert holding[3] == '-' and holding[7] == 'No prediction, no observation'
+    (start, end), = band_times(plots / 'known-slip.png', DURATION)
+    assert start == pytest.approx(SLIP_WINDOW[0], abs=STEP + 0.002)
+    assert end == pytest.approx(SLIP_WINDOW[1], abs=STEP + 0.002)
+    (start, end), = band_times(plots / 'known-slip.png', DURATION, 'observed')
+    assert (start, end) == (pytest.approx(0.75, abs=0.002), pytest.approx(0.95, abs=0.002))
+    assert band_times(plots / 'known-hold.png', DURATION) == []
+
+
+def test_the_holding_log_has_the_worked_quality_and_no_slip(known_dir, tmp_path):
+    out = tmp_path / 'hold.json'
+    assert run('analyze', known_dir / 'known-hold.csv', '--json', out) == 0
+    document = json.loads(out.read_text())
+    assert document['result']['regions'] == [] and document['first_slip_s'] is None
+    t, quality = np.array(document['result']['t']), np.array(document['result']['quality_contacts'])
+    settled = (t > SLIP_WINDOW[0] + 2 * STEP) & (t < SLIP_WINDOW[1] - 2 * STEP)
+    assert np.allclose(quality[settled], WINDOW_Q['known-hold'], rtol=0.02)
+    # The spline rounds the acceleration's steps with an overshoot (up to 0.78 here), still below 1.
+    assert np.max(quality) < 1.0
+
+
 def test_threshold_is_the_thesis_number():
     p = load_params(CONFIG)
-    dd = p.object.diameter - GAP
-    f_ob = np.polyval(list(p.object.force_poly) + [0.0], dd)
-    assert 2 * p.friction.mu * f_ob / p.object.mass - 9.81 == pytest.approx(A_STAR, abs=0.01)
+    for gap, a_star in ((GAP, A_STAR), (HOLD_GAP, A_STAR_HOLD)):
+        f_ob = np.polyval(list(p.object.force_poly) + [0.0], p.object.diameter - gap)
+        assert 2 * p.friction.mu * f_ob / p.object.mass - 9.81 == pytest.approx(a_star, abs=0.01)
 
 
 def test_analyze_reports_and_plots_an_experiment(tmp_path, capsys):
@@ -146,6 +276,14 @@ def test_evaluate_runs_all_twenty_and_writes_the_tables(tmp_path, capsys):
     assert '| 11.23 |' in ud5
     assert 'Very close to limit |' in next(row for row in rows if row.startswith('| T-8 '))
     assert text.strip() in capsys.readouterr().out
+    # What the README says of the reconstructions: the UD logs share one program, so whether slip is
+    # predicted follows q7 alone; at 45.70 mm (UD-2 ... UD-5) it is not, hence the demo plays UD-7.
+    predicted = {}
+    for row in rows[:12]:
+        cells = [cell.strip() for cell in row.split('|')[1:-1]]
+        predicted.setdefault(cells[1], set()).add(cells[4] != '-')
+    assert all(len(answers) == 1 for answers in predicted.values()), predicted
+    assert predicted['45.70'] == {False} and predicted['47.65'] == {True}
 
 
 def test_animate_writes_a_gif_of_the_requested_size(tmp_path):
