@@ -429,7 +429,7 @@ class JointEstimate(NamedTuple):
 
 
 class JointStateWindow:
-    """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1, DESIGN "joint derivatives").
+    """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1; README "Joint derivatives").
 
     Holds the last ``window`` samples in a ring buffer; every accepted sample
     refits the cubic smoothing spline over them (:func:`smoothing_spline_knots`,

@@ -1,7 +1,7 @@
 """The ``main()`` every node of this package shares.
 
-As STYLE asks: strip the ROS arguments, then argparse; KeyboardInterrupt and
-ExternalShutdownException end it quietly; ``finally`` try_shutdown.
+Strip the ROS arguments, then argparse (so ``--ros-args`` never reaches it);
+KeyboardInterrupt and ExternalShutdownException end it quietly; ``finally`` try_shutdown.
 """
 
 import argparse
