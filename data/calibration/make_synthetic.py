@@ -30,8 +30,9 @@ FORCE_SD = 0.05          # [N], material-testing machine (4.1.3)
 TENSION_SD = 0.03        # [N], tension sensor's mean before slip (4.2.1)
 FINGER_CELL_SD = 0.05    # [N], compression sensor behind a finger (4.2.1)
 GAP_SD = 0.05e-3         # [m], caliper reading of the finger gap
-# Figure 4.5 shows the gap route's N displaced from the load cell's; a caliper that reads the gap this much
-# too wide reproduces that shape (and a steeper slope, as mu_d = 0.382 > mu_s = 0.373).
+# Figure 4.5 shows the gap route's N displaced from the load cell's, with a steeper slope: mu_d = 0.382 against
+# mu_s = 0.373. Fitted to that: with a caliper reading the gap this much too wide, the gap route gives
+# mu = 0.3819 without noise (0.3025 mm would give 0.382 exactly).
 GAP_BIAS = 0.3e-3        # [m]
 RADIUS_SD = 0.15e-3      # [m], centre-to-edge distance of a scanned imprint (4.2.2)
 
