@@ -36,11 +36,11 @@ CURVE_POINTS = 400
 LINE_OVERHANG = 1.05
 
 
-def new_figure(size_in, dpi=DPI, **options):
-    """An off-screen Figure of size_in (width, height) [inch]; options go to Figure (e.g. layout)."""
+def new_figure(inches, dpi=DPI, **options):
+    """An off-screen Figure of inches (width, height) at dpi; options go to Figure (e.g. layout)."""
     # Imported here: matplotlib takes longer to load than the commands that draw nothing need.
     from matplotlib.figure import Figure
-    return Figure(figsize=size_in, dpi=dpi, **options)
+    return Figure(figsize=inches, dpi=dpi, **options)
 
 
 def size_in(size_px, dpi=DPI):
