@@ -405,3 +405,25 @@ def test_example_files_are_synthetic_and_reproducible(tmp_path):
     for path in made:
         assert 'SYNTHETIC' in path.read_text().split('\n')[1]
         assert path.read_bytes() == (ROOT / 'data' / 'calibration' / path.name).read_bytes()
+
+
+@pytest.mark.parametrize('measurement_row, log_row, measurement_words, log_words', [
+    ('1.5,x', '0.1,x,0,0,0,0,-26,45.7', "'x' is not a number", "'x' is not a number"),
+    ('1.5,0.4,9', '0.1,0,0', '3 cells; expected 2', '3 cells; expected 8'),
+])
+def test_measurements_and_joint_logs_share_one_reader(tmp_path, measurement_row, log_row, measurement_words,
+                                                      log_words):
+    from slip_monitor.calibration.files import read_measurements
+    from slip_monitor.logs.csv_table import TableFormatError
+    from slip_monitor.logs.joint_log import read_joint_log
+
+    measurement = tmp_path / 'force.csv'
+    measurement.write_text(f'# m\ndisplacement_mm,force_N\n1.0,0.2\n{measurement_row}\n')
+    log = tmp_path / 'log.csv'
+    log.write_text(f'# l\nt_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,q6_deg,q7_mm\n0.0,0,0,0,0,0,-26,45.7\n{log_row}\n')
+    with pytest.raises(TableFormatError) as from_measurement:
+        read_measurements(measurement, ('displacement', 'force'))
+    with pytest.raises(TableFormatError) as from_log:
+        read_joint_log(log)
+    assert str(from_measurement.value) == f'{measurement}:4: {measurement_words}'
+    assert str(from_log.value) == f'{log}:4: {log_words}'

@@ -94,6 +94,20 @@ def test_linear_strokes_get_faster(logs, robot):
     assert np.all(np.diff(periods) < 0.05) and periods[-1] < periods[0] / 2
 
 
+def test_ud_logs_share_one_program_and_last_as_long_as_the_thesiss_timeline(logs, robot):
+    # What the README says of the UD reconstructions, read from the files: one program for all twelve
+    # (so q7 is all that differs), and a motion that ends just after Table 5.1's last slide (12.35 s).
+    assert len({logs[name].meta['note_program'] for name in UD}) == 1
+    for name in UD:
+        log = logs[name]
+        frames = forward_kinematics(log.q, robot)
+        moving = np.abs(frames[:, 6, 2, 3] - frames[0, 6, 2, 3]) > POSE_TOL
+        start = float(log.meta['motion_start_s'])
+        # The logger sees the motion's start and end one sample late at most (0.16 s).
+        first, last = log.t[moving][0] - start, log.t[moving][-1] - start
+        assert 0.0 <= first <= 0.16 and 12.35 - 0.16 <= last <= 12.35 + 0.16, (name, first, last)
+
+
 def test_throw_logs_move_joint_3_alone_from_0_to_minus_90(logs):
     for name in THROWS:
         q = logs[name].q
