@@ -8,7 +8,8 @@ A file is ``#`` lines, a header row naming the columns, and rows of numbers::
     0.000000,0.000000,0.000000,0.000000,0.000000,0.000000,0.000000,45.700000
 
 ``# key: value`` lines before the header are metadata; other ``#`` lines and
-blank lines are skipped. What the columns mean, their units and their ranges
+blank lines are skipped; a file that is no text at all is refused by
+slip_monitor.logs.text_file. What the columns mean, their units and their ranges
 is the business of the reader of each kind of file (slip_monitor.logs.joint_log,
 slip_monitor.calibration.files); this module splits the file and parses the
 numbers, naming the file and line of anything malformed.
@@ -18,6 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from slip_monitor.logs.text_file import quoted, read_text_lines
 
 
 class TableFormatError(ValueError):
@@ -58,16 +61,17 @@ class Table:
                 try:
                     values.append(float(cell))
                 except ValueError:
-                    raise self.error(f'{self.path}:{lineno}: {cell.strip()!r} is not a number') from None
+                    raise self.error(f'{self.path}:{lineno}: {quoted(cell.strip())} is not a number') from None
             yield lineno, values
 
 
-def read_table(path, error=TableFormatError, header_hint=''):
+def read_table(path, error=TableFormatError, header_hint='', expected='a CSV data file'):
     r"""Split the data file at path into metadata, header and rows (:class:`Table`).
 
     error: the TableFormatError subclass to raise, naming the file and line,
-    when the file cannot be read or has no header row (``header_hint``
-    says what one looks like).
+    when the file is no text file (``expected`` says what it should be, see
+    slip_monitor.logs.text_file) or has no header row (``header_hint`` says
+    what one looks like).
 
     >>> import tempfile
     >>> with tempfile.TemporaryDirectory() as folder:
@@ -78,10 +82,7 @@ def read_table(path, error=TableFormatError, header_hint=''):
     ({'unit': 'mm'}, ('gap_mm', 'slip_load_N'), 4, [(5, [45.0, 0.5]), (7, [46.0, 0.25])])
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
-    except (OSError, UnicodeDecodeError) as err:
-        raise error(f'{path}:0: cannot read ({err})') from None
+    lines = read_text_lines(path, expected, error)
     meta, header, rows = {}, None, []
     for lineno, line in enumerate(lines, start=1):
         if line.startswith('#'):

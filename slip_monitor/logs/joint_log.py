@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slip_monitor.logs.csv_table import TableFormatError, read_table, write_table
+from slip_monitor.logs.text_file import quoted, quoted_list
 
 N_ARM_JOINTS = 6
 ANGLE_UNITS = {'deg': np.pi / 180.0, 'rad': 1.0}
@@ -49,11 +50,11 @@ def _split_unit(path, lineno, column, units, default):
     name, _, unit = column.rpartition('_')
     if not name:
         if default is None:
-            raise LogFormatError(f'{path}:{lineno}: column {column!r} has no unit suffix '
+            raise LogFormatError(f'{path}:{lineno}: column {quoted(column)} has no unit suffix '
                                  f'({"/".join(units)}) and none was given')
         return column, default
     if unit not in units:
-        raise LogFormatError(f'{path}:{lineno}: column {column!r} has unknown unit {unit!r}; '
+        raise LogFormatError(f'{path}:{lineno}: column {quoted(column)} has unknown unit {quoted(unit)}; '
                              f'expected one of {", ".join(units)}')
     return name, unit
 
@@ -65,7 +66,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
     no unit suffix (a suffix in the file always wins).
     Raises LogFormatError naming the file and line on anything malformed.
     """
-    table = read_table(path, LogFormatError, 't_s,q1_deg,...')
+    table = read_table(path, LogFormatError, 't_s,q1_deg,...', 'a CSV joint log')
     path, meta, header_line, columns = table.path, table.meta, table.header_line, table.columns
     scale = {}
     for column in columns:
@@ -79,12 +80,11 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
             name, unit = _split_unit(path, header_line, column, ANGLE_UNITS, angle_unit)
             factor = ANGLE_UNITS[unit]
         if name in scale:
-            raise LogFormatError(f'{path}:{header_line}: column {name!r} appears twice')
+            raise LogFormatError(f'{path}:{header_line}: column {quoted(name)} appears twice')
         scale[name] = (len(scale), factor)
     for needed in ('t',) + ARM_COLUMNS:
         if needed not in scale:
-            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} '
-                                 f'(have {", ".join(columns)})')
+            raise LogFormatError(f'{path}:{header_line}: missing column {needed!r} (have {quoted_list(columns)})')
     gap = None
     if GAP_COLUMN not in scale:
         for unit, factor in LENGTH_UNITS.items():
@@ -92,7 +92,7 @@ def read_joint_log(path, angle_unit=None, length_unit=None):
                 try:
                     gap = float(meta[f'finger_gap_{unit}']) * factor
                 except ValueError:
-                    raise LogFormatError(f'{path}:1: finger_gap_{unit}={meta[f"finger_gap_{unit}"]!r} '
+                    raise LogFormatError(f'{path}:1: finger_gap_{unit}={quoted(meta[f"finger_gap_{unit}"])} '
                                          'is not a number') from None
         if gap is None:
             raise LogFormatError(f'{path}:{header_line}: no {GAP_COLUMN} column and no '
