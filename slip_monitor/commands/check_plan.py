@@ -45,7 +45,7 @@ def run(args):
         write_plan(args.retime, retiming.plan)
         print(f'wrote {args.retime}')
     if args.plot:
-        from slip_monitor.report.plan_plot import plot_assessment
+        from slip_monitor.report.plots import plot_assessment
         plot_assessment(assessment, params, args.plot, title=args.plan.name)
         print(f'wrote {args.plot}')
     return EXIT_SLIP if args.fail_on_slip and assessment.check.first_slip is not None else 0

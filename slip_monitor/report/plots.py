@@ -1,4 +1,4 @@
-"""Every figure the package draws (thesis Figures 4.2, 4.5, 4.8, 6.1 and 6.2, the live demo's), on shared helpers.
+"""Every figure the package draws (thesis Figures 4.2, 4.5, 4.8, 6.1, 6.2, the live demo's, a plan's) on shared helpers.
 
 Figures are ``matplotlib.figure.Figure`` objects drawn off screen (no pyplot
 state, no display), made by :func:`new_figure` and written by :func:`save`;
@@ -13,10 +13,13 @@ import numpy as np
 
 from slip_monitor.experiments.observations import merge_intervals
 from slip_monitor.model.calibration import polynomial_force
+from slip_monitor.planning.check import check_motion
+from slip_monitor.planning.retime import scaled
 
 DPI = 100
-# Offline analysis plot, like the thesis's Figures 6.1 and 6.2 on a page.
+# Offline analysis plot, like the thesis's Figures 6.1 and 6.2 on a page; a plan's check.
 ANALYSIS_SIZE_PX = (1200, 500)
+PLAN_SIZE_PX = (1100, 500)
 # The live demo's plot and the calibration figures [inch], at their own resolution.
 LIVE_SIZE_IN = (10.0, 6.0)
 CALIBRATION_SIZE_IN = (7.0, 5.0)
@@ -161,6 +164,34 @@ def plot_live_run(path, rows, title):
     label_axes(bottom, 'time [s]', 'Q_i (3.22)', legend='upper left', legend_size='small')
     figure.tight_layout()
     return save(figure, path, PRINT_DPI)
+
+
+# --- A plan's check -----------------------------------------------------------
+
+def plot_assessment(assessment, params, path, title=''):
+    """PNG: max(Q_1, Q_2) against time for the plan, the plan k times slower, and the retimed plan.
+
+    assessment: a slip_monitor.planning.assess assessment; the horizontal
+    lines are the target and Q_i = 1 (slip).
+    """
+    check = assessment.check
+    figure = new_figure(size_in(PLAN_SIZE_PX))
+    axis = figure.add_subplot()
+    axis.plot(check.t, np.max(check.quality_contacts, axis=1), color='black', lw=1.0, label='plan')
+    scaling = assessment.scaling
+    if scaling is not None and scaling.feasible and scaling.k > 1.0:
+        slow = check_motion(scaled(check.motion, scaling.k), params, check.target)
+        axis.plot(slow.t, np.max(slow.quality_contacts, axis=1), color='tab:blue', lw=1.0,
+                  label=f'uniformly scaled, k = {scaling.k:.3g}')
+    retiming = assessment.retiming
+    if retiming is not None and retiming.plan is not None:
+        axis.plot(retiming.check.t, np.max(retiming.check.quality_contacts, axis=1), color=PREDICTED_COLOUR,
+                  lw=1.0, label=f'retimed (toppra), {retiming.duration:.3f} s')
+    axis.axhline(check.target, color='tab:orange', ls='--', lw=1.0, label=f'target {check.target:g}')
+    axis.axhline(1.0, color=OBSERVED_COLOUR, ls=':', lw=1.0, label='slip (Q_i = 1)')
+    label_axes(axis, 'time from the plan\'s start [s]', 'max(Q_1, Q_2)', title or 'Q_i over the plan', 'upper right')
+    figure.tight_layout()
+    return save(figure, path)
 
 
 # --- Calibration (Figures 4.2, 4.5 and 4.8) -----------------------------------
