@@ -1,4 +1,4 @@
-"""Every figure the package draws (thesis Figures 4.2, 4.5, 4.8, 6.1, 6.2, the live demo's, a plan's) on shared helpers.
+"""Every figure the package draws (thesis Figures 4.2, 4.5, 4.8, 6.1, 6.2; the demo, closed loop, plan check).
 
 Figures are ``matplotlib.figure.Figure`` objects drawn off screen (no pyplot
 state, no display), made by :func:`new_figure` and written by :func:`save`;
@@ -20,7 +20,7 @@ DPI = 100
 # Offline analysis plot, like the thesis's Figures 6.1 and 6.2 on a page; a plan's check.
 ANALYSIS_SIZE_PX = (1200, 500)
 PLAN_SIZE_PX = (1100, 500)
-# The live demo's plot and the calibration figures [inch], at their own resolution.
+# The live demo's and the closed loop's plots and the calibration figures [inch], at their own resolution.
 LIVE_SIZE_IN = (10.0, 6.0)
 CALIBRATION_SIZE_IN = (7.0, 5.0)
 FORCE_POLY_SIZE_IN = (7.0, 6.0)
@@ -33,6 +33,9 @@ OBSERVED_COLOUR, OBSERVED_ALPHA = 'tab:red', 0.25
 TANGENTIAL_COLOUR, LIMIT_COLOUR = 'black', 'tab:blue'
 MEASURED_COLOUR = 'tab:red'
 ROUTE_COLOURS = ('tab:red', 'tab:green', 'tab:blue')
+RUN_COLOURS = ('tab:red', 'tab:green', 'tab:blue', 'tab:purple')
+# Floor of the log-scale slip distance [m]: a ball that has not moved is drawn here, not at -inf.
+MIN_LOG_SLIP = 1e-12
 # Points of a fitted curve drawn over the measured range.
 CURVE_POINTS = 400
 # The friction line runs this far past the largest measured normal force.
@@ -147,7 +150,7 @@ def plot_live_run(path, rows, title):
     """
     data = np.array(rows, dtype=float)
     t = data[:, 0]
-    figure = new_figure(LIVE_SIZE_IN, PRINT_DPI)
+    figure = new_figure(LIVE_SIZE_IN)
     top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(2, 1))
     draw_forces(top, t, data[:, 1], data[:, 2])
     slipping = (data[:, 5] > 0) | (data[:, 6] > 0)
@@ -162,6 +165,36 @@ def plot_live_run(path, rows, title):
     finite = data[:, 3:5][np.isfinite(data[:, 3:5])]
     bottom.set_ylim(0.0, max(1.2, float(finite.max()) * 1.05) if finite.size else 1.2)
     label_axes(bottom, 'time [s]', 'Q_i (3.22)', legend='upper left', legend_size='small')
+    figure.tight_layout()
+    return save(figure, path, PRINT_DPI)
+
+
+# --- The closed loop in the physics cell ---------------------------------------
+
+def plot_closed_loop(path, results, bound):
+    """PNG: slip distance (log scale) and finger gap, commanded and actual, per closed-loop run in the cell.
+
+    results: the runs of ``slip-monitor closed-loop``; bound [m]: the slip distance that counts as lost.
+    """
+    figure = new_figure(LIVE_SIZE_IN)
+    top, bottom = figure.subplots(2, 1, sharex=True)
+    for result, colour in zip(results, RUN_COLOURS, strict=False):
+        top.semilogy(result.slip_t, np.maximum(result.slip_distance, MIN_LOG_SLIP), color=colour,
+                     label=f'({result.name}) slip')
+        if result.first_slide is not None:
+            top.axvline(result.first_slide, color=colour, ls=':', lw=1.0)
+        if result.monitor_first_slip is not None:
+            top.axvline(result.monitor_first_slip, color=colour, ls='--', lw=1.0)
+        bottom.plot(result.t, np.array(result.gap_actual) * 1e3, color=colour, label=f'({result.name}) gap, actual')
+        if result.gap_command:
+            command = np.array(result.gap_command)
+            bottom.step(command[:, 0], command[:, 1] * 1e3, where='post', color=colour, ls='--', lw=0.8,
+                        label=f'({result.name}) gap, commanded')
+    top.axhline(bound, color='k', lw=0.8, label=f'bound {bound * 1e3:g} mm')
+    top.set_ylabel('ball against fingers [m]')
+    top.set_title('closed loop in the cell: dotted = first slide (cell), dashed = first predicted slip (monitor)')
+    top.legend(loc='lower right', fontsize='small')
+    label_axes(bottom, 'motion time [s]', 'finger gap [mm]', legend='lower right', legend_size='small')
     figure.tight_layout()
     return save(figure, path, PRINT_DPI)
 
