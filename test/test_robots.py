@@ -11,7 +11,7 @@ from slip_monitor.model.friction import object_force
 from slip_monitor.model.motion import arm_motion, direct_motion
 from slip_monitor.model.params import RobotParams
 from slip_monitor.logs.motion_log import read_motion_log
-from slip_monitor.report.offline import analyze_log
+from slip_monitor.report.log_analysis import analyze_log
 
 M, MU, G = THESIS.object.mass, THESIS.friction.mu, 9.81
 F_OB = object_force(GAP, THESIS.object.diameter, THESIS.object.force_poly)

@@ -43,6 +43,7 @@ from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
+from slip_monitor.report.plots import plot_closed_loop
 from slip_monitor.settings import node_defaults
 from slip_monitor.sim.settings import CellSettings, SimCellSettings
 from slip_monitor.units import NS_PER_S
@@ -299,37 +300,6 @@ def _result(name, recorder, start, q0, pad_half_size):
                      forecast_first_alarm=alarms[0] if alarms else None)
 
 
-def plot_runs(path, results, bound):
-    """PNG: slip distance (log scale) and finger gap, commanded and actual, per run."""
-    # Imported here: matplotlib takes longer to load than the runs need.
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6))
-    for result, color in zip(results, ('tab:red', 'tab:green', 'tab:blue', 'tab:purple')):
-        top.semilogy(result.slip_t, np.maximum(result.slip_distance, 1e-12), color=color, label=f'({result.name}) slip')
-        if result.first_slide is not None:
-            top.axvline(result.first_slide, color=color, ls=':', lw=1.0)
-        if result.monitor_first_slip is not None:
-            top.axvline(result.monitor_first_slip, color=color, ls='--', lw=1.0)
-        bottom.plot(result.t, np.array(result.gap_actual) * 1e3, color=color, label=f'({result.name}) gap, actual')
-        if result.gap_command:
-            command = np.array(result.gap_command)
-            bottom.step(command[:, 0], command[:, 1] * 1e3, where='post', color=color, ls='--', lw=0.8,
-                        label=f'({result.name}) gap, commanded')
-    top.axhline(bound, color='k', lw=0.8, label=f'bound {bound * 1e3:g} mm')
-    top.set_ylabel('ball against fingers [m]')
-    top.set_title('closed loop in the cell: dotted = first slide (cell), dashed = first predicted slip (monitor)')
-    top.legend(loc='lower right', fontsize='small')
-    bottom.set_ylabel('finger gap [mm]')
-    bottom.set_xlabel('motion time [s]')
-    bottom.legend(loc='lower right', fontsize='small')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-
-
 def run(args):
     runs = [name for name in args.runs if name in RUNS]
     if not runs or len(runs) != len(args.runs):
@@ -357,7 +327,7 @@ def run(args):
         return 1
     plot_path = args.plot or Path.cwd() / 'out' / 'closed_loop.png'
     plot_path.parent.mkdir(parents=True, exist_ok=True)
-    plot_runs(plot_path, results, SLIP_BOUND)
+    plot_closed_loop(plot_path, results, SLIP_BOUND)
     print(f'  plot {plot_path}')
     if args.json:
         args.json.write_text(json.dumps({'slip_bound': SLIP_BOUND, 'nominal_gap': gap,
