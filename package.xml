@@ -31,6 +31,8 @@
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-ruamel.yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
@@ -38,7 +40,6 @@
   <exec_depend>python3-protobuf</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
-  <exec_depend>pinocchio</exec_depend>
   <exec_depend>python3-toppra-pip</exec_depend>
   <exec_depend>python3-mujoco-pip</exec_depend>
 

@@ -32,12 +32,14 @@ INSTALL_PREFIX = os.environ.get('SLIP_MONITOR_INSTALL_PREFIX')
 ROS_PACKAGES = {'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
                 'geometry_msgs', 'diagnostic_msgs', 'visualization_msgs', 'rosgraph_msgs', 'trajectory_msgs',
                 'launch', 'launch_ros', 'pinocchio'}
-ROSDEP_KEYS = {'python3-numpy', 'python3-scipy', 'python3-yaml', 'python3-ruamel.yaml', 'python3-matplotlib',
-               'python3-pil', 'python3-protobuf', 'python3-tqdm', 'python3-pytest', 'python3-hypothesis',
-               'python3-rosbags-pip', 'python3-ruff-pip', 'python3-toppra-pip', 'python3-mujoco-pip'}
+ROSDEP_KEYS = {'python3-numpy', 'python3-numba', 'python3-scipy', 'python3-yaml', 'python3-ruamel.yaml',
+               'python3-matplotlib', 'python3-pil', 'python3-protobuf', 'python3-tqdm', 'python3-pytest',
+               'python3-hypothesis', 'python3-rosbags-pip', 'python3-ruff-pip', 'python3-toppra-pip',
+               'python3-mujoco-pip'}
 # Top-level import name -> its rosdep key.
 IMPORT_KEYS = {name: name for name in ROS_PACKAGES} | {
-    'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml', 'ruamel': 'python3-ruamel.yaml',
+    'numpy': 'python3-numpy', 'numba': 'python3-numba', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
+    'ruamel': 'python3-ruamel.yaml',
     'matplotlib': 'python3-matplotlib', 'PIL': 'python3-pil', 'google': 'python3-protobuf', 'tqdm': 'python3-tqdm',
     'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis', 'rosbags': 'python3-rosbags-pip',
     'toppra': 'python3-toppra-pip', 'mujoco': 'python3-mujoco-pip'}
@@ -47,7 +49,7 @@ OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments'}
 PACKAGE_CODE = ('slip_monitor', 'msg_bridge', 'launch')
 TEST_CODE = ('test', 'bench', 'data')
 FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for path in (ROOT / 'test').glob('*.py')}
-INSTALLED_FOLDERS = ('config', 'data', 'launch')
+INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf')
 
 
 def _dependencies(*tags):

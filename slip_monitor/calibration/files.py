@@ -1,4 +1,4 @@
-"""Calibration files: measurement CSVs in, parameter file and figures out (thesis Ch. 4).
+"""Calibration files: measurement CSVs in, the parameter file out (thesis Ch. 4).
 
 This is the edge around ``slip_monitor.model.calibration``: units are
 converted to SI here, and the parameter file is changed here and nowhere else.
@@ -26,14 +26,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from matplotlib.figure import Figure
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
 from ruamel.yaml.representer import RoundTripRepresenter
 
+from slip_monitor.logs.csv_table import TableFormatError, read_table, write_table
 from slip_monitor.logs.joint_log import LENGTH_UNITS
-from slip_monitor.logs.text_file import quoted, read_text_lines
-from slip_monitor.model.calibration import polynomial_force
+from slip_monitor.logs.text_file import quoted
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
 
 FORCE_UNITS = {'N': 1.0}
@@ -54,7 +53,7 @@ SIGNIFICANT_DIGITS = 8
 DEFERRED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
-class MeasurementFormatError(ValueError):
+class MeasurementFormatError(TableFormatError):
     """A malformed measurement file; the message starts with ``file:line:``."""
 
 
@@ -73,9 +72,9 @@ def _unit_names(quantity):
 
 
 def _parse_header(path, lineno, header, wanted):
-    """Column index -> (quantity, SI factor) for a header row such as ``gap_mm,slip_load_N``."""
+    """Column index -> (quantity, SI factor) for header columns such as ('gap_mm', 'slip_load_N')."""
     columns = {}
-    for index, column in enumerate(c.strip() for c in header.split(',')):
+    for index, column in enumerate(header):
         quantity, _, unit = column.rpartition('_')
         if quantity not in wanted:
             if column in wanted:
@@ -93,20 +92,14 @@ def _parse_header(path, lineno, header, wanted):
     return columns
 
 
-def _parse_row(path, lineno, line, columns):
-    cells = line.split(',')
-    if len(cells) != len(columns):
-        raise MeasurementFormatError(f'{path}:{lineno}: {len(cells)} cells; expected {len(columns)}')
+def _in_si(path, lineno, values, columns):
+    """One row's {quantity: value in SI}, each checked against its quantity's range."""
     row = {}
-    for index, cell in enumerate(cells):
+    for index, value in enumerate(values):
         quantity, factor = columns[index]
-        try:
-            value = float(cell)
-        except ValueError:
-            raise MeasurementFormatError(f'{path}:{lineno}: {quoted(cell.strip())} is not a number') from None
         _, lo, inclusive = QUANTITIES[quantity]
         if not np.isfinite(value) or value < lo or (value == lo and not inclusive):
-            raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={cell.strip()}; expected a finite '
+            raise MeasurementFormatError(f'{path}:{lineno}: {quantity}={value:g}; expected a finite '
                                          f'{quantity} {">=" if inclusive else ">"} {lo:g}')
         row[quantity] = value * factor
     return row
@@ -120,26 +113,17 @@ def read_measurements(path, required, optional=(), increasing=()):
     :param increasing: quantities whose values must strictly increase down the file
     :return: Measurements; MeasurementFormatError naming file and line on anything malformed
     """
-    path = Path(path)
-    lines = read_text_lines(path, 'a calibration measurement CSV', MeasurementFormatError)
-    wanted = tuple(required) + tuple(optional)
-    meta, columns, rows, numbers = {}, None, [], []
-    for lineno, line in enumerate(lines, start=1):
-        if line.startswith('#'):
-            key, sep, value = line[1:].partition(':')
-            if sep and columns is None:
-                meta[key.strip()] = value.strip()
-            continue
-        if not line.strip():
-            continue
-        if columns is None:
-            columns = _parse_header(path, lineno, line, wanted)
-            present = {quantity for quantity, _ in columns.values()}
-            missing = [q for q in required if q not in present]
-            if missing:
-                raise MeasurementFormatError(f'{path}:{lineno}: missing column {_unit_names(missing[0])}')
-            continue
-        row = _parse_row(path, lineno, line, columns)
+    table = read_table(path, MeasurementFormatError, ', '.join(map(_unit_names, required)),
+                       'a calibration measurement CSV')
+    path = table.path
+    columns = _parse_header(path, table.header_line, table.columns, tuple(required) + tuple(optional))
+    present = {quantity for quantity, _ in columns.values()}
+    missing = [q for q in required if q not in present]
+    if missing:
+        raise MeasurementFormatError(f'{path}:{table.header_line}: missing column {_unit_names(missing[0])}')
+    rows, numbers = [], []
+    for lineno, values in table.numbers():
+        row = _in_si(path, lineno, values, columns)
         for quantity in increasing:
             if rows and row[quantity] <= rows[-1][quantity]:
                 raise MeasurementFormatError(
@@ -147,12 +131,10 @@ def read_measurements(path, required, optional=(), increasing=()):
                     f'{rows[-1][quantity]:g}, SI units); expected sorted, distinct values')
         rows.append(row)
         numbers.append(lineno)
-    if columns is None:
-        raise MeasurementFormatError(f'{path}:{len(lines)}: no header row ({", ".join(map(_unit_names, required))})')
     if not rows:
-        raise MeasurementFormatError(f'{path}:{len(lines)}: no measurements after the header')
+        raise MeasurementFormatError(f'{path}:{table.n_lines}: no measurements after the header')
     values = {quantity: np.array([row[quantity] for row in rows]) for quantity, _ in columns.values()}
-    return Measurements(values=values, lines=tuple(numbers), meta=meta, path=str(path))
+    return Measurements(values=values, lines=tuple(numbers), meta=table.meta, path=path)
 
 
 def write_measurements(path, columns, comments=(), decimals=4):
@@ -168,9 +150,7 @@ def write_measurements(path, columns, comments=(), decimals=4):
             raise ValueError(f'write_measurements: column {name!r}; expected one of '
                              f'{", ".join(_unit_names(q) for q in QUANTITIES)}')
     table = np.column_stack([np.asarray(columns[name], dtype=float) for name in names])
-    text = ['# slip_monitor calibration measurements', *(f'# {line}' for line in comments), ','.join(names)]
-    text += [','.join(f'{v:.{decimals}f}' for v in row) for row in table]
-    Path(path).write_text('\n'.join(text) + '\n')
+    write_table(path, 'slip_monitor calibration measurements', comments, names, table, decimals)
 
 
 # --- Parameter file ---------------------------------------------------------
@@ -331,62 +311,3 @@ def update_parameters(path, updates, note):
         raise ValueError(f'{path}: not written, the result would be invalid: {err}') from None
     _atomic_write(path, text)
     return params
-
-
-# --- Figures like the thesis's 4.2, 4.5 and 4.8 -----------------------------
-
-def plot_force_poly(path, displacement, force, fit):
-    """Figure 4.2: measured force, the polynomial of (4.1) over dd [mm], and its residuals, to a PNG."""
-    figure = Figure(figsize=(7.0, 6.0), layout='constrained')
-    top, bottom = figure.subplots(2, 1, sharex=True, height_ratios=(3, 1))
-    dd_mm = np.asarray(displacement) * 1e3
-    dense = np.linspace(fit.displacement_range[0], fit.displacement_range[1], 400)
-    top.plot(dd_mm, force, 'o', ms=3, color='tab:red', label='measured')
-    top.plot(dense * 1e3, polynomial_force(fit.coefficients, dense), color='k',
-             label=f'degree {fit.degree} fit, RMS {fit.residual_rms:.3g} N')
-    for start, end in fit.decreasing:
-        for axis in (top, bottom):
-            axis.axvspan(start * 1e3, end * 1e3, color='tab:orange', alpha=0.3)
-    top.set_ylabel('F_ob [N]')
-    top.set_title('Force and displacement (4.1)')
-    top.legend()
-    bottom.axhline(0.0, color='k', lw=0.8)
-    bottom.plot(dd_mm, force - polynomial_force(fit.coefficients, displacement), 'o', ms=3, color='tab:red')
-    bottom.set_xlabel('displacement dd = d_e - d [mm]')
-    bottom.set_ylabel('residual [N]')
-    figure.savefig(path, dpi=120)
-
-
-def _finish(figure, axis, path, xlabel, ylabel, title):
-    axis.set_xlabel(xlabel)
-    axis.set_ylabel(ylabel)
-    axis.set_title(title)
-    axis.legend()
-    figure.savefig(path, dpi=120)
-
-
-def plot_friction(path, slip_load, fits):
-    """Figure 4.5: load at slip against normal force, one data set and line per route to N, to a PNG.
-
-    fits: {label: (normal (n,) [N], FrictionFit)}.
-    """
-    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
-    axis = figure.subplots()
-    for (label, (normal, fit)), color in zip(fits.items(), ('tab:red', 'tab:green', 'tab:blue'), strict=False):
-        axis.plot(normal, slip_load, 'o', color=color)
-        line = np.array([0.0, np.max(normal) * 1.05])
-        axis.plot(line, 2.0 * fit.mu * line - fit.weight, color=color,
-                  label=f'{label}: mu = {fit.mu:.3f} [{fit.mu_interval[0]:.3f}, {fit.mu_interval[1]:.3f}]')
-    _finish(figure, axis, path, 'normal force N [N]', 'load at slip F_s [N]', 'Static friction, F_s = 2 mu N - G_ob')
-
-
-def plot_power_law(path, normal, radius, fit):
-    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG."""
-    figure = Figure(figsize=(7.0, 5.0), layout='constrained')
-    axis = figure.subplots()
-    dense = np.linspace(np.min(normal), np.max(normal), 200)
-    axis.plot(normal, np.asarray(radius) * 1e3, 'o', color='tab:red', label='measured')
-    axis.plot(dense, fit.c * dense ** fit.gamma * 1e3, '--', color='k',
-              label=f'a = {fit.c * 1e3:.4g} mm x (N / 1 N)^{fit.gamma:.4g}')
-    _finish(figure, axis, path, 'normal force N = m_b g + F_s [N]', 'contact radius a [mm]',
-            'Contact radius power law (3.18)')

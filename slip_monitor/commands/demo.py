@@ -24,7 +24,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
@@ -41,7 +40,8 @@ from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.offline import analyze_log
+from slip_monitor.report.log_analysis import analyze_log
+from slip_monitor.report.plots import plot_live_run
 from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.share import executable
 from slip_monitor.units import NS_PER_S
@@ -59,7 +59,7 @@ STOP_TIMEOUT = 10.0
 SPIN_STEP = 0.05
 # Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
 STATE_DEPTH = 1000
-INPUT_STATUS = 'slip_monitor: input'
+INPUT_STATUS = f'{NAMESPACE}/slip_monitor: input'
 
 
 def default_log():
@@ -134,9 +134,9 @@ class _Listener:
         stamp_ns, values = read_state(msg)
         t = stamp_ns / NS_PER_S
         self.rows.append((t, values['tangential_1'] + values['tangential_2'], values['f_t_max_1'] + values['f_t_max_2'],
-                          values['quality_1'], values['quality_2'], values['slip_1'], values['slip_2']))
+                          values['friction_use_1'], values['friction_use_2'], values['slip_1'], values['slip_2']))
         for event in self.tracker.update(t, (values['slip_1'], values['slip_2']),
-                                         (values['quality_1'], values['quality_2']), values['grasp_lost']):
+                                         (values['friction_use_1'], values['friction_use_2']), values['grasp_lost']):
             print(_describe(event), flush=True)
 
     def spin(self, seconds):
@@ -147,10 +147,10 @@ def _describe(event):
     if event.kind == 'start':
         note = ', grasp lost' if event.grasp_lost else ''
         return (f'  {event.t:8.3f} s  slip START  contact {event.contact}  '
-                f'(Q_{event.contact} = {event.quality:.3g}{note})')
+                f'(friction use Q_{event.contact} = {event.quality:.3g}{note})')
     region = event.region
     return (f'  {event.t:8.3f} s  slip END    contact {event.contact}  ({region.start:.3f} -> {region.end:.3f} s, '
-            f'peak Q = {region.peak_quality:.3g})')
+            f'peak friction use {region.peak_quality:.3g})')
 
 
 def offline_regions(log, params, mode):
@@ -174,37 +174,6 @@ def _stream(log_path, resample_rate, params):
     demo = DemoSettings(**node_defaults('demo'))
     estimation = estimation_for_rate(params.estimation, resample_rate, demo.delay_intervals, demo.window_span)
     return resampled.source.stamps_ns.size, resampled.describe(), estimation
-
-
-def plot_run(path, rows, title):
-    """Figure 6.1-style PNG: combined tangential force, friction limit, predicted slip regions; Q_i below."""
-    # Imported here: matplotlib takes longer to load than every other command needs.
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-
-    data = np.array(rows, dtype=float)
-    t = data[:, 0]
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(10, 6), height_ratios=(2, 1))
-    top.plot(t, data[:, 1], color='k', lw=1.0, label='combined tangential force f_t,1 + f_t,2')
-    top.plot(t, data[:, 2], color='tab:blue', lw=1.5, label='friction limit f_t,max,1 + f_t,max,2')
-    # Shaded half a sample either side of each slipping sample, so a one-sample region still shows.
-    top.fill_between(t, 0, 1, where=data[:, 5] > 0, step='mid', color='tab:green', alpha=0.4,
-                     transform=top.get_xaxis_transform(), label='predicted slip (live monitor)')
-    top.set_ylabel('force [N]')
-    top.legend(loc='upper left', fontsize='small')
-    top.set_title(title)
-    bottom.plot(t, data[:, 3], lw=1.0, label='Q_1')
-    bottom.plot(t, data[:, 4], lw=1.0, ls='--', label='Q_2')
-    bottom.axhline(1.0, color='tab:red', lw=1.0, label='slip (Q_i = 1)')
-    finite = data[:, 3:5][np.isfinite(data[:, 3:5])]
-    bottom.set_ylim(0.0, max(1.2, float(finite.max()) * 1.05) if finite.size else 1.2)
-    bottom.set_xlabel('time [s]')
-    bottom.set_ylabel('Q_i (3.22)')
-    bottom.legend(loc='upper left', fontsize='small')
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def run(args):
@@ -290,8 +259,8 @@ def run(args):
     if status:
         latency = ', '.join(f'{key[8:-3]} {float(status[key]):.2f} ms' for key in status if key.startswith('latency_'))
         print(f'  monitor input        {status.get("received")} received, {status.get("skipped")} skipped, '
-              f'{status.get("estimator_resets")} estimator resets; processing latency (last report) {latency}')
+              f'{status.get("estimator_resets")} estimator resets; latency stamp to answer (last report) {latency}')
     title = f'{Path(log_path).name}{" (SYNTHETIC)" if synthetic else ""}: live monitor, {mode} mode'
-    plot_run(plot_path, listener.rows, title)
+    plot_live_run(plot_path, listener.rows, title)
     print(f'  plot                 {plot_path}')
     return 0

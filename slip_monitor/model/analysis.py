@@ -4,11 +4,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model import vectors as vec
-from slip_monitor.model.dynamics import contact_wrench_on_object, principal_inertia
+from slip_monitor.model.dynamics import object_wrenches
 from slip_monitor.model.friction import friction_limits, friction_quality, grasp_quality, object_force
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
+from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import slip_regions
 from slip_monitor.model.wrench import OsqpContactWrenches, exact_two_soft_contact_wrenches
 
@@ -66,17 +66,16 @@ def _check_motion(t, q, qd, qdd, n_joints):
     return (t, *arrays)
 
 
-def contact_wrenches(arm, p_wo, w, solver='exact'):
+def contact_wrenches(arm, p_wo, wrench, solver='exact'):
     """Lambda (T, 8) from QP (3.15) with the exact solver or OSQP.
 
-    arm: ArmMotion; p_wo (T, 3) object CoM; w (T, 6) total contact wrench.
+    arm: ArmMotion; p_wo (T, 3) object CoM; wrench (T, 6) total contact wrench w.
     """
     if solver == 'exact':
-        return exact_two_soft_contact_wrenches(arm.contacts, vec.from_array(p_wo), vec.from_array(w[:, :3]),
-                                               vec.from_array(w[:, 3:]))
+        return exact_two_soft_contact_wrenches(arm.rows, p_wo, wrench)
     if solver == 'osqp':
-        G = np.swapaxes(grasp_matrix_transpose(arm.R_wc, arm.p_wc, p_wo), -1, -2)
-        return OsqpContactWrenches(G.shape[-1]).solve_all(G, w)
+        G = np.swapaxes(grasp_matrix_transpose(arm.rows, p_wo), -1, -2)
+        return OsqpContactWrenches(G.shape[-1]).solve_all(G, wrench)
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
 
@@ -110,7 +109,7 @@ def analyze(t, q, qd, qdd, params, mode=None, solver=None):
     solver = params.simulation.wrench_solver if solver is None else solver
     if mode not in MODES:
         raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
-    t, q, qd, qdd = _check_motion(t, q, qd, qdd, params.robot.n_joints)
+    t, q, qd, qdd = _check_motion(t, q, qd, qdd, robot_model(params.robot, params.gripper).n_joints)
     arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     if mode == 'direct':
         motion = direct_motion(arm)
@@ -119,18 +118,53 @@ def analyze(t, q, qd, qdd, params, mode=None, solver=None):
     return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver)
 
 
+def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
+    """The grasp model in direct mode for one joint sample, the live monitor's path.
+
+    q, qd, qdd (n,): the joint vector [rad, m] and its rates (n =
+    robot_model(params.robot, params.gripper).n_joints: the arm joints, then
+    the finger gap); t [s]: the time it describes. Returns GraspResult with
+    T = 1, the same numbers as analyze() on that sample.
+    """
+    n_joints = robot_model(params.robot, params.gripper).n_joints
+    arrays = []
+    for name, x in (('q', q), ('qd', qd), ('qdd', qdd)):
+        x = np.asarray(x, dtype=float).reshape(1, -1)
+        if x.shape[1] != n_joints:
+            raise ValueError(f'{name} has {x.shape[1]} values; expected {n_joints}')
+        arrays.append(x)
+    if not np.isfinite(arrays).all():
+        raise ValueError('q, qd, qdd must be finite')
+    arm = arm_motion(*arrays, params.robot, params.gripper)
+    solver = params.simulation.wrench_solver if solver is None else solver
+    return result_from_motion(np.array([float(t)]), arrays[0][:, -1], arm, direct_motion(arm), params, 'direct',
+                              solver)
+
+
+def warm_up(params, modes=MODES):
+    """Run the model once on two still samples, so its compiled code is loaded before real data arrives.
+
+    The first call of each compiled function loads it from the cache (or
+    compiles it, the first time after an install): about 1 s that a live
+    monitor should spend at start-up, not on its first joint sample.
+    """
+    n = robot_model(params.robot, params.gripper).n_joints
+    q = np.zeros((2, n))
+    q[:, -1] = 0.5 * params.object.diameter
+    zero = np.zeros_like(q)
+    analyze_sample(q[0], zero[0], zero[0], params)
+    for mode in modes:
+        analyze(np.array([0.0, params.simulation.step]), q, zero, zero, params, mode=mode)
+
+
 def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
     """Wrenches (3.11, 3.15), friction and slip for an arm and object motion already computed.
 
     gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion.
     """
     n = len(t)
-    body_axes = tuple(vec.from_array(motion.R_wo[:, :, k]) for k in range(3))
-    force, torque = contact_wrench_on_object(
-        vec.from_array(motion.nu[:, 3:]), vec.from_array(motion.nu_dot[:, :3]), vec.from_array(motion.nu_dot[:, 3:]),
-        body_axes, principal_inertia(vec.columns(gap[:, None])[0], params.object.diameter, params.object.mass),
-        params.object.mass, params.robot.gravity)
-    w = vec.to_array([force, torque], n).reshape(n, 6)
-    lam = contact_wrenches(arm, motion.p_wo, w, solver).reshape(n, 2, 4)
-    return GraspResult(t=t, lam=lam, wrench=w, motion=motion, T_wc=arm.T_wc, mode=mode,
+    wrench = object_wrenches(motion.R_wo, motion.nu, motion.nu_dot, gap, params.object.diameter, params.object.mass,
+                             np.asarray(params.robot.gravity))
+    lam = contact_wrenches(arm, motion.p_wo, wrench, solver).reshape(n, 2, 4)
+    return GraspResult(t=t, lam=lam, wrench=wrench, motion=motion, T_wc=arm.T_wc, mode=mode,
                        **friction_state(t, lam, gap, params))
