@@ -2,15 +2,13 @@
 
 import json
 import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from slip_monitor.commands.closed_loop import SLIP_BOUND
+from slip_monitor.share import executable
 
-BIN = Path(sys.executable).parent
 
 
 @pytest.mark.ros
@@ -18,7 +16,7 @@ BIN = Path(sys.executable).parent
 def test_the_grip_controller_keeps_the_ball_that_the_open_loop_drops(tmp_path):
     """Runs a, b, c; d depends on the guard finding a retiming (see the README)."""
     out = tmp_path / 'runs.json'
-    done = subprocess.run([str(BIN / 'slip-monitor'), 'closed-loop', '--runs', 'abc', '--json', str(out), '--plot',
+    done = subprocess.run([executable('slip-monitor'), 'closed-loop', '--runs', 'abc', '--json', str(out), '--plot',
                            str(tmp_path / 'runs.png')], capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stdout + done.stderr
     runs = json.loads(out.read_text())['runs']

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import json
 import math
 import os
-import sys
 import time
 from pathlib import Path
 
@@ -198,12 +197,6 @@ class RunResult:
                 f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm')
 
 
-def _node(name):
-    """A node's console script: beside this interpreter (a venv, installed or not on PATH), else on PATH."""
-    beside = Path(sys.executable).parent / name
-    return str(beside) if beside.exists() else name
-
-
 def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
     env = _ros_env()
     os.environ.update(env)
@@ -216,17 +209,17 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
     rclpy.init(args=[])
     try:
         recorder = _Recorder(namespace, cell_defaults.joint_names, cell_defaults.gripper_joint)
-        processes.append(_start([_node('sim_cell_node'), *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
+        processes.append(_start(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
                                  '-p', f'sim_cell.rate:={float(rate)!r}'], env))
-        processes.append(_start([_node('slip_monitor_node'), *ros, '--params-file', str(params_path),
+        processes.append(_start(['slip_monitor_node', *ros, '--params-file', str(params_path),
                                  '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}'], env))
         if name in ('c', 'd'):
-            processes.append(_start([_node('slip_guard_node'), *ros, '--params-file', str(params_path),
+            processes.append(_start(['slip_guard_node', *ros, '--params-file', str(params_path),
                                      '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
                                      '-p', f'guard.retime:={"true" if name == "d" else "false"}',
                                      '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state'], env))
         if name in ADVICE:
-            processes.append(_start([_node('grip_controller_node'), *ros, '-r', f'grip_advice:={ADVICE[name]}',
+            processes.append(_start(['grip_controller_node', *ros, '-r', f'grip_advice:={ADVICE[name]}',
                                      '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'],
                                     env))
         # (d): the cell runs what the guard passes on; otherwise the plan, which the guard (c) taps.
