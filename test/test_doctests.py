@@ -1,4 +1,9 @@
-"""The examples in the docstrings of slip_monitor (outside model/) and msg_bridge run and print what they show."""
+"""The examples in the docstrings of slip_monitor (the model too) and msg_bridge run and print what they show.
+
+Run from here rather than by pytest's --doctest-modules, which would collect the
+source files themselves: in a colcon workspace the package is imported from
+install/, and the source copies would clash with it.
+"""
 
 import doctest
 import importlib
@@ -7,14 +12,12 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-# The model's own examples are checked with the model.
-SKIP = (ROOT / 'slip_monitor' / 'model',)
 
 
 def _modules_with_examples():
     for package in ('slip_monitor', 'msg_bridge'):
         for path in sorted((ROOT / package).rglob('*.py')):
-            if not any(path.is_relative_to(skip) for skip in SKIP) and '>>>' in path.read_text():
+            if '>>>' in path.read_text():
                 yield '.'.join(path.relative_to(ROOT).with_suffix('').parts).removesuffix('.__init__')
 
 
@@ -22,7 +25,8 @@ MODULES = list(_modules_with_examples())
 
 
 def test_there_are_examples_to_run():
-    assert {'slip_monitor.logs.csv_table', 'slip_monitor.logs.resample', 'slip_monitor.report.plots'} <= set(MODULES)
+    assert {'slip_monitor.logs.csv_table', 'slip_monitor.logs.resample', 'slip_monitor.report.plots',
+            'slip_monitor.model.friction'} <= set(MODULES)
 
 
 @pytest.mark.parametrize('name', MODULES)
