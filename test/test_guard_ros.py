@@ -43,6 +43,16 @@ def stream(node, publisher, plan, start_ns, offset=0.0, after=0.3):
     return times
 
 
+def guard_idle_after(diagnostics, plans):
+    """True once a guard report counts `plans` plans and its plan status carries the retiming's numbers."""
+    for message in reversed(diagnostics):
+        values = {s.name: {kv.key: kv.value for kv in s.values} for s in message.status}
+        counted = values.get('slip_guard: input', {}).get('plans')
+        if counted is not None:
+            return counted == str(plans) and 'retime_s' in values.get('slip_guard: plan', {})
+    return False
+
+
 @pytest.mark.ros
 def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, tmp_path):  # noqa: F811
     forecasts = collect(ros, JointState, '/slip_guard/forecast')
@@ -110,8 +120,12 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
     start_ns = time.time_ns() + 2 * NS
     plans.publish(trajectory_from_plan(plan, start_ns))
     spin_until(ros, lambda: len(checks) >= 2, 30.0, 'the second plan check')
+    # The guard retimes a plan on its one executor thread, after checking it: stream once that is over,
+    # or a retiming slower than the stream leaves only the reader's queue of joint states to forecast.
+    spin_until(ros, lambda: guard_idle_after(diagnostics, plans=3), 60.0,
+               f'the guard to finish retiming the second plan\n{log_text(tmp_path)}')
     stream(ros, joints, plan, start_ns, offset=0.05, after=0.0)
-    spin_until(ros, lambda: len(forecasts) > count + 10, 10.0, 'forecasts off the plan')
+    spin_until(ros, lambda: len(forecasts) > count + 10, 10.0, f'forecasts off the plan\n{log_text(tmp_path)}')
     off = [read_record(m)[1] for m in forecasts[count:]]
     assert all(v['on_plan'] == 0.0 and v['tracking_error'] == pytest.approx(0.05, abs=1e-6) for v in off)
     assert {m.header.frame_id for m in forecasts[count:]} == {'reactive'}
