@@ -189,6 +189,12 @@ def test_plot_shows_the_known_window_in_its_pixels(known_slip_log, tmp_path):
     assert end == pytest.approx(SLIP_WINDOW[1], abs=STEP + 0.002)
 
 
+def span_of(patch):
+    """(x_min, x_max) of a drawn band in data units: axvspan gives a Rectangle (matplotlib >= 3.9) or a Polygon."""
+    x = patch.get_patch_transform().transform(patch.get_path().vertices)[:, 0]
+    return float(x.min()), float(x.max())
+
+
 def test_plot_artists_are_the_predicted_and_observed_windows(known_dir):
     from matplotlib.colors import same_color
 
@@ -200,8 +206,8 @@ def test_plot_artists_are_the_predicted_and_observed_windows(known_dir):
     analysis = analyze_log(read_motion_log(known_dir / 'known-slip.csv'), load_params(CONFIG))
     comparison = comparison_for(analysis, load_observations(known_dir / 'observations.yaml'))
     axis, = analysis_figure(analysis, comparison).axes
-    bands = {colour: [(p.get_x(), p.get_x() + p.get_width()) for p in axis.patches
-                      if same_color(p.get_facecolor()[:3], colour)] for colour in ('tab:green', 'tab:red')}
+    bands = {colour: [span_of(p) for p in axis.patches if same_color(p.get_facecolor()[:3], colour)]
+             for colour in ('tab:green', 'tab:red')}
     (start, end), = bands['tab:green']
     assert (start, end) == (pytest.approx(SLIP_WINDOW[0], abs=STEP), pytest.approx(SLIP_WINDOW[1], abs=STEP))
     assert bands['tab:red'] == [pytest.approx((0.75, 0.95))]
