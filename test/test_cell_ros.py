@@ -72,8 +72,9 @@ def test_grip_controller_closes_on_advice_and_the_cell_follows(ros, processes):
         gaps = np.array([c.points[0].positions[0] for c in commands])
         return np.abs(np.diff(gaps)) / np.maximum(np.diff(stamps), 1e-9)
 
-    # Advice 45.5 mm less the 0.5 mm margin: 45.0 mm, closed to at 50 mm/s at most.
-    advise(0.0455, 3.0, done=lambda: abs(gap() - 0.045) < 1e-9)
+    # Advice 45.5 mm less the 0.5 mm margin: 45.0 mm, closed to at 50 mm/s at most. Closing takes 53 ms;
+    # the 10 s allow for a loaded machine, where this reader lags and the controller may hold on stale advice.
+    advise(0.0455, 10.0, done=lambda: abs(gap() - 0.045) < 1e-9)
     assert commands[-1].points[0].positions[0] == pytest.approx(0.045, abs=1e-6)
     assert gap() == pytest.approx(0.045, abs=1e-9)
     assert command_speeds().max() <= 0.05 * (1 + 1e-6)
