@@ -43,14 +43,27 @@ def stream(node, publisher, plan, start_ns, offset=0.0, after=0.3):
     return times
 
 
+def guard_reports(diagnostics):
+    """The guard's reports, oldest first: {status name: {key: value}}."""
+    reports = [{s.name: {kv.key: kv.value for kv in s.values} for s in m.status} for m in diagnostics]
+    return [r for r in reports if 'slip_guard: input' in r]
+
+
 def guard_idle_after(diagnostics, plans):
     """True once a guard report counts `plans` plans and its plan status carries the retiming's numbers."""
-    for message in reversed(diagnostics):
-        values = {s.name: {kv.key: kv.value for kv in s.values} for s in message.status}
-        counted = values.get('slip_guard: input', {}).get('plans')
-        if counted is not None:
-            return counted == str(plans) and 'retime_s' in values.get('slip_guard: plan', {})
-    return False
+    reports = guard_reports(diagnostics)
+    return bool(reports) and reports[-1]['slip_guard: input']['plans'] == str(plans) \
+        and 'retime_s' in reports[-1].get('slip_guard: plan', {})
+
+
+def guard_drained(diagnostics, streamed):
+    """True once the guard has taken every joint state streamed, or its count held still over two reports.
+
+    Its subscription is best effort: a guard that fell behind on a loaded machine may have lost some, and
+    then an unchanged count one report period after the stream ended says its queue is empty.
+    """
+    counts = [int(r['slip_guard: input']['joint_states']) for r in guard_reports(diagnostics)]
+    return bool(counts) and (counts[-1] >= streamed or (len(counts) >= 3 and counts[-1] == counts[-3]))
 
 
 @pytest.mark.ros
@@ -115,7 +128,10 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
     assert lead >= HORIZON - 1.0 / RATE
     assert any(m.header.frame_id == 'forecast' for m in advice)
 
-    # Off the plan: the forecast says so and carries the reactive estimate.
+    # Off the plan: the forecast says so and carries the reactive estimate. The guard takes a plan before the
+    # joint states queued ahead of it, and one stamped after the plan's end ends the plan: let it drain first.
+    received = len(diagnostics)
+    spin_until(ros, lambda: guard_drained(diagnostics[received:], len(times)), 30.0, 'the guard to drain its queue')
     count = len(forecasts)
     start_ns = time.time_ns() + 2 * NS
     plans.publish(trajectory_from_plan(plan, start_ns))

@@ -74,7 +74,7 @@ class SlipGuardNode(Node):
         self._reactive = None
         self._active = None
         self._alarm = False
-        self._counts = dict(plans=0, rejected=0, forecasts=0, off_plan=0)
+        self._counts = dict(plans=0, rejected=0, joint_states=0, forecasts=0, off_plan=0)
         self._last_plan = None
 
         pub = self.create_publisher
@@ -175,6 +175,7 @@ class SlipGuardNode(Node):
         return {name: float(v) for name, v in values.items() if math.isfinite(v)}
 
     def _on_joint_state(self, msg):
+        self._counts['joint_states'] += 1
         measured = self._measured(msg)
         self._latest.update(measured)
         if self._active is None:
