@@ -460,3 +460,10 @@ Q5 = np.zeros((5, 2))
 def test_offline_bad_arguments(call, name):
     with pytest.raises(ValueError, match=rf'^{name}'):
         call()
+
+
+def test_a_system_that_is_not_positive_definite_is_refused():
+    # Negative weights with a large lam make the band's first pivot negative: the factorisation must stop there.
+    t = np.linspace(0.0, 1.0, 8)
+    with pytest.raises(np.linalg.LinAlgError, match='not positive definite'):
+        smoothing.smoothing_spline_knots(t, np.zeros((8, 1)), 1.0, -smoothing.trapezoid_weights(t))

@@ -216,6 +216,9 @@ class Robot:
         squeeze_axes = (gripper.squeeze_axis_1, gripper.squeeze_axis_2)
         self._finger_contact = [contact_placement(squeeze, gripper.approach_axis, gripper.contact_offset)
                                 for squeeze in squeeze_axes]
+        # (R, skew(p), |R|) of each H_ci, kept as arrays: the monitor moves a wrench into the fingers at 250 Hz.
+        self._contact_in_finger = [(H.rotation.copy(), pin.skew(H.translation), np.abs(H.rotation))
+                                   for H in self._finger_contact]
         self.contact_frames = []
         for i, link in enumerate(finger_links):
             finger_id = _find(model, 'link', f'gripper.finger_links[{i}]', link)
@@ -271,7 +274,7 @@ class Robot:
         turned: with the contact axes along the finger's (as for parallel
         grippers), each semi-axis lands on the finger axis it lies along.
         """
-        turn = np.abs(self._finger_contact[i].rotation)
+        turn = self._contact_in_finger[i][2]
         return turn @ np.asarray(force_axes, dtype=float), turn @ np.asarray(torque_axes, dtype=float)
 
     def wrench_in_finger(self, i, lam):
@@ -280,10 +283,10 @@ class Robot:
         The torque is about the link's origin: tau = R tau_c + p x (R f_c) with
         H_ci = (R, p) the contact frame in the finger frame (3.8.2).
         """
-        H = self._finger_contact[i]
+        rotation, skew_p, _ = self._contact_in_finger[i]
         lam = np.asarray(lam, dtype=float)
-        force = H.rotation @ lam[:3]
-        return force, H.rotation[:, 0] * lam[3] + np.cross(H.translation, force)
+        force = rotation @ lam[:3]
+        return force, rotation[:, 0] * lam[3] + skew_p @ force
 
     def configuration(self, q):
         """Pinocchio's configuration for the model's joint vector q (n,)."""

@@ -31,7 +31,7 @@ Both estimators solve the penalised least-squares problem
 whose solution is the natural cubic spline with knots at the samples, by the
 Reinsch algorithm (Green & Silverman, *Nonparametric Regression and
 Generalized Linear Models*, 1994, ch. 2): a symmetric five-band system solved
-by banded Cholesky (LAPACK ``dpbsv`` from :mod:`scipy.linalg.lapack`). It is
+by banded Cholesky, compiled with numba. It is
 the problem :func:`scipy.interpolate.make_smoothing_spline` solves, at a cost
 linear in the number of samples and small enough to repeat for every incoming
 sample (make_smoothing_spline takes about 1.8 ms for 32 samples here, and
@@ -48,8 +48,9 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.linalg.lapack import dpbsv
 from scipy.optimize import brentq
+
+from slip_monitor.model.vectors import compiled
 
 # Fewer samples leave no interior knot, hence no curvature to penalise.
 MIN_SAMPLES = 3
@@ -188,28 +189,66 @@ def smoothing_spline_knots(t, y, smoothing_lam, weights):
     :param weights: (T,) positive error weights w_j.
     :return: (g, gamma), both (T, J): values and second derivatives at t.
     """
-    h = t[1:] - t[:-1]
-    a = 1 / h
-    lam_d = smoothing_lam / weights
-    a_sum = a[:-1] + a[1:]
-    # Upper band storage of R + lam Q^T W^-1 Q; LAPACK ignores ab[0, :2], ab[1, 0].
-    ab = np.empty((3, t.size - 2))
-    ab[2] = (h[:-1] + h[1:]) / 3 + lam_d[:-2] * a[:-1]**2 + lam_d[1:-1] * a_sum**2 + lam_d[2:] * a[1:]**2
-    ab[1, 1:] = h[1:-1] / 6 - a[1:-1] * (lam_d[1:-2] * a_sum[:-1] + lam_d[2:-1] * a_sum[1:])
-    ab[0, 2:] = lam_d[2:-2] * a[1:-2] * a[2:-1]
-    slope = (y[1:] - y[:-1]) * a[:, None]
-    # LAPACK's banded Cholesky directly: solveh_banded's wrapping costs more
-    # than the solve at online window sizes.
-    _, gamma_inner, info = dpbsv(ab, slope[1:] - slope[:-1])
-    if info != 0:
-        raise np.linalg.LinAlgError(f'smoothing system not positive definite (dpbsv info={info}); '
+    g, gamma, pivot = _reinsch(np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(y, dtype=float),
+                               float(smoothing_lam), np.ascontiguousarray(weights, dtype=float))
+    if pivot >= 0:
+        raise np.linalg.LinAlgError(f'smoothing system not positive definite (pivot {pivot}); '
                                     f'are t strictly increasing and weights > 0?')
-    gamma = np.zeros_like(y)
-    gamma[1:-1] = gamma_inner
-    # Q gamma: differences of the curvature's slopes, taken as zero beyond the ends.
-    curvature_slope = np.zeros((t.size + 1, y.shape[1]))
-    curvature_slope[1:-1] = (gamma[1:] - gamma[:-1]) * a[:, None]
-    return y - lam_d[:, None] * (curvature_slope[1:] - curvature_slope[:-1]), gamma
+    return g, gamma
+
+
+@compiled
+def _reinsch(t, y, smoothing_lam, weights):
+    """(g, gamma, -1) of :func:`smoothing_spline_knots`, or (., ., k) when pivot k of the Cholesky is not > 0.
+
+    The five-band matrix R + lam Q^T W^-1 Q is factored as L L^T with L
+    lower triangular of bandwidth 2 (diagonal l0, sub-diagonals l1, l2), one
+    pass down and one back up for every column of y: compiled, because the
+    monitor solves it for every sample and numpy's per-call cost dominates
+    at window sizes.
+    """
+    n, joints = t.size - 2, y.shape[1]
+    h = t[1:] - t[:-1]
+    a = 1.0 / h
+    lam_d = smoothing_lam / weights
+    l0, l1, l2 = np.zeros(n), np.zeros(n), np.zeros(n)
+    g, gamma = y.copy(), np.zeros_like(y)
+    for i in range(n):
+        a_sum = a[i] + a[i + 1]
+        diagonal = (h[i] + h[i + 1]) / 3 + lam_d[i] * a[i]**2 + lam_d[i + 1] * a_sum**2 + lam_d[i + 2] * a[i + 1]**2
+        pivot = diagonal - (l1[i - 1]**2 if i >= 1 else 0.0) - (l2[i - 2]**2 if i >= 2 else 0.0)
+        if not pivot > 0.0:
+            return g, gamma, i
+        l0[i] = math.sqrt(pivot)
+        if i + 1 < n:
+            # A[i+1, i] and A[i+2, i] of the band.
+            below = h[i + 1] / 6 - a[i + 1] * (lam_d[i + 1] * a_sum + lam_d[i + 2] * (a[i + 1] + a[i + 2]))
+            l1[i] = (below - (l2[i - 1] * l1[i - 1] if i >= 1 else 0.0)) / l0[i]
+        if i + 2 < n:
+            l2[i] = lam_d[i + 2] * a[i + 1] * a[i + 2] / l0[i]
+    z = np.zeros(n)
+    for j in range(joints):
+        for i in range(n):
+            # Right-hand side Q^T y: the difference of consecutive slopes.
+            rhs = (y[i + 2, j] - y[i + 1, j]) * a[i + 1] - (y[i + 1, j] - y[i, j]) * a[i]
+            if i >= 1:
+                rhs -= l1[i - 1] * z[i - 1]
+            if i >= 2:
+                rhs -= l2[i - 2] * z[i - 2]
+            z[i] = rhs / l0[i]
+        for i in range(n - 1, -1, -1):
+            value = z[i]
+            if i + 1 < n:
+                value -= l1[i] * gamma[i + 2, j]
+            if i + 2 < n:
+                value -= l2[i] * gamma[i + 3, j]
+            gamma[i + 1, j] = value / l0[i]
+        # g = y - lam W^-1 Q gamma, Q gamma the differences of the curvature's slopes (zero beyond the ends).
+        for k in range(t.size):
+            before = (gamma[k, j] - gamma[k - 1, j]) * a[k - 1] if k >= 1 else 0.0
+            after = (gamma[k + 1, j] - gamma[k, j]) * a[k] if k + 1 < t.size else 0.0
+            g[k, j] = y[k, j] - lam_d[k] * (after - before)
+    return g, gamma, -1
 
 
 def natural_spline_at(t, g, gamma, t_eval):

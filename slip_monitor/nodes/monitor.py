@@ -23,6 +23,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -49,6 +50,9 @@ NODE_NAME = 'slip_monitor'
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
 # Outputs are published reliably with room for a short stall of the reader.
 OUTPUT_DEPTH = 50
+# No QoS event handlers on the outputs: the executor visits every handler on every wake-up, which at 1 kHz
+# costs more than the model; a reader asking for incompatible QoS is still warned on its own side.
+QUIET_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 # What the window's outcome of an added sample counts as on /diagnostics.
 OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
 GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
@@ -112,7 +116,8 @@ class SlipMonitorNode(Node):
         self._advice = None
         self._prefix = self.get_fully_qualified_name()
 
-        pub = self.create_publisher
+        def pub(msg_type, topic, depth):
+            return self.create_publisher(msg_type, topic, depth, event_callbacks=QUIET_EVENTS)
         self._wrench = [pub(WrenchStamped, f'~/{frame}/wrench', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._limit = [pub(WrenchStamped, f'~/{frame}/friction_limit', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._friction_use = [pub(Float64, f'~/{frame}/friction_use', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
