@@ -113,7 +113,8 @@ class MonitorSettings:
     qos_depth: int = setting('queue depth of the joint_states subscription [messages]', 1, 10000)
     diagnostics_period: float = setting('wall time [s] between /diagnostics reports', 0.1, 60.0)
     markers_period: float = setting('sample time [s] between ~/markers messages; 0 = every sample', 0.0, 10.0)
-    marker_frame: str = setting('frame_id of ~/markers: the robot base, the model\'s world frame')
+    marker_frame: str = setting('frame_id of ~/markers: the robot base, the model\'s world frame, without '
+                                'robot.frame_prefix (prepended as for the contact frames)')
     marker_force_scale: float = setting('ellipsoid size per newton of friction limit [m/N]', 0.0, 1.0,
                                         lo_open=True)
     marker_torque_scale: float = setting('ellipsoid size along the normal per N m of torsion limit [m/(N m)]',

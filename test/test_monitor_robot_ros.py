@@ -7,6 +7,7 @@ from model_cases import FRANKA_GRIPPER, FRANKA_READY, FRANKA_URDF, THESIS
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
 from test_monitor_ros import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
 from test_monitor_ros import processes, ros  # noqa: F401 (fixtures)
 
@@ -28,7 +29,7 @@ def franka_params_file(tmp_path, timeout):
         'gripper': gripper,
         # The samples go out in a burst: answer each (no decimation), however late a loaded machine makes it.
         'monitor': {'qos_reliability': 'reliable', 'gripper_joint': '', 'max_latency': RELAXED_LATENCY,
-                    'decimate': False},
+                    'decimate': False, 'marker_frame': 'panda_link0'},
     }}}
     path = tmp_path / 'franka.yaml'
     path.write_text(yaml.safe_dump(document))
@@ -40,6 +41,7 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     description.publish(String(data=FRANKA_URDF.read_text()))
     states = collect(ros, JointState, '/slip_monitor/state')
     wrenches = collect(ros, WrenchStamped, '/slip_monitor/contact_1/wrench')
+    markers = collect(ros, MarkerArray, '/slip_monitor/markers')
     processes('slip_monitor_node', '--params-file', str(franka_params_file(tmp_path, 20.0)))
     publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
     spin_until(ros, lambda: publisher.get_subscription_count() > 0, STARTUP_S, 'the monitor to subscribe')
@@ -65,6 +67,9 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     assert wrench.header.frame_id == 'arm/panda_leftfinger'
     assert wrench.wrench.force.y == pytest.approx(-values['normal_1'], rel=1e-9)
     assert np.hypot(wrench.wrench.force.x, wrench.wrench.force.z) == pytest.approx(values['tangential_1'], rel=1e-9)
+    # RViz draws the friction ellipsoids on the same prefixed TF tree.
+    spin_until(ros, lambda: markers, 5.0, 'markers')
+    assert {m.header.frame_id for m in markers[-1].markers} == {'arm/panda_link0'}
 
 
 def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_path):  # noqa: F811

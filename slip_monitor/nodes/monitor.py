@@ -115,6 +115,7 @@ class SlipMonitorNode(Node):
         self._advice_due = SampleThrottle(settings.advice_period)
         self._advice = None
         self._prefix = self.get_fully_qualified_name()
+        self._marker_frame = self._params.robot.frame_prefix + settings.marker_frame
 
         def pub(msg_type, topic, depth):
             return self.create_publisher(msg_type, topic, depth, event_callbacks=QUIET_EVENTS)
@@ -275,7 +276,7 @@ class SlipMonitorNode(Node):
         if no_object:
             return
         if self._markers_due.due(stamp_ns):
-            self._markers.publish(friction_markers(stamp_ns, result, settings.marker_frame,
+            self._markers.publish(friction_markers(stamp_ns, result, self._marker_frame,
                                                    settings.marker_force_scale, settings.marker_torque_scale,
                                                    settings.warn_quality))
         if self._advice_due.due(stamp_ns):
