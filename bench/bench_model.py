@@ -136,6 +136,7 @@ def main():
     import dataclasses
 
     from slip_monitor.model import analyze_sample, load_params, robot_model
+    from slip_monitor.model.analysis import warm_up
     from slip_monitor.model.params import default_params_path, GripperParams, RobotParams
 
     print(f'motion: {DURATION:g} s at {RATE:g} Hz = {int(DURATION * RATE)} samples; one sample = analyze, T = 1 '
@@ -161,8 +162,26 @@ def main():
                                  ('Franka-like URDF', franka, motion(7, level_q6=False, rest=franka_rest))):
         t, q, qd, qdd = setup
         robot_model(params.robot, params.gripper)  # built once, as a node does at start-up
+        warm_up(params)  # compiled code loaded (or compiled) before the clock starts, as a node does
         print(row(label, measure(params, t, q, qd, qdd, one_sample(analyze_sample, params, t, q, qd, qdd))))
+    online_reference_line(thesis)
     solver_lines()
+
+
+def online_reference_line(params):
+    """OnlineGrasp in reference mode on the motion at RATE: per-sample add + answer, after the window fills."""
+    from slip_monitor.model.online import OnlineGrasp
+    t, q, _, _ = motion()
+    online = OnlineGrasp(params, mode='reference')
+    latencies = []
+    for k in range(SINGLE_SAMPLES):
+        start = time.perf_counter()
+        step = online.push(round(t[k] * 1e9), q[k])
+        if step.result is not None:
+            latencies.append(time.perf_counter() - start)
+    single = np.asarray(latencies[SINGLE_WARMUP:]) * 1e6
+    print(f'online reference mode, one sample (add + estimate + RK4 step): p50 {np.percentile(single, 50):.1f} '
+          f'p99 {np.percentile(single, 99):.1f} max {single.max():.1f} us ({single.size} answers)')
 
 
 if __name__ == '__main__':
