@@ -15,7 +15,8 @@ to the monitor's ~/state and /diagnostics. Per run:
 - latency: arrival of the output here - (its stamp + estimation.delay), i.e.
   from the stamp of the input it answers to the output on the reader's
   side, both DDS hops and this process's executor included; and the
-  node's own maximum (stamp to hand-over, which max_latency bounds);
+  node's own p99 (the worst of its report periods) and maximum, stamp to
+  hand-over, which max_latency bounds;
 - CPU: the monitor process's user + system time over the run's wall time;
 - RSS: the monitor's resident memory at the start and the end of the run.
 """
@@ -96,7 +97,7 @@ class Listener:
     """The bench's reader of ~/state and /diagnostics."""
 
     def __init__(self, node):
-        self.arrivals, self.stamps, self.totals, self.node_max = [], [], {}, []
+        self.arrivals, self.stamps, self.totals, self.node_max, self.node_p99 = [], [], {}, [], []
         node.create_subscription(JointState, '/slip_monitor/state', self._on_state, QOS)
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QOS)
         self.executor = SingleThreadedExecutor()
@@ -112,6 +113,7 @@ class Listener:
             self.totals = {key: int(status[2][key]) for key in COUNTS}
             if 'latency_max_ms' in status[2]:
                 self.node_max.append(float(status[2]['latency_max_ms']))
+                self.node_p99.append(float(status[2]['latency_p99_ms']))
 
     def spin_for(self, seconds):
         end = time.monotonic() + seconds
@@ -154,6 +156,7 @@ def run(rate, duration, listener, monitor_pid, report_period):
     listener.spin_for(report_period * 1.5)
     before = dict(listener.totals)
     del listener.node_max[:]
+    del listener.node_p99[:]
     rss0, cpu0, wall0 = rss_mib(monitor_pid), cpu_seconds(monitor_pid), time.monotonic()
     since_ns = time.time_ns()
     ready.set()
@@ -165,14 +168,16 @@ def run(rate, duration, listener, monitor_pid, report_period):
     counts = {key: after.get(key, 0) - before.get(key, 0) for key in COUNTS}
     latency = listener.latencies_ms(since_ns)
     return dict(rate=rate, duration=duration, sent=sent.value, answered=latency.size, cpu=100 * cpu, rss0=rss0,
-                rss1=rss_mib(monitor_pid), node_max=max(listener.node_max, default=float('nan')), **counts,
+                rss1=rss_mib(monitor_pid), node_max=max(listener.node_max, default=float('nan')),
+                node_p99=max(listener.node_p99, default=float('nan')), **counts,
                 **percentiles(latency))
 
 
 def report(r):
     print(f"{r['rate']:6.0f} Hz {r['duration']:4.0f} s  sent {r['sent']:6d}  answered {r['answered']:6d}  "
           f"decimated {r['decimated']:6d}  skipped {r['skipped']:5d}  lost {r['lost']:5d}  "
-          f"latency p50 {r['p50']:6.2f} p99 {r['p99']:6.2f} max {r['max']:6.2f} ms (node's max {r['node_max']:5.2f})  "
+          f"latency p50 {r['p50']:6.2f} p99 {r['p99']:6.2f} max {r['max']:6.2f} ms "
+          f"(node's p99 {r['node_p99']:5.2f} max {r['node_max']:5.2f})  "
           f"CPU {r['cpu']:5.1f} %  "
           f"RSS {r['rss0']:.1f} -> {r['rss1']:.1f} MiB", flush=True)
 

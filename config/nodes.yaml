@@ -15,7 +15,9 @@
       window_span: 0.128                # [s]: 32 samples at 250 Hz, as estimation.window
       window_capacity: 2000             # 0.128 s up to 15 kHz
       max_latency: 0.02                 # [s] stamp -> answer
-      decimate: true                    # a backlog is answered at its newest sample
+      decimate: true                    # a backlog is answered at its newest max_batch samples
+      max_batch: 16                     # one model run for up to 16 samples: about 3 ms on one core
+      backlog_age: 0.005                # [s]: older backlog samples are decimated; 5 ms is 1 kHz's latency goal
       output_period: 0.004              # [s]: 250 Hz per-contact topics; ~/state every sample
       expected_rate: 0.0                # [Hz]: Fast DDS gives sequence numbers, so losses are counted anyway
       strict_parameters: false

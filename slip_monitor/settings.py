@@ -91,11 +91,18 @@ class MonitorSettings:
     window_capacity: int = setting('most samples the estimator\'s window holds; above window_span * rate the '
                                    'span shrinks', 5, 100000)
     max_latency: float = setting('[s] from a sample\'s stamp to its answer: a later answer is not published '
-                                 '(counted late); a backlog is decimated to its newest sample', 0.0, 10.0,
+                                 '(counted late); a backlog is decimated to its newest max_batch samples', 0.0, 10.0,
                                  lo_open=True)
     decimate: bool = setting('when samples queue up, take them all into the estimator and answer the newest '
-                             '(the others counted decimated); false answers every sample in order, for lossless '
-                             'replays and comparisons (latency then grows with the backlog, up to max_latency)')
+                             'max_batch (the others counted decimated); false answers every sample in order, for '
+                             'lossless replays and comparisons (latency then grows with the backlog, up to '
+                             'max_latency)')
+    max_batch: int = setting('most samples of a backlog answered in one run of the model, the newest ones: in '
+                             'direct mode each extra one costs a tenth of the first; 1 answers the newest only',
+                             1, 10000)
+    backlog_age: float = setting('[s] a backlog sample older than this when the model runs is decimated, not '
+                                 'answered late: a starved node keeps its answers fresh (the newest is answered '
+                                 'up to max_latency)', 0.0, 10.0)
     output_period: float = setting('sample time [s] between the per-contact topics and ~/grasp_margin; ~/state '
                                    'and ~/slip go every answered sample; 0 = every sample', 0.0, 10.0)
     expected_rate: float = setting('[Hz] input rate for counting lost samples from stamp gaps when the middleware '

@@ -439,6 +439,46 @@ def test_overload_is_decimated_within_max_latency_and_clears(ros, processes):
 
 
 @pytest.mark.ros
+@pytest.mark.parametrize('backlog_age', [1.0, 0.0])
+def test_a_burst_is_answered_in_one_model_run_or_decimated_to_its_newest(ros, processes, backlog_age):
+    # 40 samples published back to back, stamped on the wall clock, queue behind the first callback. Within
+    # backlog_age the node answers every one of them; with backlog_age 0 only the newest of the backlog.
+    burst = 40
+    monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
+                        '-p', 'monitor.qos_depth:=1000', '-p', 'monitor.diagnostics_period:=0.2',
+                        '-p', f'monitor.max_batch:={burst}', '-p', f'monitor.backlog_age:={backlog_age}',
+                        '-p', f'monitor.max_latency:={RELAXED_LATENCY}')
+    states = collect(ros, JointState, '/slip_monitor/state')
+    reports = collect(ros, DiagnosticArray, '/diagnostics')
+    feed = Feeder(ros, states)
+    feed.wait_for_monitor()
+    warm_up = PARAMS.estimation.window + 5
+    for _ in range(warm_up):
+        feed.send(stamp_ns=time.time_ns())
+        time.sleep(0.005)
+    spin_until(ros, lambda: states, 10.0, 'the first answer')
+    last = time.time_ns()
+    stamps = []
+    for _ in range(burst):
+        last = max(time.time_ns(), last + 1)
+        stamps.append(feed.send(stamp_ns=last, spin=False))
+    spin_until(ros, lambda: any(described(m) >= stamps[-1] for m in states), 10.0, 'the answer to the burst')
+    answered = {described(m) for m in states}
+
+    def reported():
+        status = input_status(reports)
+        return status and int(status[2]['received']) >= warm_up + burst
+    spin_until(ros, reported, 5.0, 'the burst reported')
+    values = input_status(reports)[2]
+    assert accounted(values) and stamps[-1] in answered
+    if backlog_age:
+        assert [s for s in stamps if s not in answered] == [] and int(values['decimated']) == 0
+    else:
+        assert int(values['decimated']) > 0 and len(answered & set(stamps)) < burst
+    assert monitor.poll() is None
+
+
+@pytest.mark.ros
 def test_two_monitors_in_two_namespaces_report_distinct_names(ros, processes):
     for ns in ('left', 'right'):
         processes('slip_monitor_node', '-r', f'__ns:=/{ns}', '-p', 'monitor.diagnostics_period:=0.2')

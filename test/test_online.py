@@ -178,11 +178,13 @@ def test_time_window_answers_at_5_khz():
 VALUES = st.floats(allow_nan=True, allow_infinity=True) | st.floats(-4.0, 4.0) | st.sampled_from([0.0, -0.0, 1e155])
 
 
+SAMPLES = st.lists(st.tuples(st.integers(-10**8, 10**8) | st.sampled_from([0, 1, 4_000_000]),
+                             st.lists(VALUES, min_size=7, max_size=7) | st.lists(VALUES, max_size=9)),
+                   min_size=1, max_size=80)
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.integers(-2**62, 2**62),
-       st.lists(st.tuples(st.integers(-10**8, 10**8) | st.sampled_from([0, 1, 4_000_000]),
-                          st.lists(VALUES, min_size=7, max_size=7) | st.lists(VALUES, max_size=9)),
-                min_size=1, max_size=80))
+@given(st.integers(-2**62, 2**62), SAMPLES)
 def test_online_grasp_never_raises(start_ns, samples):
     # Stamps step by random amounts (repeats, backwards, gaps); values anything, of any length.
     online = OnlineGrasp(PARAMS, span=0.05, capacity=200, gap_min=0.001)
@@ -193,4 +195,78 @@ def test_online_grasp_never_raises(start_ns, samples):
         assert (step.result is None) == (step.stamp_ns is None)
         if step.result is not None:
             assert not np.isnan(step.result.quality_contacts).any()
+    online.finish()
+
+
+def answer_in_batches(online, samples, size):
+    """Steps of samples (stamp_ns, q) answered `size` at a time, as the monitor answers a backlog; None if not taken."""
+    steps = [None] * len(samples)
+    for first in range(0, len(samples), size):
+        queued = []
+        for k in range(first, min(first + size, len(samples))):
+            outcome = online.add(*samples[k])
+            if outcome == 'reset':
+                queued = []
+            if outcome not in ('rejected', 'duplicate'):
+                queued.append((k, online.estimate()))
+        if queued:
+            for (k, _), step in zip(queued, online.answer_estimates([e for _, e in queued])):
+                steps[k] = step
+    return steps
+
+
+def row(step):
+    """The numbers of a step's own row of its result."""
+    result, k = step.result, step.index
+    return np.r_[result.quality_contacts[k], result.lam[k].ravel(), result.normal_force[k], result.quality[k]]
+
+
+def assert_same_steps(batched, single):
+    for a, b in zip(batched, single):
+        assert (a is None or a.result is None) == (b.result is None) and bool(a and a.error) == bool(b.error)
+        if b.result is not None:
+            assert a.stamp_ns == b.stamp_ns and a.no_object == b.no_object
+            np.testing.assert_allclose(row(a), row(b), rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize('size', [2, 5, 16])
+def test_a_backlog_answered_in_one_model_run_equals_sample_by_sample(size):
+    t, q = short_chirp()
+    samples = [(round(t[k] * NS), q[k]) for k in range(600)]
+    single_online, batch_online = OnlineGrasp(PARAMS), OnlineGrasp(PARAMS)
+    single = [single_online.push(*sample) for sample in samples]
+    batched = answer_in_batches(batch_online, samples, size)
+    assert sum(s.result is not None for s in single) > 500
+    assert any(s is not None and s.index > 0 for s in batched), 'no answer came from a batch'
+    assert_same_steps(batched, single)
+    events = [(e.kind, e.contact, e.t) for s in batched if s for e in s.events]
+    assert events and events == [(e.kind, e.contact, e.t) for s in single for e in s.events]
+    single_online.finish(), batch_online.finish()
+    assert batch_online.tracker.regions == single_online.tracker.regions
+
+
+def test_a_backlog_with_a_failure_or_a_closed_gripper_loses_only_those_samples():
+    samples = level_stream(160, 0.0457)
+    samples[40][1][1] = 1e155
+    for k in range(100, 110):
+        samples[k][1][-1] = 0.0
+    reference = OnlineGrasp(PARAMS, gap_min=0.001)
+    single = [reference.push(*sample) for sample in samples]
+    batched = answer_in_batches(OnlineGrasp(PARAMS, gap_min=0.001), samples, 8)
+    errors = [k for k, s in enumerate(single) if s.error]
+    assert errors and [k for k, s in enumerate(batched) if s and s.error] == errors
+    assert any(s.no_object for s in single) and all(b.no_object == s.no_object for b, s in zip(batched, single))
+    assert_same_steps(batched, single)
+
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(-2**62, 2**62), SAMPLES, st.integers(2, 9))
+def test_online_grasp_never_raises_on_a_backlog(start_ns, samples, size):
+    online = OnlineGrasp(PARAMS, span=0.05, capacity=200, gap_min=0.001)
+    stamps = np.cumsum([start_ns] + [step_ns for step_ns, _ in samples])[1:]
+    steps = answer_in_batches(online, [(int(s), np.array(q)) for s, (_, q) in zip(stamps, samples)], size)
+    for step in steps:
+        if step is not None and step.result is not None:
+            assert step.stamp_ns is not None and not np.isnan(step.result.quality_contacts[step.index]).any()
     online.finish()

@@ -5,7 +5,10 @@
 grasp model on the estimate, in direct mode (all of a sample at once) or
 reference mode (the RK4 of 3.8.3 carried from one sample to the next).
 Adding a sample and answering are separate steps, so a caller that falls
-behind adds every pending sample and answers only the newest.
+behind adds every pending sample, takes the window's estimate after each
+one it will answer, and answers them all in one run of the model
+(:meth:`OnlineGrasp.answer_estimates`): in direct mode its cost grows by
+about a tenth per extra sample, so a backlog costs little more than one.
 :class:`SlipEdgeTracker` turns the per-sample slip flags into region start
 and end events, the online counterpart of
 :func:`~slip_monitor.model.slip.slip_regions`.
@@ -30,7 +33,7 @@ import numpy as np
 
 from slip_monitor.model.analysis import (MODES, GraspResult, analyze_sample, friction_state, result_from_motion,
                                          warm_up)
-from slip_monitor.model.motion import ReferenceMotion, arm_motion
+from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
 from slip_monitor.model.smoothing import JointStateWindow
@@ -139,7 +142,8 @@ class OnlineStep:
 
     stamp_ns: the stamp the outputs describe (newest sample - delay), or
     None while the estimator warms up, after a rejected sample or a model
-    error; result: GraspResult with T = 1 at that time, or None; events:
+    error; result: GraspResult whose row ``index`` is that time (T = 1 for
+    one sample, the batch's for several), or None; events:
     SlipEvents; reset: why the estimator restarted on this sample ('' if
     it did not); rejected: why the sample was dropped ('' if it was not);
     error: the model's exception on this sample as 'Type: message' ('' if
@@ -153,6 +157,7 @@ class OnlineStep:
     rejected: str
     error: str = ''
     no_object: bool = False
+    index: int = 0
 
 
 class OnlineGrasp:
@@ -205,13 +210,63 @@ class OnlineGrasp:
             self._reference = None
         return outcome
 
+    def estimate(self):
+        """The window's estimate at the newest sample - delay (JointEstimate, seconds since the origin), or None.
+
+        Take it right after the :meth:`add` of each sample to be answered,
+        and answer a list of them with :meth:`answer_estimates`.
+        """
+        return self.window.estimate()
+
     def answer(self):
         """The model at the newest sample - delay -> :class:`OnlineStep` (result None while warming up)."""
+        return self.answer_estimates([self.window.estimate()])[0]
+
+    def answer_estimates(self, estimates):
+        """One :class:`OnlineStep` per estimate (oldest first), the model run once over them all.
+
+        estimates: from :meth:`estimate`, None while warming up; the steps
+        come in the same order, and the first carries the reset and the
+        events of :meth:`add` since the last answer. Estimates taken before
+        an estimator reset belong to the closed regions: drop them.
+        """
         events, reset = tuple(self._pending_events), self._pending_reset
         self._pending_events, self._pending_reset = [], ''
-        estimate = self.window.estimate()
-        if estimate is None:
-            return OnlineStep(None, None, events, reset, '')
+        usable = [e for e in estimates if e is not None]
+        batch = self._batch(usable)
+        rows = iter(range(len(usable)))
+        steps = [OnlineStep(None, None, (), '', '') if estimate is None else
+                 self._step(batch, next(rows), False) if batch is not None else self._single(estimate)
+                 for estimate in estimates] or [OnlineStep(None, None, (), '', '')]
+        first = steps[0]
+        steps[0] = OnlineStep(first.stamp_ns, first.result, events + first.events, reset, '', first.error,
+                              first.no_object, first.index)
+        return steps
+
+    def _batch(self, estimates):
+        """The GraspResult over all estimates from one direct-mode run, or None to go one by one.
+
+        One by one: reference mode (its RK4 carries a state from sample to
+        sample), a batch that mixes a closed gripper with a held object, and
+        a batch the model fails on, so the failure costs only its sample.
+        """
+        if len(estimates) < 2 or self.mode != 'direct' or any(e.q[-1] <= self.gap_min for e in estimates):
+            return None
+        t = np.array([e.t for e in estimates])
+        q, qd, qdd = (np.stack(column) for column in zip(*((e.q, e.q_d, e.q_dd) for e in estimates)))
+        try:
+            with np.errstate(all='ignore'):
+                arm = arm_motion(q, qd, qdd, self.params.robot, self.params.gripper)
+                result = result_from_motion(t, q[:, -1], arm, direct_motion(arm), self.params, 'direct',
+                                            self.params.simulation.wrench_solver)
+            check_finite_result(result)
+        # The samples then go one by one, and each failure is reported against its own sample.
+        except Exception:
+            return None
+        return result
+
+    def _single(self, estimate):
+        """The step of one estimate, the model's failure caught."""
         t = np.array([estimate.t])
         no_object = bool(estimate.q[-1] <= self.gap_min)
         try:
@@ -222,12 +277,16 @@ class OnlineGrasp:
         # Whatever the model raises costs this sample, never the stream.
         except Exception as err:
             self._reference = None
-            return OnlineStep(None, None, events, reset, '', error=f'{type(err).__name__}: {err}')
+            return OnlineStep(None, None, (), '', '', error=f'{type(err).__name__}: {err}')
+        return self._step(result, 0, no_object)
+
+    def _step(self, result, k, no_object):
+        """The step of row k of a result: its stamp and the slip events it raises."""
         self.processed += 1
-        stamp_ns = self._origin_ns + round(estimate.t * NS_PER_S)
-        events += tuple(self.tracker.update(stamp_ns / NS_PER_S, result.slip[0], result.quality_contacts[0],
-                                            result.grasp_lost[0]))
-        return OnlineStep(stamp_ns, result, events, reset, '', no_object=no_object)
+        stamp_ns = self._origin_ns + round(float(result.t[k]) * NS_PER_S)
+        events = tuple(self.tracker.update(stamp_ns / NS_PER_S, result.slip[k], result.quality_contacts[k],
+                                           result.grasp_lost[k]))
+        return OnlineStep(stamp_ns, result, events, '', '', no_object=no_object, index=k)
 
     def _model(self, t, estimate):
         if self.mode == 'direct':

@@ -5,12 +5,12 @@ r"""The ``slip_monitor_node``: joint states in, slip prediction out, sample by s
 
 Subscribes ``joint_states`` (sensor_msgs/JointState). Every sample passes
 one guarded path: read and bounded (slip_monitor.live.samples), into the
-online estimator (3.8.1), and the grasp model on the newest sample
-(slip_monitor.model.online); when samples queue up, all of them enter the
-estimator and only the newest is answered, the rest counted as decimated,
-and no answer goes out later than ``monitor.max_latency`` after its
-sample's stamp. Each output is stamped with the time it describes (newest
-sample minus ``estimation.delay``). Topics, parameters and QoS: README
+online estimator (3.8.1), and the grasp model (slip_monitor.model.online);
+when samples queue up, all of them enter the estimator and the newest
+``monitor.max_batch`` are answered in one run of the model, the rest
+counted as decimated, and no answer goes out later than
+``monitor.max_latency`` after its sample's stamp. Each output is stamped
+with the time it describes (its sample minus ``estimation.delay``). Topics, parameters and QoS: README
 "ROS interface".
 """
 
@@ -107,6 +107,7 @@ class SlipMonitorNode(Node):
                                     robot=self._robot)
         self._gap = settings.finger_gap
         self._max_latency_ns = round(settings.max_latency * NS_PER_S)
+        self._backlog_age_ns = round(settings.backlog_age * NS_PER_S)
         expected = 1.0 / settings.expected_rate if settings.expected_rate > 0 else 0.0
         self._stats = InputStats(time.monotonic(), expected_period=expected)
         self._contacts = [ContactReport(i + 1, settings.warn_quality) for i in range(2)]
@@ -186,25 +187,28 @@ class SlipMonitorNode(Node):
         return pending
 
     def _on_joint_state(self, msg, info):
-        if not self._settings.decimate:
-            stamp_ns = self._take(msg, info)
-            if stamp_ns is not None:
-                self._answer(stamp_ns)
-            return
-        usable = 0
-        newest_ns = None
-        for message, message_info in [(msg, info)] + self._pending():
-            stamp_ns = self._take(message, message_info)
-            if stamp_ns is not None:
-                usable += 1
-                newest_ns = stamp_ns
-        if not usable:
-            return
-        self._stats.decimated(usable - 1)
-        self._answer(newest_ns)
+        messages = [(msg, info)] + (self._pending() if self._settings.decimate else [])
+        # Every sample enters the estimator; the newest max_batch are answered, in one run of the model.
+        answered_from = len(messages) - self._settings.max_batch
+        queued = []
+        for position, (message, message_info) in enumerate(messages):
+            taken = self._take(message, message_info)
+            if taken is None:
+                continue
+            stamp_ns, outcome = taken
+            if outcome == 'reset' and queued:
+                # Their estimates belong to the window the reset closed.
+                self._stats.decimated(len(queued))
+                queued = []
+            if position < answered_from:
+                self._stats.decimated()
+            else:
+                queued.append((stamp_ns, self._online.estimate()))
+        if queued:
+            self._answer(queued)
 
     def _take(self, msg, info):
-        """One message into the estimator; its stamp [ns] if the window took it, else None (counted)."""
+        """One message into the estimator: (stamp [ns], the window's outcome) if it took it, else None (counted)."""
         try:
             sample = self._reader.read(msg, self._gap)
         except JointStateError as err:
@@ -222,49 +226,66 @@ class SlipMonitorNode(Node):
             self._stats.state('restamped')
         if sample.grasp:
             self._stats.state(GRASP_STATES[sample.grasp])
-        return sample.stamp_ns
+        return sample.stamp_ns, outcome
 
-    def _late(self, sample_ns):
-        return self.get_clock().now().nanoseconds - sample_ns > self._max_latency_ns
+    def _now_ns(self):
+        return self.get_clock().now().nanoseconds
 
-    def _answer(self, sample_ns):
-        """Run the model on the newest sample (stamped sample_ns) and publish, unless it is too late."""
-        if self._late(sample_ns):
-            self._skip('late', f'sample stamped {sample_ns} ns is older than max_latency before the model ran')
+    def _answer(self, queued):
+        """Run the model on the queued (sample stamp [ns], estimate), oldest first, and publish what is in time.
+
+        Beyond max_latency a sample is late; beyond backlog_age (but the
+        newest) it is decimated, so a node that fell behind answers fresh
+        samples rather than a stale backlog.
+        """
+        now_ns = self._now_ns()
+        ages = [now_ns - sample_ns for sample_ns, _ in queued]
+        for (sample_ns, _), age in zip(queued, ages):
+            if age > self._max_latency_ns:
+                self._skip('late', f'sample stamped {sample_ns} ns is older than max_latency before the model ran')
+        newest = len(queued) - 1
+        fresh = [entry for k, (entry, age) in enumerate(zip(queued, ages))
+                 if age <= self._max_latency_ns and (k == newest or age <= self._backlog_age_ns)]
+        self._stats.decimated(sum(age <= self._max_latency_ns for age in ages) - len(fresh))
+        if not fresh:
             return
-        step = self._online.answer()
-        if step.reset:
-            self._stats.reset(step.reset)
-            self.get_logger().info(f'estimator reset: {step.reset}')
-        for event in step.events:
-            self.get_logger().info(describe_event(event))
-        if step.error:
-            self._skip('model_error', step.error)
-            return
-        if step.result is None:
-            if self._online.window.short:
-                self._skip('window_short', f'{self._settings.window_capacity} samples (window_capacity) span '
-                           f'{self._online.window.covered_span:g} s, less than estimation.delay')
+        steps = self._online.answer_estimates([estimate for _, estimate in fresh])
+        if steps[0].reset:
+            self._stats.reset(steps[0].reset)
+            self.get_logger().info(f'estimator reset: {steps[0].reset}')
+        for (sample_ns, _), step in zip(fresh, steps):
+            for event in step.events:
+                self.get_logger().info(describe_event(event))
+            if step.error:
+                self._skip('model_error', step.error)
+            elif step.result is None:
+                self._skip_unanswered()
             else:
-                self._skip('warming_up', 'the estimator window is still filling')
-            return
-        # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
-        latency_ns = self.get_clock().now().nanoseconds - sample_ns
-        if latency_ns > self._max_latency_ns:
-            self._skip('late', f'answer for the sample stamped {sample_ns} ns would exceed max_latency')
-            return
-        self._publish(step.stamp_ns, step.result, step.no_object)
-        self._stats.processed(latency_ns / NS_PER_S)
+                # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
+                latency_ns = self._now_ns() - sample_ns
+                if latency_ns > self._max_latency_ns:
+                    self._skip('late', f'answer for the sample stamped {sample_ns} ns would exceed max_latency')
+                    continue
+                self._publish(step)
+                self._stats.processed(latency_ns / NS_PER_S)
 
-    def _publish(self, stamp_ns, result, no_object):
-        state, slip = sample_messages(stamp_ns, result)
+    def _skip_unanswered(self):
+        if self._online.window.short:
+            self._skip('window_short', f'{self._settings.window_capacity} samples (window_capacity) span '
+                       f'{self._online.window.covered_span:g} s, less than estimation.delay')
+        else:
+            self._skip('warming_up', 'the estimator window is still filling')
+
+    def _publish(self, step):
+        stamp_ns, result, k = step.stamp_ns, step.result, step.index
+        state, slip = sample_messages(stamp_ns, result, k)
         self._state.publish(state)
         self._slip.publish(slip)
         for report in self._contacts:
-            report.update(result)
+            report.update(result, k)
         settings = self._settings
         if self._contacts_due.due(stamp_ns):
-            messages = contact_messages(stamp_ns, result, robot=self._robot,
+            messages = contact_messages(stamp_ns, result, k, robot=self._robot,
                                         frame_prefix=self._params.robot.frame_prefix)
             for i in range(2):
                 self._wrench[i].publish(messages.wrenches[i])
@@ -273,14 +294,14 @@ class SlipMonitorNode(Node):
                 self._slip_i[i].publish(messages.slips[i])
             self._grasp_margin.publish(messages.grasp_margin)
         # An empty gripper has no contacts to draw and no wrench to advise on.
-        if no_object:
+        if step.no_object:
             return
         if self._markers_due.due(stamp_ns):
             self._markers.publish(friction_markers(stamp_ns, result, self._marker_frame,
                                                    settings.marker_force_scale, settings.marker_torque_scale,
-                                                   settings.warn_quality))
+                                                   settings.warn_quality, k))
         if self._advice_due.due(stamp_ns):
-            self._advice = grip_advice(result.lam[0], self._params, settings.advice_target)
+            self._advice = grip_advice(result.lam[k], self._params, settings.advice_target)
             advice = grip_advice_message(stamp_ns, settings.advice_joint, self._advice)
             if advice is not None:
                 self._grip_advice.publish(advice)
@@ -300,7 +321,7 @@ class SlipMonitorNode(Node):
             statuses.append(diagnostic_status(
                 f'{self._prefix}: grip advice', 'OK' if advice.feasible else 'WARN', advice.reason,
                 {'gap_m': advice.gap, 'grip_force_N': advice.grip_force, 'target': self._settings.advice_target}))
-        self._diagnostics.publish(diagnostic_array(self.get_clock().now().nanoseconds, statuses))
+        self._diagnostics.publish(diagnostic_array(self._now_ns(), statuses))
 
     def destroy_node(self):
         """Log the slip regions still open when the node stops, then destroy it."""
