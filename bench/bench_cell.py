@@ -85,20 +85,20 @@ def loop_latency():
 
     from msg_bridge.trajectory import joint_trajectory_message
     from slip_monitor.commands.closed_loop import motion, PLAN_LEAD
-    from slip_monitor.commands.demo import _start, _stop
+    from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
     from slip_monitor.joints import stamp_to_ns
 
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    localhost_discovery()
     bin_dir = os.path.dirname(sys.executable)
     namespace = f'/bench_cell_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
     delay_ns = round(PARAMS.estimation.delay * 1e9)
     gap = 0.04765
     processes = [
-        _start([f'{bin_dir}/sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}'], dict(os.environ)),
-        _start([f'{bin_dir}/slip_monitor_node', *ros, '-p', 'use_sim_time:=true'], dict(os.environ)),
-        _start([f'{bin_dir}/grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
-                '-p', 'use_sim_time:=true'], dict(os.environ))]
+        start_process([f'{bin_dir}/sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}']),
+        start_process([f'{bin_dir}/slip_monitor_node', *ros, '-p', 'use_sim_time:=true']),
+        start_process([f'{bin_dir}/grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
+                       '-p', 'use_sim_time:=true'])]
     rclpy.init(args=[])
     node = Node('bench_cell', namespace=namespace)
     samples, advice, commands = {}, [], []
@@ -124,7 +124,7 @@ def loop_latency():
             rclpy.spin_once(node, timeout_sec=0.01)
     finally:
         for process in processes:
-            _stop(process)
+            stop_process(process)
         node.destroy_node()
         rclpy.try_shutdown()
     commands = np.array(commands)

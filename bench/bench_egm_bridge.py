@@ -45,6 +45,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from msg_bridge.egm import encode_egm_robot  # noqa: E402
+from slip_monitor.commands.processes import start_process, stop_process  # noqa: E402
 from slip_monitor.logs.joint_log import write_joint_log  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -106,11 +107,10 @@ class Listener:
 
 def start_bridge(listener, port, receive_buffer):
     listener.values = {}
-    bridge = subprocess.Popen(
-        [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args', '-p', f'egm_bridge.port:={port}',
-         '-p', 'egm_bridge.stamping:=receive_time', '-p', 'egm_bridge.diagnostics_period:=0.5',
-         '-p', 'egm_bridge.qos_depth:=10000', '-p', f'egm_bridge.receive_buffer:={receive_buffer}'],
-        cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    bridge = start_process(['irc5_egm_bridge', '--ros-args', '-p', f'egm_bridge.port:={port}',
+                            '-p', 'egm_bridge.stamping:=receive_time', '-p', 'egm_bridge.diagnostics_period:=0.5',
+                            '-p', 'egm_bridge.qos_depth:=10000', '-p', f'egm_bridge.receive_buffer:={receive_buffer}'],
+                           output=subprocess.DEVNULL)
     deadline = time.monotonic() + 30.0
     while not (listener.values and listener.node.count_publishers('joint_states')):
         if time.monotonic() > deadline or bridge.poll() is not None:
@@ -118,15 +118,6 @@ def start_bridge(listener, port, receive_buffer):
         time.sleep(0.05)
     time.sleep(0.5)
     return bridge
-
-
-def stop(process):
-    process.terminate()
-    try:
-        process.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
 
 
 def wait_for_final_counts(listener, sent, timeout=10.0):
@@ -169,7 +160,7 @@ def run_rate(listener, rate, duration, receive_buffer):
         cpu = cpu_seconds(bridge.pid) - cpu_start
         booked = values.get('receive_buffer_bytes', '?')
     finally:
-        stop(bridge)
+        stop_process(bridge)
     arrivals = list(listener.arrivals)
     index = np.rint(np.array([p for _, _, p in arrivals]) / INDEX_STEP_RAD).astype(np.int64)
     receipt_ns = np.array([r for _, r, _ in arrivals], dtype=np.int64)
@@ -189,7 +180,7 @@ def idle_cpu(listener, seconds):
         time.sleep(seconds)
         return (cpu_seconds(bridge.pid) - start) / seconds
     finally:
-        stop(bridge)
+        stop_process(bridge)
 
 
 def simulator_pacing(listener):
@@ -207,7 +198,7 @@ def simulator_pacing(listener):
                            cwd=ROOT, check=True, capture_output=True, timeout=60)
             time.sleep(1.0)
         finally:
-            stop(bridge)
+            stop_process(bridge)
     arrivals = np.array([a for a, _, _ in listener.arrivals], dtype=np.int64)
     return (arrivals.size - 1) / ((arrivals[-1] - arrivals[0]) * 1e-9), arrivals.size, t.size
 

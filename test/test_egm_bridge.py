@@ -19,6 +19,7 @@ from region_match import assert_regions_match
 
 from msg_bridge.egm import ClockOffsetTracker, EgmInput, SequenceTracker, decode_egm_robot, encode_egm_robot
 from slip_monitor.commands.egm_simulator import EGM_PERIOD_S, egm_datagrams, egm_stream
+from slip_monitor.commands.processes import start_process, stop_process
 from slip_monitor.logs.bag import write_joint_bag
 from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
 from slip_monitor.logs.motion_log import fit_motion_log
@@ -290,26 +291,16 @@ def bridge_values(node):
     return {}
 
 
-def stop(process):
-    process.terminate()
-    try:
-        process.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait(timeout=5)
-
-
 @contextlib.contextmanager
 def bridge(node, tmp_path, *params):
     """Start irc5_egm_bridge as a subprocess (params: egm_bridge.NAME:=VALUE) and wait until it reaches ``node``."""
     node.joint_states.clear()
     node.diagnostics.clear()
     log = open(tmp_path / 'bridge.log', 'w')
-    args = [sys.executable, '-m', 'slip_monitor.nodes.egm_bridge', '--ros-args',
-            '-p', 'egm_bridge.diagnostics_period:=0.2']
+    args = ['irc5_egm_bridge', '--ros-args', '-p', 'egm_bridge.diagnostics_period:=0.2']
     for param in params:
         args += ['-p', f'egm_bridge.{param}']
-    process = subprocess.Popen(args, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    process = start_process(args, output=log)
     try:
         ready = node.spin_until(lambda: bridge_values(node) and node.count_publishers('joint_states') > 0
                                 or process.poll() is not None)
@@ -318,7 +309,7 @@ def bridge(node, tmp_path, *params):
         node.spin_until(lambda: False, timeout=0.3)
         yield process
     finally:
-        stop(process)
+        stop_process(process)
         log.close()
 
 
@@ -549,13 +540,13 @@ def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(r
     monitor_log = open(tmp_path / 'monitor.log', 'w')
     # Reliable and deep on both sides, no deadline and no decimation: on a loaded machine the monitor may fall
     # behind 250 Hz, but answers every sample.
-    monitor = subprocess.Popen(
-        [sys.executable, '-m', 'slip_monitor.nodes.monitor', '--ros-args', '--params-file', str(default_params_path()),
+    monitor = start_process(
+        ['slip_monitor_node', '--ros-args', '--params-file', str(default_params_path()),
          '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=10000', '-p', 'monitor.max_latency:=10.0',
          '-p', 'monitor.decimate:=false',
          '-p', f'monitor.finger_gap:={float(log.q[0, 6])!r}', '-p', 'simulation.mode:=direct',
          '-p', f'estimation.delay:={estimation.delay!r}', '-p', f'estimation.window:={estimation.window}'],
-        cwd=ROOT, stdout=monitor_log, stderr=subprocess.STDOUT)
+        output=monitor_log)
     try:
         assert ros_node.spin_until(lambda: ros_node.count_publishers('/slip_monitor/state') > 0
                                    or monitor.poll() is not None, 30.0), 'the monitor did not come up'
@@ -570,7 +561,7 @@ def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(r
         assert got, f'{len(ros_node.states)} of {expected} monitor outputs; {(tmp_path / "monitor.log").read_text()}'
         assert monitor.poll() is None, (tmp_path / 'monitor.log').read_text()
     finally:
-        stop(monitor)
+        stop_process(monitor)
         monitor_log.close()
     assert counts['lost_receive_buffer'] == '0' and counts['sequence_gaps'] == '0'
     # Bridge stamps are ROS time; the first is the log's first sample.

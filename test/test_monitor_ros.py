@@ -1,6 +1,5 @@
 """The monitor and replay nodes as separate processes over real DDS (isolated domain, see conftest)."""
 
-import signal
 import subprocess
 import time
 from pathlib import Path
@@ -20,6 +19,7 @@ from sensor_msgs.msg import JointState
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
 from slip_monitor.commands.demo import offline_regions
+from slip_monitor.commands.processes import start_process, stop_process
 from slip_monitor.experiments.synthetic import UpDownMotion, write_updown_log
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
@@ -62,20 +62,13 @@ def processes(tmp_path):
 
     def start(name, *ros_args):
         out = open(tmp_path / f'{name}_{len(started)}.log', 'w+')
-        process = subprocess.Popen([executable(name), '--ros-args', *ros_args], stdout=out, stderr=subprocess.STDOUT,
-                                   text=True)
+        process = start_process([name, '--ros-args', *ros_args], output=out)
         started.append((process, out))
         return process
 
     yield start
     for process, out in started:
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-            try:
-                process.wait(10)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        stop_process(process)
         out.close()
 
 
@@ -461,8 +454,7 @@ def test_a_misspelt_key_is_named_and_refused_when_strict(tmp_path):
     params = tmp_path / 'params.yaml'
     params.write_text('/**:\n  ros__parameters:\n    object:\n      mas: 0.08\n    monitor:\n      finger_gapp: 0.04\n'
                       '    replay:\n      rate: 2.0\n')
-    node = subprocess.Popen([executable('slip_monitor_node'), '--ros-args', '--params-file', str(params)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    node = start_process(['slip_monitor_node', '--ros-args', '--params-file', str(params)])
     try:
         deadline = time.monotonic() + STARTUP_S
         lines = []
@@ -470,8 +462,7 @@ def test_a_misspelt_key_is_named_and_refused_when_strict(tmp_path):
             assert time.monotonic() < deadline and node.poll() is None, '\n'.join(lines)
             lines.append(node.stdout.readline())
     finally:
-        node.send_signal(signal.SIGINT)
-        node.wait(10)
+        stop_process(node)
     warning = next(line for line in lines if 'unknown parameter' in line)
     assert 'object.mas' in warning and 'monitor.finger_gapp' in warning and 'replay.rate' not in warning
     result = subprocess.run([executable('slip_monitor_node'), '--ros-args', '--params-file', str(params),

@@ -3,11 +3,14 @@
 Real processes: each node is started as its console script would run it.
 """
 
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from slip_monitor.commands.processes import start_process, stop_process
 
 ROOT = Path(__file__).resolve().parents[1]
 # Longest one-line answer we accept [characters].
@@ -55,3 +58,19 @@ def test_replay_without_a_usable_log_says_so_in_one_line(tmp_path):
     (tmp_path / 'log.csv').write_bytes(bytes(range(128)) * 40)
     line = run_node('slip_monitor.nodes.replay', '-p', f'replay.log:={tmp_path / "log.csv"}')
     assert f'{tmp_path / "log.csv"}:0: binary data (NUL bytes); expected a CSV joint log' in line
+
+
+@pytest.mark.ros
+def test_a_started_node_that_fails_leaves_its_one_line_to_stop_process(tmp_path):
+    process = start_process(['slip_replay_node', '--ros-args', '-p', f'replay.log:={tmp_path}/none.csv'])
+    process.wait(60)
+    output = stop_process(process)
+    assert process.returncode == 2 and 'none.csv' in output and 'Traceback' not in output
+
+
+@pytest.mark.ros
+def test_stop_process_ends_a_running_node_without_killing_it():
+    process = start_process(['slip_monitor_node', '--ros-args', '-r', '__ns:=/stop_process_test'])
+    assert 'slip_monitor' in process.stdout.readline()   # up: it has logged its settings
+    stop_process(process)
+    assert process.returncode not in (None, -signal.SIGKILL)

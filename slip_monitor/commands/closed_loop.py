@@ -36,7 +36,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from msg_bridge.grasp_outputs import read_state
 from msg_bridge.trajectory import joint_trajectory_message
-from slip_monitor.commands.demo import _ros_env, _start, _stop
+from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
 from slip_monitor.control.grip import GripSettings
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.joints import stamp_to_ns
@@ -148,7 +148,7 @@ class _Recorder:
         while not predicate():
             for process in processes:
                 if process.poll() is not None:
-                    raise RuntimeError(f'a node exited while waiting for {what}:\n{_stop(process)}')
+                    raise RuntimeError(f'a node exited while waiting for {what}:\n{stop_process(process)}')
             if time.monotonic() > deadline:
                 raise RuntimeError(f'timed out waiting for {what}')
             rclpy.spin_once(self.node, timeout_sec=SPIN_STEP)
@@ -198,8 +198,7 @@ class RunResult:
 
 
 def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
-    env = _ros_env()
-    os.environ.update(env)
+    localhost_discovery()
     namespace = f'/closed_loop_{name}_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
     cell_defaults = SimCellSettings(**{k: v for k, v in node_defaults('sim_cell').items()
@@ -209,19 +208,19 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
     rclpy.init(args=[])
     try:
         recorder = _Recorder(namespace, cell_defaults.joint_names, cell_defaults.gripper_joint)
-        processes.append(_start(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
-                                 '-p', f'sim_cell.rate:={float(rate)!r}'], env))
-        processes.append(_start(['slip_monitor_node', *ros, '--params-file', str(params_path),
-                                 '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}'], env))
+        processes.append(start_process(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
+                                        '-p', f'sim_cell.rate:={float(rate)!r}']))
+        processes.append(start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
+                                        '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}']))
         if name in ('c', 'd'):
-            processes.append(_start(['slip_guard_node', *ros, '--params-file', str(params_path),
-                                     '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
-                                     '-p', f'guard.retime:={"true" if name == "d" else "false"}',
-                                     '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state'], env))
+            processes.append(start_process(['slip_guard_node', *ros, '--params-file', str(params_path),
+                                            '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
+                                            '-p', f'guard.retime:={"true" if name == "d" else "false"}',
+                                            '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state']))
         if name in ADVICE:
-            processes.append(_start(['grip_controller_node', *ros, '-r', f'grip_advice:={ADVICE[name]}',
-                                     '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'],
-                                    env))
+            processes.append(start_process(['grip_controller_node', *ros, '-r', f'grip_advice:={ADVICE[name]}',
+                                            '-p', 'use_sim_time:=true',
+                                            '-p', f'grip_controller.nominal_gap:={gap!r}']))
         # (d): the cell runs what the guard passes on; otherwise the plan, which the guard (c) taps.
         plans = {'a': [recorder.plan], 'b': [recorder.plan], 'c': [recorder.plan, recorder.guard_plan],
                  'd': [recorder.guard_plan]}[name]
@@ -239,7 +238,7 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
             try:
                 recorder.spin_until(lambda: recorder.plan_safe, RUN_MARGIN, 'the retimed plan', processes)
             except RuntimeError:
-                said = [line for line in _stop(processes[-1]).splitlines() if 'retiming' in line]
+                said = [line for line in stop_process(processes[-1]).splitlines() if 'retiming' in line]
                 raise NoRetimedPlan(said[-1] if said else f'none within {RUN_MARGIN:g} s') from None
             safe = recorder.plan_safe[0].points[-1].time_from_start
             duration = safe.sec + safe.nanosec / NS_PER_S
@@ -251,11 +250,11 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
     except NoRetimedPlan:
         raise
     except RuntimeError as err:
-        logs = '\n'.join(f'--- {process.args[0]}\n{_stop(process)}' for process in processes)
+        logs = '\n'.join(f'--- {process.args[0]}\n{stop_process(process)}' for process in processes)
         raise RuntimeError(f'run ({name}): {err}; the nodes said:\n{logs}') from None
     finally:
         for process in processes:
-            _stop(process)
+            stop_process(process)
         recorder.node.destroy_node()
         rclpy.try_shutdown()
     return _result(name, recorder, start, q_plan[0], pad_half_size)

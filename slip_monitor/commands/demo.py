@@ -17,9 +17,6 @@ when it exists, else the SYNTHETIC up-down log (slip_monitor.experiments.synthet
 """
 
 import math
-import os
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -31,6 +28,7 @@ from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
+from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
 from slip_monitor.experiments.observations import EXPERIMENTS_DIR
 from slip_monitor.experiments.synthetic import DEFAULT_LOG as SYNTHETIC_LOG
 from slip_monitor.experiments.synthetic import write_updown_log
@@ -43,7 +41,6 @@ from slip_monitor.model.params import default_params_path
 from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.report.plots import plot_live_run
 from slip_monitor.settings import DemoSettings, node_defaults
-from slip_monitor.share import executable
 from slip_monitor.units import NS_PER_S
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
@@ -53,9 +50,8 @@ NAMESPACE = '/slip_demo'
 # Wall-time limits [s]: node start-up and DDS discovery; the replay beyond the log's own duration.
 STARTUP_TIMEOUT = 20.0
 REPLAY_MARGIN = 30.0
-# After the replay ends: how long to keep listening for the last outputs, and to wait for the monitor to stop [s].
+# After the replay ends: how long to keep listening for the last outputs [s].
 DRAIN_TIME = 1.0
-STOP_TIMEOUT = 10.0
 SPIN_STEP = 0.05
 # Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
 STATE_DEPTH = 1000
@@ -84,30 +80,6 @@ def register(subparsers):
     parser.add_argument('--mode', choices=('direct', 'reference'), help='model mode (default: the parameter file)')
     parser.add_argument('--plot', type=Path, help='PNG to write (default ./out/<log name>_live_slip.png)')
     parser.set_defaults(func=run)
-
-
-def _ros_env():
-    env = dict(os.environ)
-    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    return env
-
-
-def _start(command, env):
-    """One of the package's executables (lib/slip_monitor when installed, else PATH) as its own process."""
-    return subprocess.Popen([executable(command[0]), *command[1:]], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
-
-
-def _stop(process):
-    """SIGINT (the nodes' clean shutdown), then SIGKILL; returns its output."""
-    if process.poll() is None:
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(STOP_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
-    return process.stdout.read() if process.stdout else ''
 
 
 class _Listener:
@@ -197,42 +169,41 @@ def run(args):
     replay_overrides = ['-p', f'replay.resample_rate:={float(args.resample_rate)!r}',
                         '-p', f'replay.ack_lag:={estimation.delay!r}']
 
-    env = _ros_env()
-    os.environ.update(env)
+    localhost_discovery()
     rclpy.init(args=[])
     monitor = replay = None
     try:
         listener = _Listener()
         ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
-        monitor = _start(['slip_monitor_node', *ros, '--params-file', str(params_path), '-p', 'use_sim_time:=true',
-                          '-p', f'simulation.mode:={mode}', '-p', 'monitor.qos_reliability:=reliable',
-                          *monitor_overrides], env)
+        monitor = start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
+                                 '-p', 'use_sim_time:=true', '-p', f'simulation.mode:={mode}',
+                                 '-p', 'monitor.qos_reliability:=reliable', *monitor_overrides])
         deadline = time.monotonic() + STARTUP_TIMEOUT
         while listener.publishers() == 0:
             if monitor.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f'slip_monitor_node did not come up:\n{_stop(monitor)}')
+                raise RuntimeError(f'slip_monitor_node did not come up:\n{stop_process(monitor)}')
             listener.spin(SPIN_STEP)
         print(f'monitor up (namespace {NAMESPACE}); replaying; slip regions as the monitor reports them:')
-        replay = _start(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}', '-p', f'replay.rate:={args.rate}',
-                         '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
-                         *replay_overrides], env)
+        replay = start_process(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}',
+                                '-p', f'replay.rate:={args.rate}', '-p', 'replay.publish_clock:=true',
+                                '-p', 'replay.wait_for_subscribers:=1', *replay_overrides])
         deadline = time.monotonic() + STARTUP_TIMEOUT + REPLAY_MARGIN + duration / max(args.rate, 1.0)
         while replay.poll() is None:
             if time.monotonic() > deadline:
-                raise RuntimeError(f'replay did not finish in time:\n{_stop(replay)}')
+                raise RuntimeError(f'replay did not finish in time:\n{stop_process(replay)}')
             listener.spin(SPIN_STEP)
         if replay.returncode != 0:
-            raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{_stop(replay)}')
+            raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{stop_process(replay)}')
         drain_until = time.monotonic() + DRAIN_TIME
         while time.monotonic() < drain_until:
             listener.spin(SPIN_STEP)
         for event in listener.tracker.close():
             print(_describe(event) + '  (open at the end)')
-        monitor_output = _stop(monitor)
+        monitor_output = stop_process(monitor)
     finally:
         for process in (replay, monitor):
             if process is not None:
-                _stop(process)
+                stop_process(process)
         rclpy.try_shutdown()
 
     regions = listener.tracker.regions
