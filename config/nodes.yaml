@@ -50,6 +50,7 @@
       resample_rate: 0.0                # [Hz]; 0 publishes the logged samples as they are
       loop: false
       publish_clock: false
+      clock_start: 1.0                  # [s], as sim_cell.clock_start
       joint_names: [joint_1, joint_2, joint_3, joint_4, joint_5, joint_6]
       gripper_joint: gripper_finger_gap
       bag_topic: /joint_states

@@ -4,8 +4,8 @@
     ros2 launch slip_monitor replay.launch.py log:=/path/run.mcap rate:=2.0 loop:=true
 
 log: default the reconstructed experiment UD-7 (data/experiments/UD-7.csv, SYNTHETIC). With
-sim_time:=true (the default) the replay publishes /clock with the log's times and the monitor
-runs on it. The monitor reads the replay reliably, so no sample is lost.
+sim_time:=true (the default) the replay publishes /clock with the log's times (its first sample
+at replay.clock_start, 1 s) and the monitor runs on it. The monitor reads the replay reliably, so no sample is lost.
 """
 
 import os

@@ -136,8 +136,10 @@ class ReplaySettings:
                                    'smoothing spline (the tolerance for its motion kind, as slip-monitor analyze) '
                                    'on a uniform grid at this rate; 0 = the logged samples as they are', 0.0, 1000.0)
     loop: bool = setting('start again at the end (stamps jump back, as ros2 bag play --loop)')
-    publish_clock: bool = setting('publish /clock from the log time and stamp with it (for use_sim_time); '
-                                  'otherwise stamps are wall time from the start')
+    publish_clock: bool = setting('publish /clock from the log time, starting at clock_start, and stamp with it '
+                                  '(for use_sim_time); otherwise stamps are wall time from the start')
+    clock_start: float = setting('with publish_clock: /clock and stamp of the first sample [s]; later ones keep '
+                                 "the log's offsets (ROS time 0 means no time yet)", 0.0, 1e9, lo_open=True)
     joint_names: tuple = setting('JointState names of q1..q6 (CSV) / arm joints read from the bag')
     gripper_joint: str = setting("JointState name of the finger gap q7 [m]; '' publishes the arm joints only")
     bag_topic: str = setting('JointState topic read from a bag')

@@ -43,6 +43,8 @@ STARTUP_S = 20.0
 # [s] max_latency for tests that wait for particular answers, so a stall of a loaded machine drops none.
 RELAXED_LATENCY = 10.0
 UD_LOG = Path(__file__).resolve().parents[1] / 'data' / 'experiments' / 'UD-7.csv'
+# [s] The replays' first stamp with /clock: not the default, so that the parameter is seen to act.
+CLOCK_START_S = 2.5
 
 
 @pytest.fixture
@@ -94,30 +96,35 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     log_path = write_updown_log(tmp_path / 'chirp.csv', UpDownMotion(oscillation=6.0, f_start=2.5, f_end=3.8))
     states = collect(ros, JointState, '/slip_monitor/state')
     wrenches = collect(ros, WrenchStamped, '/slip_monitor/contact_1/wrench')
+    reports = collect(ros, DiagnosticArray, '/diagnostics')
     monitor = processes('slip_monitor_node', '--params-file', str(PARAMS_FILE), '-p', 'use_sim_time:=true',
                         '-p', 'monitor.qos_reliability:=reliable')
     spin_until(ros, lambda: ros.count_publishers('/slip_monitor/state') > 0, STARTUP_S, 'the monitor')
     replay = processes('slip_replay_node', '-p', f'replay.log:={log_path}', '-p', 'replay.rate:=0.0',
-                       '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
-                       '-p', 'replay.linger:=0.5')
+                       '-p', 'replay.publish_clock:=true', '-p', f'replay.clock_start:={CLOCK_START_S!r}',
+                       '-p', 'replay.wait_for_subscribers:=1', '-p', 'replay.linger:=0.5')
     spin_until(ros, lambda: replay.poll() is not None, 120.0, 'the replay to finish')
     assert replay.returncode == 0, log_text(tmp_path)
     log = read_joint_log(log_path)
-    # With /clock the log's own times are the stamps: a sample at t = 0 is unstamped to the monitor (bad_stamp).
-    expected = np.count_nonzero(log.t > 0) - PARAMS.estimation.window + 1
+    assert log.t[0] == 0.0    # a CSV log starts at 0, which as a stamp would be no time at all
+    # Every sample is stamped and answered once the estimator's window is full.
+    expected = log.t.size - PARAMS.estimation.window + 1
     spin_until(ros, lambda: len(states) >= expected, 10.0, f'{expected} outputs (have {len(states)})')
+    spin_until(ros, lambda: int(input_status(reports)[2]['received']) == log.t.size, 10.0, 'the final counts')
     assert monitor.poll() is None
+    values = input_status(reports)[2]
+    assert 'skipped_bad_stamp' not in values and len(states) == expected, values
 
     tracker = SlipEdgeTracker()
     stamps = []
     for msg in states:
         stamp_ns, values = read_state(msg)
         stamps.append(stamp_ns)
-        tracker.update(stamp_ns / NS, (values['slip_1'], values['slip_2']),
+        tracker.update(log_time(stamp_ns), (values['slip_1'], values['slip_2']),
                        (values['friction_use_1'], values['friction_use_2']))
     tracker.close()
     # Stamped with the sample each output describes: newest - delay, here a logged sample time.
-    sample_ns = np.round(log.t * NS).astype(np.int64)
+    sample_ns = np.round(log.t * NS).astype(np.int64) + round(CLOCK_START_S * NS)
     described = np.array(stamps) + round(PARAMS.estimation.delay * NS)
     assert np.all(np.abs(described[:, None] - sample_ns[None, :]).min(axis=1) < 1000)
     step = float(np.max(np.diff(log.t)))
@@ -129,11 +136,16 @@ def test_replayed_log_gives_the_offline_slip_regions_with_sim_time(ros, processe
     assert len(wrenches) >= (stamps[-1] - stamps[0]) / NS / max(period, step) * 0.9
 
 
+def log_time(stamp_ns):
+    """Log time [s] of a stamp of a replay with replay.clock_start = CLOCK_START_S (its logs start at 0)."""
+    return stamp_ns / NS - CLOCK_START_S
+
+
 def live_regions(states):
     tracker = SlipEdgeTracker()
     for msg in states:
         stamp_ns, values = read_state(msg)
-        tracker.update(stamp_ns / NS, (values['slip_1'], values['slip_2']),
+        tracker.update(log_time(stamp_ns), (values['slip_1'], values['slip_2']),
                        (values['friction_use_1'], values['friction_use_2']))
     tracker.close()
     return tracker.regions
@@ -152,13 +164,13 @@ def test_resampled_ud_replay_gives_the_regions_of_analyze(ros, processes, tmp_pa
     spin_until(ros, lambda: ros.count_publishers('/slip_monitor/state') > 0, STARTUP_S, 'the monitor')
     replay = processes('slip_replay_node', '-p', f'replay.log:={UD_LOG}', '-p', f'replay.resample_rate:={rate!r}',
                        '-p', 'replay.rate:=0.0', '-p', f'replay.ack_lag:={estimation.delay!r}',
-                       '-p', 'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
-                       '-p', 'replay.linger:=0.5')
+                       '-p', 'replay.publish_clock:=true', '-p', f'replay.clock_start:={CLOCK_START_S!r}',
+                       '-p', 'replay.wait_for_subscribers:=1', '-p', 'replay.linger:=0.5')
     spin_until(ros, lambda: replay.poll() is not None, 60.0, 'the replay to finish')
     assert replay.returncode == 0, log_text(tmp_path)
     source = load_replay_source(UD_LOG, ARM, GAP_JOINT)
     published = resample_source(source, rate, PARAMS).source.stamps_ns
-    expected = np.count_nonzero(published > 0) - estimation.window + 1
+    expected = published.size - estimation.window + 1
     spin_until(ros, lambda: len(states) >= expected, 10.0, f'{expected} outputs (have {len(states)})')
     assert monitor.poll() is None
     assert 'resampled at 100 Hz' in log_text(tmp_path) and '0.002 %' in log_text(tmp_path)
@@ -187,14 +199,14 @@ def test_csv_and_bags_replay_the_same_joint_states(ros, processes, tmp_path):
         del received[:]
         replay = processes('slip_replay_node', '-p', f'replay.log:={source}', '-p', 'replay.rate:=0.0',
                            '-p', "replay.ack_topic:=''", '-p', 'replay.ack_timeout:=0.005', '-p',
-                           'replay.publish_clock:=true', '-p', 'replay.wait_for_subscribers:=1',
-                           '-p', 'replay.linger:=0.3')
+                           'replay.publish_clock:=true', '-p', f'replay.clock_start:={CLOCK_START_S!r}',
+                           '-p', 'replay.wait_for_subscribers:=1', '-p', 'replay.linger:=0.3')
         spin_until(ros, lambda process=replay: process.poll() is not None, 60.0, f'the replay of {source.name}')
         assert replay.returncode == 0, log_text(tmp_path)
         spin_until(ros, lambda: len(received) >= t.size, 5.0, f'all of {source.name}')
         streams.append([(stamp_to_ns(m.header.stamp), tuple(m.name), tuple(m.position)) for m in received])
     assert len(streams[0]) == t.size
-    assert [s[0] for s in streams[0]] == list(np.round(t * NS).astype(np.int64))
+    assert [s[0] for s in streams[0]] == list(np.round(t * NS).astype(np.int64) + round(CLOCK_START_S * NS))
     assert streams[0][0][1] == tuple(ARM) + (GAP_JOINT,)
     for other in streams[1:]:
         assert [s[:2] for s in other] == [s[:2] for s in streams[0]]

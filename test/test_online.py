@@ -101,12 +101,13 @@ def test_gap_at_or_above_diameter_is_grasp_lost_not_a_crash():
 
 def test_replay_schedule_real_time_and_rate_zero():
     stamps = np.array([0, 10, 30, 60]) * 1_000_000
-    schedule = ReplaySchedule(stamps, rate=1.0, loop=False, source_stamps=True, ack_lag=0.02, ack_timeout=0.5)
+    schedule = ReplaySchedule(stamps, rate=1.0, loop=False, clock_start_ns=NS, ack_lag=0.02, ack_timeout=0.5)
     schedule.start(100.0, 0)
     assert schedule.due(100.0) == [0]
     assert schedule.due(100.025) == [1]
     assert schedule.due(100.2) == [2, 3] and schedule.finished
-    fast = ReplaySchedule(stamps, rate=0.0, loop=True, source_stamps=False, ack_lag=0.02, ack_timeout=0.5)
+    assert [schedule.stamp(k) for k in range(4)] == [1_000_000_000, 1_010_000_000, 1_030_000_000, 1_060_000_000]
+    fast = ReplaySchedule(stamps, rate=0.0, loop=True, clock_start_ns=None, ack_lag=0.02, ack_timeout=0.5)
     fast.start(0.0, 5 * NS)
     assert fast.due(0.0) == [0] and fast.due(0.1) == []
     assert fast.stamp(0) == 5 * NS
@@ -116,6 +117,8 @@ def test_replay_schedule_real_time_and_rate_zero():
     assert fast.due(0.7) == [2]                            # no answer: the timeout releases
     fast.ack(fast.stamp(2))
     assert fast.due(0.7) == [3] and fast.passes == 1 and fast.next_index == 0
+    with pytest.raises(ValueError, match='clock_start_ns=0; expected > 0'):
+        ReplaySchedule(stamps, rate=1.0, loop=False, clock_start_ns=0, ack_lag=0.02, ack_timeout=0.5)
 
 
 def test_settings_refuse_out_of_range_naming_key():

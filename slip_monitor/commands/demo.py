@@ -40,7 +40,7 @@ from slip_monitor.model.online import SlipEdgeTracker
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.report.plots import plot_live_run
-from slip_monitor.settings import DemoSettings, node_defaults
+from slip_monitor.settings import DemoSettings, node_defaults, ReplaySettings
 from slip_monitor.units import NS_PER_S
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
@@ -83,9 +83,13 @@ def register(subparsers):
 
 
 class _Listener:
-    """The demo's rclpy side: collects ~/state, prints slip edges as they come."""
+    """The demo's rclpy side: collects ~/state, prints slip edges as they come.
 
-    def __init__(self):
+    log_origin_ns: the stamp of log time 0 [ns]; times are the log's [s].
+    """
+
+    def __init__(self, log_origin_ns):
+        self.log_origin_ns = log_origin_ns
         self.node = Node('slip_demo_listener', namespace=NAMESPACE)
         self.node.create_subscription(JointState, 'slip_monitor/state', self._on_state, STATE_DEPTH)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATE_DEPTH)
@@ -104,7 +108,7 @@ class _Listener:
 
     def _on_state(self, msg):
         stamp_ns, values = read_state(msg)
-        t = stamp_ns / NS_PER_S
+        t = (stamp_ns - self.log_origin_ns) / NS_PER_S
         self.rows.append((t, values['tangential_1'] + values['tangential_2'], values['f_t_max_1'] + values['f_t_max_2'],
                           values['friction_use_1'], values['friction_use_2'], values['slip_1'], values['slip_2']))
         for event in self.tracker.update(t, (values['slip_1'], values['slip_2']),
@@ -166,14 +170,16 @@ def run(args):
           f'{" (the parameter file)" if estimation == params.estimation else " (for the resampled rate)"}')
     monitor_overrides = ['-p', f'estimation.delay:={estimation.delay!r}',
                          '-p', f'estimation.window:={estimation.window}']
+    clock_start = ReplaySettings(**node_defaults('replay')).clock_start
     replay_overrides = ['-p', f'replay.resample_rate:={float(args.resample_rate)!r}',
-                        '-p', f'replay.ack_lag:={estimation.delay!r}']
+                        '-p', f'replay.ack_lag:={estimation.delay!r}', '-p', f'replay.clock_start:={clock_start!r}']
 
     localhost_discovery()
     rclpy.init(args=[])
     monitor = replay = None
     try:
-        listener = _Listener()
+        # The replay stamps the log's first sample clock_start.
+        listener = _Listener(round(clock_start * NS_PER_S) - round(float(log.t[0]) * NS_PER_S))
         ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
         monitor = start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
                                  '-p', 'use_sim_time:=true', '-p', f'simulation.mode:={mode}',

@@ -12,10 +12,12 @@ samples are due at a given wall time:
   samples give no answer).
 
 Stamps always keep the log's time intervals, whatever the rate, so the
-monitor sees the logged motion: with a clock they are the log's own times
-(and drive /clock), otherwise the log's times shifted to start at the wall
-time of the start. Each loop starts again at the first stamp, so time jumps
-back, as with ``ros2 bag play --loop``.
+monitor sees the logged motion: the log's times shifted so that its first
+sample is stamped with a clock's start (and they drive /clock), or with the
+wall time of the start. The clock starts above 0, as ROS time 0 means "no
+time yet" (the monitor refuses such a stamp), while a CSV log starts at
+t = 0. Each loop starts again at the first stamp, so time jumps back, as
+with ``ros2 bag play --loop``.
 """
 
 from dataclasses import dataclass, field
@@ -74,16 +76,18 @@ class ReplaySchedule:
 
     :param stamps_ns: (T,) source stamps [ns]; :param rate: >= 0;
     :param loop: start again after the last sample;
-    :param source_stamps: stamp with the source's own times (for /clock),
-        else with the wall time of the start plus the source's offsets;
+    :param clock_start_ns: the first sample's stamp [ns] (for /clock; > 0),
+        or None: the wall time of the start; later samples keep their offsets;
     :param ack_lag, ack_timeout: [s], rate 0 only (module doc).
     Times passed in: ``now`` monotonic wall seconds, ``wall_ns`` ROS time.
     """
 
-    def __init__(self, stamps_ns, rate, loop, source_stamps, ack_lag, ack_timeout):
+    def __init__(self, stamps_ns, rate, loop, clock_start_ns, ack_lag, ack_timeout):
         self._stamps = np.asarray(stamps_ns, dtype=np.int64)
         self._offsets = (self._stamps - self._stamps[0]) / NS_PER_S
-        self.rate, self.loop, self.source_stamps = rate, loop, source_stamps
+        if clock_start_ns is not None and clock_start_ns <= 0:
+            raise ValueError(f'clock_start_ns={clock_start_ns!r}; expected > 0 (ROS time 0 is no time)')
+        self.rate, self.loop, self.clock_start_ns = rate, loop, clock_start_ns
         self._ack_lag_ns = round(ack_lag * NS_PER_S)
         self._ack_timeout = ack_timeout
         self.next_index = 0
@@ -95,7 +99,8 @@ class ReplaySchedule:
 
     def start(self, now, wall_ns):
         self._start = now
-        self._base_ns = 0 if self.source_stamps else int(wall_ns) - int(self._stamps[0])
+        first_ns = int(wall_ns) if self.clock_start_ns is None else int(self.clock_start_ns)
+        self._base_ns = first_ns - int(self._stamps[0])
 
     def stamp(self, k):
         """Stamp [ns] sample k is published with."""

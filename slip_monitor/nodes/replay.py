@@ -30,6 +30,7 @@ from slip_monitor.logs.replay_schedule import ReplaySchedule, load_replay_source
 from slip_monitor.logs.resample import resample_source
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import ReplaySettings, node_defaults
+from slip_monitor.units import NS_PER_S
 
 NODE_NAME = 'slip_replay'
 # How long one spin waits for work before the main loop checks whether the replay is over [s].
@@ -55,7 +56,8 @@ class ReplayNode(Node):
         if settings.resample_rate > 0.0:
             resampled = resample_source(self._source, settings.resample_rate)
             self._source, sampling = resampled.source, resampled.describe()
-        self._schedule = ReplaySchedule(self._source.stamps_ns, settings.rate, settings.loop, settings.publish_clock,
+        clock_start_ns = round(settings.clock_start * NS_PER_S) if settings.publish_clock else None
+        self._schedule = ReplaySchedule(self._source.stamps_ns, settings.rate, settings.loop, clock_start_ns,
                                         settings.ack_lag, settings.ack_timeout)
         self._positions = self._source.positions
         self._names = self._source.names
