@@ -16,11 +16,13 @@ The default log is the reconstructed experiment UD-7 (data/experiments/)
 when it exists, else the SYNTHETIC up-down log (slip_monitor.experiments.synthetic).
 """
 
+import bisect
 import math
 import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
@@ -32,8 +34,9 @@ from slip_monitor.commands.processes import localhost_discovery, start_process, 
 from slip_monitor.experiments.observations import EXPERIMENTS_DIR
 from slip_monitor.experiments.synthetic import DEFAULT_LOG as SYNTHETIC_LOG
 from slip_monitor.experiments.synthetic import write_updown_log
+from slip_monitor.joints import stamp_to_ns
 from slip_monitor.logs.joint_log import read_joint_log
-from slip_monitor.logs.replay_schedule import load_replay_source
+from slip_monitor.logs.replay_schedule import ACK_SLACK_NS, load_replay_source
 from slip_monitor.logs.resample import estimation_for_rate, resample_source
 from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
@@ -50,12 +53,16 @@ NAMESPACE = '/slip_demo'
 # Wall-time limits [s]: node start-up and DDS discovery; the replay beyond the log's own duration.
 STARTUP_TIMEOUT = 20.0
 REPLAY_MARGIN = 30.0
-# After the replay ends: how long to keep listening for the last outputs [s].
+# After the replay ends: how long to keep listening for the last outputs [s]; and at most how long for the
+# monitor's input report that counts every sample published (two of its 1 s diagnostics periods).
 DRAIN_TIME = 1.0
+REPORT_WAIT = 2.0
 SPIN_STEP = 0.05
 # Outputs the listener queues: 4 s at 250 Hz, so a slow plot start loses nothing.
 STATE_DEPTH = 1000
 INPUT_STATUS = f'{NAMESPACE}/slip_monitor: input'
+# Readers of joint_states the replay's first sample waits for: the monitor and this listener (answer timing).
+JOINT_STATE_READERS = 2
 
 
 def default_log():
@@ -83,19 +90,24 @@ def register(subparsers):
 
 
 class _Listener:
-    """The demo's rclpy side: collects ~/state, prints slip edges as they come.
+    """The demo's rclpy side: collects ~/state, prints slip edges as they come, times the answers.
 
     log_origin_ns: the stamp of log time 0 [ns]; times are the log's [s].
+    delay_ns: the monitor's estimation.delay [ns]: an answer stamped s
+    answers the sample stamped s + delay_ns.
     """
 
-    def __init__(self, log_origin_ns):
-        self.log_origin_ns = log_origin_ns
+    def __init__(self, log_origin_ns, delay_ns):
+        self.log_origin_ns, self.delay_ns = log_origin_ns, delay_ns
         self.node = Node('slip_demo_listener', namespace=NAMESPACE)
+        self.node.create_subscription(JointState, 'joint_states', self._on_sample, STATE_DEPTH)
         self.node.create_subscription(JointState, 'slip_monitor/state', self._on_state, STATE_DEPTH)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATE_DEPTH)
         self.rows = []
         self.tracker = SlipEdgeTracker()
         self.input_status = {}
+        self._sample_stamps, self._sample_sent_ns = [], []
+        self._answers = []   # (the answered sample's stamp, the answer's arrival) [ns]
 
     def publishers(self):
         return self.node.count_publishers(f'{NAMESPACE}/slip_monitor/state')
@@ -103,11 +115,19 @@ class _Listener:
     def _on_diagnostics(self, msg):
         status = read_diagnostic_array(msg).get(INPUT_STATUS)
         if status is not None:
-            # Merged: a last report without samples keeps the latencies of the one before.
-            self.input_status.update(status[2])
+            self.input_status = status[2]
 
-    def _on_state(self, msg):
+    def received(self):
+        """Samples the monitor has received, as its newest input report counts them."""
+        return int(self.input_status.get('received', 0))
+
+    def _on_sample(self, msg, info):
+        self._sample_stamps.append(stamp_to_ns(msg.header.stamp))
+        self._sample_sent_ns.append(info['source_timestamp'])
+
+    def _on_state(self, msg, info):
         stamp_ns, values = read_state(msg)
+        self._answers.append((stamp_ns + self.delay_ns, info['received_timestamp']))
         t = (stamp_ns - self.log_origin_ns) / NS_PER_S
         self.rows.append((t, values['tangential_1'] + values['tangential_2'], values['f_t_max_1'] + values['f_t_max_2'],
                           values['friction_use_1'], values['friction_use_2'], values['slip_1'], values['slip_2']))
@@ -117,6 +137,20 @@ class _Listener:
 
     def spin(self, seconds):
         rclpy.spin_once(self.node, timeout_sec=seconds)
+
+    def latencies_ms(self):
+        """Per answer, the wall time from the replay publishing its sample to the answer arriving here [ms].
+
+        From the DDS source and reception timestamps, so the listener's own
+        spinning adds nothing; matched once the run is over, as the listener
+        may take an answer before its sample.
+        """
+        latencies = []
+        for sample_ns, arrived_ns in self._answers:
+            k = bisect.bisect_left(self._sample_stamps, sample_ns - ACK_SLACK_NS)
+            if k < len(self._sample_stamps) and self._sample_stamps[k] <= sample_ns + ACK_SLACK_NS:
+                latencies.append((arrived_ns - self._sample_sent_ns[k]) * 1e-6)   # ns -> ms
+        return latencies
 
 
 def _describe(event):
@@ -179,7 +213,8 @@ def run(args):
     monitor = replay = None
     try:
         # The replay stamps the log's first sample clock_start.
-        listener = _Listener(round(clock_start * NS_PER_S) - round(float(log.t[0]) * NS_PER_S))
+        listener = _Listener(round(clock_start * NS_PER_S) - round(float(log.t[0]) * NS_PER_S),
+                             round(estimation.delay * NS_PER_S))
         ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
         monitor = start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
                                  '-p', 'use_sim_time:=true', '-p', f'simulation.mode:={mode}',
@@ -192,7 +227,7 @@ def run(args):
         print(f'monitor up (namespace {NAMESPACE}); replaying; slip regions as the monitor reports them:')
         replay = start_process(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}',
                                 '-p', f'replay.rate:={args.rate}', '-p', 'replay.publish_clock:=true',
-                                '-p', 'replay.wait_for_subscribers:=1', *replay_overrides])
+                                '-p', f'replay.wait_for_subscribers:={JOINT_STATE_READERS}', *replay_overrides])
         deadline = time.monotonic() + STARTUP_TIMEOUT + REPLAY_MARGIN + duration / max(args.rate, 1.0)
         while replay.poll() is None:
             if time.monotonic() > deadline:
@@ -200,8 +235,8 @@ def run(args):
             listener.spin(SPIN_STEP)
         if replay.returncode != 0:
             raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{stop_process(replay)}')
-        drain_until = time.monotonic() + DRAIN_TIME
-        while time.monotonic() < drain_until:
+        drained, reported = time.monotonic() + DRAIN_TIME, time.monotonic() + REPORT_WAIT
+        while time.monotonic() < drained or (listener.received() < published and time.monotonic() < reported):
             listener.spin(SPIN_STEP)
         for event in listener.tracker.close():
             print(_describe(event) + '  (open at the end)')
@@ -234,9 +269,15 @@ def run(args):
     print(f'                       offline {_starts(offline, 1)} s')
     status = listener.input_status
     if status:
-        latency = ', '.join(f'{key[8:-3]} {float(status[key]):.2f} ms' for key in status if key.startswith('latency_'))
         print(f'  monitor input        {status.get("received")} received, {status.get("skipped")} skipped, '
-              f'{status.get("estimator_resets")} estimator resets; latency stamp to answer (last report) {latency}')
+              f'{status.get("decimated")} decimated, {status.get("estimator_resets")} estimator resets')
+    latencies = listener.latencies_ms()
+    if latencies:
+        # Wall time, not the monitor's own latency figure: on the replay's /clock, the sim time the monitor
+        # reads is its newest sample's stamp, so stamp to answer is 0 there (or one clock step).
+        p50, p99, worst = np.percentile(latencies, [50, 99, 100])
+        print(f'  answer latency       p50 {p50:.2f} ms, p99 {p99:.2f} ms, max {worst:.2f} ms over {len(latencies)} '
+              'answers (wall time from the replay publishing a sample to its answer arriving here)')
     title = f'{Path(log_path).name}{" (SYNTHETIC)" if synthetic else ""}: live monitor, {mode} mode'
     plot_live_run(plot_path, listener.rows, title)
     print(f'  plot                 {plot_path}')
