@@ -14,7 +14,9 @@ monitor's ``~/state``: :data:`PLAN_FIELDS` for a plan's verdict and
 :func:`joint_trajectory_message` builds one from arrays (the closed loop's
 motion), :func:`gripper_command_message` a gripper command: one point for
 the finger joint, position = gap [m], effort = the largest grip force [N],
-time_from_start 0 = at the gripper's own speed.
+time_from_start 0 = at the gripper's own speed. :func:`read_gripper_command`
+reads one back (its last point) through :func:`plan_from_trajectory`, the
+one reader of a JointTrajectory.
 """
 
 import math
@@ -26,7 +28,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from msg_bridge.joint_state import ns_to_stamp
 from slip_monitor.joints import stamp_to_ns
-from slip_monitor.planning.plan import make_plan
+from slip_monitor.planning.plan import make_plan, PlanError
 from slip_monitor.units import NS_PER_S
 
 # verdict: 0 ok, 1 over target, 2 slip; times in s from the plan's start; gaps in m, forces in N.
@@ -127,3 +129,21 @@ def joint_trajectory_message(stamp_ns, names, times, positions, velocities=None,
 def gripper_command_message(stamp_ns, joint, gap, max_force):
     """The gripper command: one point, position [gap] [m], effort [max_force] [N], at once."""
     return joint_trajectory_message(stamp_ns, [joint], [0.0], [[gap]], efforts=[[max_force]])
+
+
+def read_gripper_command(msg, joint):
+    """(gap [m], max_force [N] or None) of a gripper command: its last point's position and effort of joint.
+
+    PlanError naming the point and field: a trajectory plan_from_trajectory
+    refuses, no such joint, an effort that is not one finite number per joint.
+    """
+    plan = plan_from_trajectory(msg)
+    if joint not in plan.joint_names:
+        raise PlanError(f'joint_names={list(plan.joint_names)}; expected the gripper joint {joint!r}')
+    j, last = plan.joint_names.index(joint), plan.n_points - 1
+    effort = list(msg.points[last].effort)
+    if not effort:
+        return float(plan.positions[last, j]), None
+    if len(effort) != len(plan.joint_names) or not all(math.isfinite(value) for value in effort):
+        raise PlanError(f'point {last}: effort={effort!r}; expected {len(plan.joint_names)} finite values [N]')
+    return float(plan.positions[last, j]), float(effort[j])

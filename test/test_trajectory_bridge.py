@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from msg_bridge.trajectory import (FORECAST_FIELDS, forecast_record, plan_from_trajectory, read_record,
+from msg_bridge.trajectory import (FORECAST_FIELDS, forecast_record, gripper_command_message,
+                                   joint_trajectory_message, plan_from_trajectory, read_gripper_command, read_record,
                                    trajectory_from_plan)
 from slip_monitor.planning.forecast import Forecast
 from slip_monitor.planning.plan import make_plan, PlanError
@@ -42,3 +43,14 @@ def test_forecast_record_labels_every_number():
     assert stamp_ns == 5_000_000_000 and list(values) == list(FORECAST_FIELDS)
     assert values['max_quality'] == 0.8 and values['time_to_slip'] == math.inf and values['on_plan'] == 1.0
     assert values['horizon'] == 0.3 and values['advice_gap'] == 0.046
+
+
+def test_gripper_command_reads_back_its_gap_and_force():
+    assert read_gripper_command(gripper_command_message(0, 'gap', 0.0431, 25.0), 'gap') == (0.0431, 25.0)
+    msg = joint_trajectory_message(0, ['gap', 'other'], [0.5, 1.0], [[0.05, 1.0], [0.04, 2.0]])
+    assert read_gripper_command(msg, 'gap') == (0.04, None)      # the last point; no effort: no force limit
+    with pytest.raises(PlanError, match="expected the gripper joint 'finger'"):
+        read_gripper_command(msg, 'finger')
+    msg.points[1].effort = [math.nan, 1.0]
+    with pytest.raises(PlanError, match=r'point 1: effort=\[nan, 1.0\]; expected 2 finite values'):
+        read_gripper_command(msg, 'gap')

@@ -15,7 +15,6 @@ and ``/clock`` when ``sim_cell.publish_clock``. The physics (slip_monitor.sim)
 steps on a wall timer up to ``sim_cell.rate`` times the wall time elapsed.
 """
 
-from dataclasses import replace
 import sys
 import time
 
@@ -30,13 +29,14 @@ import yaml
 from msg_bridge.clock import clock_message
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section, declare_tree
+from msg_bridge.trajectory import plan_from_trajectory, read_gripper_command
 from slip_monitor.model import params_from_dict
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import node_defaults
 from slip_monitor.sim.player import CellPlayer, OBJECT_FIELDS
 from slip_monitor.sim.settings import CellSettings, initial_joints, SimCellSettings
-from slip_monitor.sim.trajectory import read_joint_trajectory
+from slip_monitor.sim.trajectory import trajectory_points
 from slip_monitor.units import NS_PER_S
 
 NODE_NAME = 'sim_cell'
@@ -89,22 +89,22 @@ class SimCellNode(Node):
 
     def _on_plan(self, msg):
         try:
-            points = read_joint_trajectory(msg, self._settings.joint_names)
+            plan = plan_from_trajectory(msg)
+            # Stamp 0 starts on arrival, as joint_trajectory_controller reads it.
+            start = self._cell_time(msg.header.stamp) if plan.stamp_ns > 0 else 0.0
+            points = trajectory_points(plan, self._settings.joint_names, start)
         except ValueError as err:
             self.get_logger().error(f'plan refused: {err}')
             return
-        if points.start > 0.0:
-            points = replace(points, start=self._cell_time(msg.header.stamp))
         self._player.follow(points)
 
     def _on_gripper(self, msg):
         try:
-            points = read_joint_trajectory(msg, [self._settings.gripper_joint])
+            gap, force = read_gripper_command(msg, self._settings.gripper_joint)
         except ValueError as err:
             self.get_logger().error(f'gripper command refused: {err}')
             return
-        force = None if points.efforts is None else points.efforts[-1, 0]
-        self._player.cell.command_gap(points.positions[-1, 0], force)
+        self._player.cell.command_gap(gap, force)
 
     def _tick(self):
         target = (time.monotonic() - self._wall_start) * self._settings.rate

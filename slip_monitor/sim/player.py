@@ -1,7 +1,7 @@
 """The cell played along a timeline of joint plans and gripper commands, as a robot driver would; free of ROS.
 
 Time t is the cell's: 0 when the grasp has settled. The arm holds its
-initial joints until a plan arrives, then follows it (JointPlan); the
+initial joints until a plan arrives, then follows it (FollowedPlan); the
 physics steps are grouped into batches whose palm poses come from one
 vectorised forward-kinematics call.
 """
@@ -12,7 +12,7 @@ import numpy as np
 
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses
-from slip_monitor.sim.trajectory import JointPlan
+from slip_monitor.sim.trajectory import FollowedPlan
 
 # Names of the ground-truth values the player reports per sample, in order (sensor_msgs/JointState ~/object).
 OBJECT_FIELDS = ('slip_distance', 'slip_speed_1', 'slip_speed_2', 'sliding', 'rotation', 'displacement_x',
@@ -60,7 +60,7 @@ class CellPlayer:
         now = self.cell.t
         start = points.start if points.start > now else now
         qd_now = np.zeros_like(self._q0) if self._plan is None else self._plan.velocity([now])[0]
-        self._plan = JointPlan(points, start, self.arm([now])[0], qd_now)
+        self._plan = FollowedPlan(points, start, self.arm([now])[0], qd_now)
 
     def advance(self, t_end):
         """Step the physics up to t_end [s]; returns the Samples that fell due on the way."""

@@ -1,11 +1,12 @@
 """Joint trajectories as joint_trajectory_controller executes them; free of ROS.
 
-:func:`read_joint_trajectory` reads a ``trajectory_msgs/JointTrajectory``
-(or anything with the same fields) into arrays; :class:`JointPlan`
-interpolates it from the state the joints had when it started: quintic
-between points that carry accelerations, cubic with velocities only, linear
-with positions only, as joint_trajectory_controller does; before its start
-and after its last point it holds.
+:func:`trajectory_points` puts a plan (slip_monitor.planning.plan.JointPlan,
+as msg_bridge.trajectory reads it from a ``trajectory_msgs/JointTrajectory``)
+into the cell's joint order; :class:`FollowedPlan` interpolates those points
+from the state the joints had when the plan started: quintic between points
+that carry accelerations, cubic with velocities only, linear with positions
+only, as joint_trajectory_controller does; before its start and after its
+last point it holds.
 """
 
 from dataclasses import dataclass
@@ -14,16 +15,15 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 from slip_monitor.joints import JointNameMap
-from slip_monitor.units import NS_PER_S
 
 
 @dataclass(frozen=True)
 class TrajectoryPoints:
     """A trajectory's points in the caller's joint order.
 
-    start: header stamp [s] (0 = start on arrival); times (P,): time from
-    start [s]; positions (P, n); velocities, accelerations, efforts (P, n)
-    or None when the points carry none.
+    start: when it starts [s] (0 = on arrival); times (P,): time from
+    start [s]; positions (P, n); velocities, accelerations (P, n) or None
+    when the points carry none.
     """
 
     start: float
@@ -31,50 +31,27 @@ class TrajectoryPoints:
     positions: np.ndarray
     velocities: object
     accelerations: object
-    efforts: object = None
 
 
-def _duration_s(duration):
-    """Seconds of a builtin_interfaces Duration or Time."""
-    return duration.sec + duration.nanosec / NS_PER_S
+def trajectory_points(plan, joint_names, start):
+    """TrajectoryPoints of a plan (slip_monitor.planning.plan.JointPlan) for joint_names, starting at start [s].
 
-
-def read_joint_trajectory(msg, joint_names):
-    """TrajectoryPoints of a JointTrajectory for joint_names (its joints may come in any order).
-
-    Raises ValueError naming the point and field: unknown or missing joints,
-    wrong lengths, non-finite values, times not strictly increasing.
+    The plan's joints may come in any order. Raises ValueError naming what
+    the cell cannot follow: a joint it lacks, velocities or accelerations
+    at some points only.
     """
-    index = JointNameMap(joint_names).indices(msg.joint_names)
-    if not msg.points:
-        raise ValueError('trajectory has no points')
-    times, fields = [], {'positions': [], 'velocities': [], 'accelerations': [], 'effort': []}
-    for k, point in enumerate(msg.points):
-        times.append(_duration_s(point.time_from_start))
-        if k and times[-1] <= times[-2]:
-            raise ValueError(f'point {k}: time_from_start {times[-1]:g} s is not after point {k - 1} '
-                             f'({times[-2]:g} s)')
-        for field, rows in fields.items():
-            values = np.asarray(getattr(point, field), dtype=float)
-            if field != 'positions' and values.size == 0:
-                rows.append(None)
-                continue
-            if values.size != len(msg.joint_names):
-                raise ValueError(f'point {k}: {field} has {values.size} values for {len(msg.joint_names)} joints')
-            if not np.all(np.isfinite(values)):
-                raise ValueError(f'point {k}: {field} holds a non-finite value')
-            rows.append(values[index])
+    index = JointNameMap(joint_names).indices(plan.joint_names)
     arrays = {}
-    for field, rows in fields.items():
-        given = [row is not None for row in rows]
-        if any(given) and not all(given):
-            raise ValueError(f'point {given.index(not given[0])}: {field} given at some points only')
-        arrays[field] = np.array(rows) if all(given) else None
-    arrays['efforts'] = arrays.pop('effort')
-    return TrajectoryPoints(start=_duration_s(msg.header.stamp), times=np.array(times), **arrays)
+    for field in ('velocities', 'accelerations'):
+        given = getattr(plan, f'has_{field}')
+        if given.any() and not given.all():
+            raise ValueError(f'point {int(np.flatnonzero(given != given[0])[0])}: {field} given at some points only')
+        arrays[field] = getattr(plan, field)[:, index] if given.all() else None
+    return TrajectoryPoints(start=float(start), times=plan.time_from_start, positions=plan.positions[:, index],
+                            **arrays)
 
 
-class JointPlan:
+class FollowedPlan:
     """Joint positions over time along a trajectory, from the state at its start.
 
     points: TrajectoryPoints; start: time the trajectory starts [s] (the
