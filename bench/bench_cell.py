@@ -116,7 +116,8 @@ def loop_latency():
                 raise RuntimeError('the nodes did not come up')
             rclpy.spin_once(node, timeout_sec=0.01)
         t_plan, q_plan, qd_plan, qdd_plan = motion(gap, 2.5, 0.1)
-        start = max(samples) + round(PLAN_LEAD * 1e9)
+        # closed-loop's run (b) lead: the same three nodes, no guard to check the plan first.
+        start = max(samples) + round(PLAN_LEAD['b'] * 1e9)
         sent = time.perf_counter()
         plan.publish(joint_trajectory_message(start, [f'joint_{i}' for i in range(1, 7)], t_plan[1:], q_plan[1:],
                                               qd_plan[1:], qdd_plan[1:]))
