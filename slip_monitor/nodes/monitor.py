@@ -23,6 +23,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -49,6 +50,9 @@ NODE_NAME = 'slip_monitor'
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
 # Outputs are published reliably with room for a short stall of the reader.
 OUTPUT_DEPTH = 50
+# No QoS event handlers on the outputs: the executor visits every handler on every wake-up, which at 1 kHz
+# costs more than the model; a reader asking for incompatible QoS is still warned on its own side.
+QUIET_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 # What the window's outcome of an added sample counts as on /diagnostics.
 OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
 GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
@@ -111,8 +115,10 @@ class SlipMonitorNode(Node):
         self._advice_due = SampleThrottle(settings.advice_period)
         self._advice = None
         self._prefix = self.get_fully_qualified_name()
+        self._marker_frame = self._params.robot.frame_prefix + settings.marker_frame
 
-        pub = self.create_publisher
+        def pub(msg_type, topic, depth):
+            return self.create_publisher(msg_type, topic, depth, event_callbacks=QUIET_EVENTS)
         self._wrench = [pub(WrenchStamped, f'~/{frame}/wrench', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._limit = [pub(WrenchStamped, f'~/{frame}/friction_limit', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._friction_use = [pub(Float64, f'~/{frame}/friction_use', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
@@ -270,7 +276,7 @@ class SlipMonitorNode(Node):
         if no_object:
             return
         if self._markers_due.due(stamp_ns):
-            self._markers.publish(friction_markers(stamp_ns, result, settings.marker_frame,
+            self._markers.publish(friction_markers(stamp_ns, result, self._marker_frame,
                                                    settings.marker_force_scale, settings.marker_torque_scale,
                                                    settings.warn_quality))
         if self._advice_due.due(stamp_ns):
