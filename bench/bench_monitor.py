@@ -3,6 +3,7 @@
     .venv/bin/python bench/bench_monitor.py                          # 250 Hz, 1, 2 and 5 kHz, 30 s each
     .venv/bin/python bench/bench_monitor.py --rates 1000 --duration 10
     .venv/bin/python bench/bench_monitor.py --soak 600               # 10 min at 250 Hz, one line per minute
+    .venv/bin/python bench/bench_monitor.py --pin                    # the monitor on a core of its own
 
 A publisher process sends JointState (a level-gripper up-down motion,
 stamped with wall time when sent) at the given rate; this process listens
@@ -214,7 +215,16 @@ def main():
     parser.add_argument('--soak', type=float, default=0.0, help='instead: run this long [s] at --soak-rate')
     parser.add_argument('--soak-rate', type=float, default=250.0)
     parser.add_argument('--mode', choices=('direct', 'reference'), default='direct')
+    parser.add_argument('-p', '--param', action='append', default=[], metavar='NAME:=VALUE',
+                        help='a parameter for the monitor, as with ros2 run (repeatable), e.g. monitor.max_batch:=1')
+    parser.add_argument('--pin', action='store_true',
+                        help='the monitor alone on the last core, this bench and its publisher on the others: '
+                             'what the node does with a core of its own')
     args = parser.parse_args()
+    cores = sorted(os.sched_getaffinity(0))
+    if args.pin and len(cores) > 1:
+        # Set before the publisher is spawned, which inherits it; the monitor gets its core below.
+        os.sched_setaffinity(0, cores[:-1])
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
                ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
     os.environ.update(env)
@@ -222,14 +232,19 @@ def main():
     monitor = subprocess.Popen([executable('slip_monitor_node'), '--ros-args',
                                 '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
                                 '-p', f'monitor.diagnostics_period:={report_period}',
-                                '-p', f'simulation.mode:={args.mode}'], env=env,
+                                '-p', f'simulation.mode:={args.mode}',
+                                *[word for param in args.param for word in ('-p', param)]], env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    if args.pin and len(cores) > 1:
+        os.sched_setaffinity(monitor.pid, cores[-1:])
     rclpy.init()
     node = Node('bench_monitor')
     try:
         listener = Listener(node)
+        pinned = f', pinned to core {cores[-1]}' if args.pin and len(cores) > 1 else ''
         print(f'slip_monitor_node ({args.mode} mode), delay {PARAMS.estimation.delay} s, on {os.cpu_count()} '
-              f'cores; load average {os.getloadavg()}', flush=True)
+              f'cores{pinned}; load average {os.getloadavg()}; {" ".join(args.param) or "default parameters"}',
+              flush=True)
         if args.soak:
             soak(args.soak, listener, monitor.pid, args.soak_rate)
         else:

@@ -17,7 +17,7 @@
       max_latency: 0.02                 # [s] stamp -> answer
       decimate: true                    # a backlog is answered at its newest max_batch samples
       max_batch: 16                     # one model run for up to 16 samples: about 3 ms on one core
-      backlog_age: 0.005                # [s]: older backlog samples are decimated; 5 ms is 1 kHz's latency goal
+      backlog_age: 0.003                # [s]: older backlog samples are decimated; keeps 1 kHz under 5 ms p99
       output_period: 0.004              # [s]: 250 Hz per-contact topics; ~/state every sample
       expected_rate: 0.0                # [Hz]: Fast DDS gives sequence numbers, so losses are counted anyway
       strict_parameters: false
