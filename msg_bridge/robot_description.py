@@ -9,7 +9,7 @@ so a subscriber with the same QoS gets it however late it starts.
 import time
 from dataclasses import replace
 
-import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
@@ -28,12 +28,17 @@ def wait_for_robot_description(node, timeout, topic=ROBOT_DESCRIPTION_TOPIC):
     received = []
     subscription = node.create_subscription(String, topic, lambda msg: received.append(msg.data),
                                             ROBOT_DESCRIPTION_QOS)
+    # Made before the wait is announced: a Ctrl-C during the wait then lands in spin_once, not in a constructor.
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
     node.get_logger().info(f'robot.source=robot_description: waiting up to {timeout:g} s for the URDF on {topic}')
     deadline = time.monotonic() + timeout
     try:
         while not received and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=SPIN_STEP_S)
+            executor.spin_once(timeout_sec=SPIN_STEP_S)
     finally:
+        executor.remove_node(node)
+        executor.shutdown()
         node.destroy_subscription(subscription)
     if not received:
         raise ValueError(f'{topic}: no robot description within robot.description_timeout={timeout:g} s '

@@ -74,3 +74,14 @@ def test_stop_process_ends_a_running_node_without_killing_it():
     assert 'slip_monitor' in process.stdout.readline()   # up: it has logged its settings
     stop_process(process)
     assert process.returncode not in (None, -signal.SIGKILL)
+
+
+@pytest.mark.ros
+def test_ctrl_c_while_the_monitor_starts_ends_it_quietly():
+    # Waiting for a /robot_description that never comes: the node is still in its constructor.
+    process = start_process(['slip_monitor_node', '--ros-args', '-r', '__ns:=/ctrl_c_test', '-p',
+                             'robot.source:=robot_description', '-p', 'robot.description_timeout:=60.0'])
+    assert 'waiting up to' in process.stdout.readline()
+    process.send_signal(signal.SIGINT)
+    output = process.communicate(timeout=30)[0]
+    assert process.returncode == 0 and 'Traceback' not in output, output

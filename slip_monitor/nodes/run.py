@@ -38,18 +38,25 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
         check_unknown_parameters(node)
     except ValueError as err:
         print(f'{prog}: {err}', file=sys.stderr)
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        _end(node)
         return 2
+    # Ctrl-C while the node starts (the model compiles, a URDF is awaited) ends it as quietly as while it spins.
+    except (KeyboardInterrupt, ExternalShutdownException):
+        _end(node)
+        return 0
     try:
         spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+        _end(node)
     return 0
+
+
+def _end(node):
+    if node is not None:
+        node.destroy_node()
+    rclpy.try_shutdown()
 
 
 # rcl appends the C source location of each layer of an error (", at /path/file.c:123").
