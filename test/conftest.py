@@ -7,7 +7,42 @@ subprocess inherit the same isolated, localhost-only domain.
 import os
 import tempfile
 
+import pytest
+
 os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='slip_monitor_roslog_'))
 os.environ.setdefault('MPLBACKEND', 'Agg')
+
+
+@pytest.fixture
+def ros():
+    """An rclpy node of the test's own, on the isolated domain."""
+    # Imported here: the ROS-free tests never load rclpy.
+    import rclpy
+    from rclpy.node import Node
+    rclpy.init()
+    node = Node('slip_monitor_test')
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+@pytest.fixture
+def processes(tmp_path):
+    """start(name, *ros_args): a console-script node, its output in tmp_path/<name>_<k>.log, stopped at the end."""
+    from slip_monitor.commands.processes import start_process, stop_process
+    started = []
+
+    def start(name, *ros_args):
+        out = open(tmp_path / f'{name}_{len(started)}.log', 'w+')
+        process = start_process([name, '--ros-args', *ros_args], output=out)
+        started.append((process, out))
+        return process
+
+    yield start
+    for process, out in started:
+        stop_process(process)
+        out.close()

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 import rclpy
 from sensor_msgs.msg import JointState
-import test_monitor_ros
-from test_monitor_ros import collect, spin_until
+from ros_harness import collect, spin_until
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_bridge.joint_state import joint_state_from_arrays
@@ -17,9 +16,6 @@ ARM = [f'joint_{i}' for i in range(1, 7)]
 GAP_JOINT = 'gripper_finger_gap'
 LEVEL = np.radians([0.0, 0.0, 0.0, 0.0, 0.0, -26.0])
 STARTUP_S = 60.0
-# The monitor tests' fixtures: an rclpy node in this process, and node processes that end with the test.
-ros = test_monitor_ros.ros
-processes = test_monitor_ros.processes
 
 
 @pytest.mark.ros

@@ -9,7 +9,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
-from test_monitor_ros import collect, log_text, processes, PARAMS, PARAMS_FILE, ros, spin_until, STARTUP_S  # noqa: F401
+from ros_harness import collect, log_text, PARAMS, PARAMS_FILE, spin_until, STARTUP_S
 from test_planning import swing_plan
 from trajectory_msgs.msg import JointTrajectory
 
@@ -67,7 +67,7 @@ def guard_drained(diagnostics, streamed):
 
 
 @pytest.mark.ros
-def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, tmp_path):  # noqa: F811
+def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, tmp_path):
     forecasts = collect(ros, JointState, '/slip_guard/forecast')
     checks = collect(ros, JointState, '/slip_guard/plan_check')
     advice = collect(ros, JointState, '/slip_guard/grip_advice')

@@ -8,8 +8,7 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
-from test_monitor_ros import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
-from test_monitor_ros import processes, ros  # noqa: F401 (fixtures)
+from ros_harness import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
 
 from msg_bridge.grasp_outputs import read_state
 from msg_bridge.joint_state import joint_state_from_arrays
@@ -36,7 +35,7 @@ def franka_params_file(tmp_path, timeout):
     return path
 
 
-def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_fingers(ros, processes, tmp_path):  # noqa: F811
+def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_fingers(ros, processes, tmp_path):
     description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
     description.publish(String(data=FRANKA_URDF.read_text()))
     states = collect(ros, JointState, '/slip_monitor/state')
@@ -72,7 +71,7 @@ def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_finger
     assert {m.header.frame_id for m in markers[-1].markers} == {'arm/panda_link0'}
 
 
-def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_path):  # noqa: F811
+def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_path):
     monitor = processes('slip_monitor_node', '--params-file', str(franka_params_file(tmp_path, 1.0)))
     assert monitor.wait(STARTUP_S) == 2
     text = log_text(tmp_path)

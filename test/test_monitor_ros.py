@@ -11,9 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from region_match import assert_regions_match
+from ros_harness import collect, log_text, PARAMS, PARAMS_FILE, RELAXED_LATENCY, RELIABLE, spin_until, STARTUP_S
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
@@ -25,70 +24,18 @@ from slip_monitor.joints import stamp_to_ns
 from slip_monitor.logs.joint_log import read_joint_log, write_joint_log
 from slip_monitor.logs.replay_schedule import load_replay_source
 from slip_monitor.logs.resample import estimation_for_rate, resample_source
-from slip_monitor.model import load_params
 from slip_monitor.model.online import SlipEdgeTracker
-from slip_monitor.model.params import default_params_path
 from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.settings import DemoSettings, node_defaults
 from slip_monitor.share import executable
 
-PARAMS_FILE = default_params_path()
-PARAMS = load_params(PARAMS_FILE)
 ARM = [f'joint_{i}' for i in range(1, 7)]
 GAP_JOINT = 'gripper_finger_gap'
 LEVEL = np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.radians(-26.0)])
 NS = 1_000_000_000
-RELIABLE = QoSProfile(depth=2000, reliability=ReliabilityPolicy.RELIABLE)
-STARTUP_S = 20.0
-# [s] max_latency for tests that wait for particular answers, so a stall of a loaded machine drops none.
-RELAXED_LATENCY = 10.0
 UD_LOG = Path(__file__).resolve().parents[1] / 'data' / 'experiments' / 'UD-7.csv'
 # [s] The replays' first stamp with /clock: not the default, so that the parameter is seen to act.
 CLOCK_START_S = 2.5
-
-
-@pytest.fixture
-def ros():
-    rclpy.init()
-    node = Node('slip_monitor_test')
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-
-
-@pytest.fixture
-def processes(tmp_path):
-    started = []
-
-    def start(name, *ros_args):
-        out = open(tmp_path / f'{name}_{len(started)}.log', 'w+')
-        process = start_process([name, '--ros-args', *ros_args], output=out)
-        started.append((process, out))
-        return process
-
-    yield start
-    for process, out in started:
-        stop_process(process)
-        out.close()
-
-
-def log_text(process_log_dir):
-    return '\n'.join(p.read_text() for p in sorted(Path(process_log_dir).glob('*.log')))
-
-
-def spin_until(node, predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        assert time.monotonic() < deadline, f'timed out waiting for {what}'
-        rclpy.spin_once(node, timeout_sec=0.05)
-
-
-def collect(node, msg_type, topic, qos=RELIABLE):
-    box = []
-    node.create_subscription(msg_type, topic, box.append, qos)
-    return box
 
 
 @pytest.mark.ros
