@@ -106,7 +106,7 @@ class InputStats:
             self.last_model_error = detail
 
     def decimated(self, count=1):
-        """Samples taken into the estimator but not answered: a newer one was pending."""
+        """Samples taken into the estimator but not answered: newer ones were pending, or they were too old."""
         self.total['decimated'] += count
         self._period['decimated'] += count
 
