@@ -44,8 +44,10 @@ def test_cell_node_follows_a_plan_and_publishes_truth_at_250_hz(ros, processes):
 @pytest.mark.ros
 def test_grip_controller_closes_on_advice_and_the_cell_follows(ros, processes):
     processes('sim_cell_node', '-r', '__ns:=/grip_test')
+    # The advice is stamped with the newest joint state this reader has seen, which lags the cell's clock on
+    # a loaded machine by more than the 0.2 s that make advice stale (the fake-clock tests cover staleness).
     processes('grip_controller_node', '-r', '__ns:=/grip_test', '-p', 'grip_controller.hold_time:=0.5',
-              '-p', 'use_sim_time:=true')
+              '-p', 'grip_controller.advice_timeout:=5.0', '-p', 'use_sim_time:=true')
     states = collect(ros, JointState, '/grip_test/joint_states')
     commands = collect(ros, JointTrajectory, '/grip_test/gripper/joint_trajectory')
     advice = ros.create_publisher(JointState, '/grip_test/grip_advice', 10)
