@@ -415,7 +415,9 @@ def test_a_burst_is_answered_in_one_model_run_or_decimated_to_its_newest(ros, pr
         last = max(time.time_ns(), last + 1)
         stamps.append(feed.send(stamp_ns=last, spin=False))
     spin_until(ros, lambda: any(described(m) >= stamps[-1] for m in states), 10.0, 'the answer to the burst')
-    answered = {described(m) for m in states}
+    # An answer's stamp is its sample's less the delay, through float seconds: equal to within a microsecond.
+    described_ns = np.array([described(m) for m in states])
+    answered = [s for s in stamps if np.min(np.abs(described_ns - s)) <= 1000]
 
     def reported():
         status = input_status(reports)
@@ -424,9 +426,9 @@ def test_a_burst_is_answered_in_one_model_run_or_decimated_to_its_newest(ros, pr
     values = input_status(reports)[2]
     assert accounted(values) and stamps[-1] in answered
     if backlog_age:
-        assert [s for s in stamps if s not in answered] == [] and int(values['decimated']) == 0
+        assert answered == stamps and int(values['decimated']) == 0
     else:
-        assert int(values['decimated']) > 0 and len(answered & set(stamps)) < burst
+        assert int(values['decimated']) > 0 and len(answered) < burst
     assert monitor.poll() is None
 
 
