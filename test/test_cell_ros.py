@@ -44,10 +44,8 @@ def test_cell_node_follows_a_plan_and_publishes_truth_at_250_hz(ros, processes):
 @pytest.mark.ros
 def test_grip_controller_closes_on_advice_and_the_cell_follows(ros, processes):
     processes('sim_cell_node', '-r', '__ns:=/grip_test')
-    # The advice is stamped with the newest joint state this reader has seen, which lags the cell's clock on
-    # a loaded machine by more than the 0.2 s that make advice stale (the fake-clock tests cover staleness).
     processes('grip_controller_node', '-r', '__ns:=/grip_test', '-p', 'grip_controller.hold_time:=0.5',
-              '-p', 'grip_controller.advice_timeout:=5.0', '-p', 'use_sim_time:=true')
+              '-p', 'use_sim_time:=true')
     states = collect(ros, JointState, '/grip_test/joint_states')
     commands = collect(ros, JointTrajectory, '/grip_test/gripper/joint_trajectory')
     advice = ros.create_publisher(JointState, '/grip_test/grip_advice', 10)
@@ -59,11 +57,17 @@ def test_grip_controller_closes_on_advice_and_the_cell_follows(ros, processes):
         return dict(zip(states[-1].name, states[-1].position))[GAP_JOINT]
 
     def advise(value, seconds, done=lambda: False):
-        """Send the advice with every joint state for this many seconds of sim time, or until done()."""
+        """Send the advice with every joint state for this many seconds of sim time, or until done().
+
+        Returns the stamp [s] of the last advice sent.
+        """
         end = len(states) + int(seconds / 0.004)
+        stamp_ns = None
         while len(states) < end and not done():
-            advice.publish(joint_state_from_arrays(stamp_to_ns(states[-1].header.stamp), [GAP_JOINT], [value]))
+            stamp_ns = stamp_to_ns(states[-1].header.stamp)
+            advice.publish(joint_state_from_arrays(stamp_ns, [GAP_JOINT], [value]))
             rclpy.spin_once(ros, timeout_sec=0.02)
+        return stamp_ns * 1e-9
 
     def command_speeds():
         stamps = np.array([stamp_to_ns(c.header.stamp) for c in commands]) * 1e-9
@@ -72,16 +76,22 @@ def test_grip_controller_closes_on_advice_and_the_cell_follows(ros, processes):
 
     # Advice 45.5 mm less the 0.5 mm margin: 45.0 mm, closed to at 50 mm/s at most. Closing takes 53 ms;
     # the 10 s allow for a loaded machine, where this reader lags and the controller may hold on stale advice.
-    advise(0.0455, 10.0, done=lambda: abs(gap() - 0.045) < 1e-9)
-    assert commands[-1].points[0].positions[0] == pytest.approx(0.045, abs=1e-6)
+    last_need = advise(0.0455, 10.0, done=lambda: abs(gap() - 0.045) < 1e-9)
+    # The commands come on their own topic, which this reader serves after the 250 Hz joint states: the last
+    # may still be queued when the cell's gap shows it.
+    spin_until(ros, lambda: abs(commands[-1].points[0].positions[0] - 0.045) < 1e-6, 5.0,
+               f'the command of 45.0 mm (last: {commands[-1].points[0].positions[0]!r} m)')
     assert gap() == pytest.approx(0.045, abs=1e-9)
     assert command_speeds().max() <= 0.05 * (1 + 1e-6)
     # The need is gone: the grip is held for hold_time (0.5 s of sim time) after it was last seen, then opened.
-    switched = stamp_to_ns(states[-1].header.stamp) * 1e-9
+    switched = last_need
     advise(0.060, 3.0, done=lambda: abs(gap() - 0.04765) < 1e-9)
     assert gap() == pytest.approx(0.04765, abs=1e-9)                  # back to the nominal gap
-    opening = [stamp_to_ns(c.header.stamp) * 1e-9 for c in commands
-               if stamp_to_ns(c.header.stamp) * 1e-9 > switched and c.points[0].positions[0] > 0.045 + 1e-6]
-    # Never before the hold time. This reader lags the cell on a loaded machine, so `switched` is early,
-    # never late, and the opening may come well after switched + 0.5 s; that it comes is checked above.
-    assert opening[0] >= switched + 0.5 - 0.05, (switched, opening[0])
+
+    def opening():
+        return [stamp_to_ns(c.header.stamp) * 1e-9 for c in commands
+                if stamp_to_ns(c.header.stamp) * 1e-9 > switched and c.points[0].positions[0] > 0.045 + 1e-6]
+    spin_until(ros, opening, 5.0, 'the opening commands')
+    # Never before the hold time after the last advice that needed the grip (its stamp: the controller saw it
+    # then or later); on a loaded machine the opening may come well after, that it comes is checked above.
+    assert opening()[0] >= switched + 0.5 - 0.05, (switched, opening()[0])
