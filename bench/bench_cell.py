@@ -89,15 +89,14 @@ def loop_latency():
     from slip_monitor.joints import stamp_to_ns
 
     localhost_discovery()
-    bin_dir = os.path.dirname(sys.executable)
     namespace = f'/bench_cell_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
     delay_ns = round(PARAMS.estimation.delay * 1e9)
     gap = 0.04765
     processes = [
-        start_process([f'{bin_dir}/sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}']),
-        start_process([f'{bin_dir}/slip_monitor_node', *ros, '-p', 'use_sim_time:=true']),
-        start_process([f'{bin_dir}/grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
+        start_process(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}']),
+        start_process(['slip_monitor_node', *ros, '-p', 'use_sim_time:=true']),
+        start_process(['grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
                        '-p', 'use_sim_time:=true'])]
     rclpy.init(args=[])
     node = Node('bench_cell', namespace=namespace)

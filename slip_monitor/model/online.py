@@ -27,7 +27,7 @@ of wall time loses no precision in the spline fit.
 
 import math
 from collections import deque
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -220,7 +220,7 @@ class OnlineGrasp:
 
     def answer(self):
         """The model at the newest sample - delay -> :class:`OnlineStep` (result None while warming up)."""
-        return self.answer_estimates([self.window.estimate()])[0]
+        return self.answer_estimates([self.estimate()])[0]
 
     def answer_estimates(self, estimates):
         """One :class:`OnlineStep` per estimate (oldest first), the model run once over them all.
@@ -234,13 +234,11 @@ class OnlineGrasp:
         self._pending_events, self._pending_reset = [], ''
         usable = [e for e in estimates if e is not None]
         batch = self._batch(usable)
-        rows = iter(range(len(usable)))
-        steps = [OnlineStep(None, None, (), '', '') if estimate is None else
-                 self._step(batch, next(rows), False) if batch is not None else self._single(estimate)
+        answered = iter([self._step(batch, k, False) for k in range(len(usable))] if batch is not None else
+                        [self._single(estimate) for estimate in usable])
+        steps = [OnlineStep(None, None, (), '', '') if estimate is None else next(answered)
                  for estimate in estimates] or [OnlineStep(None, None, (), '', '')]
-        first = steps[0]
-        steps[0] = OnlineStep(first.stamp_ns, first.result, events + first.events, reset, '', first.error,
-                              first.no_object, first.index)
+        steps[0] = replace(steps[0], events=events + steps[0].events, reset=reset)
         return steps
 
     def _batch(self, estimates):
