@@ -185,9 +185,11 @@ def test_toppra_lift_is_within_one_percent_of_the_closed_form_and_holds_as_execu
     L, target = 0.3, 0.5
     a_up, a_down = limits_up_down(target)
     optimal = math.sqrt(2 * L * (a_up + a_down) / (a_up * a_down))
-    retimed = retime_plan(lift_plan(L, 0.6), COLUMN, LOOSE, target=target, gap=GAP)
+    # The bang-bang law's acceleration averaged over `smoothing` s (a convolution) lasts that much longer.
+    smoothing = 0.02
+    retimed = retime_plan(lift_plan(L, 0.6), COLUMN, LOOSE, target=target, gap=GAP, smoothing=smoothing)
     assert retimed.verified, retimed.reason
-    assert retimed.duration == pytest.approx(optimal, rel=0.01)
+    assert retimed.duration == pytest.approx(optimal + smoothing, rel=0.01)
     # Independently of the retiming's own check: the written points, interpolated as the controller does, at 4 kHz.
     written = retimed.plan
     t = np.arange(0.0, written.duration, 2.5e-4)
@@ -198,6 +200,24 @@ def test_toppra_lift_is_within_one_percent_of_the_closed_form_and_holds_as_execu
     assert np.max(np.abs(qd)) <= 20.0 and np.max(np.abs(qdd)) <= 500.0 * 1.01
     np.testing.assert_allclose(written.velocities[[0, -1]], 0.0, atol=1e-9)
     np.testing.assert_allclose(written.positions[-1, 0], L, atol=1e-6)
+
+
+def test_lift_bound_by_the_joint_acceleration_limit_starts_and_stops_without_a_jump():
+    # The limit (4 m/s^2) binds before the grasp does (a_u = 23 m/s^2 at Q_i = 1): bang-bang at +-a over L takes
+    # 2 sqrt(L / a), plus the smoothing. A controller starting at full acceleration from rest overshoots the
+    # limit between the first points (a quintic from a = 0 to a); the smoothed law ramps from rest instead.
+    L, a, smoothing = 0.3, 4.0, 0.02
+    limits = JointLimits([20.0] * 6 + [1.0], [a] + [500.0] * 5 + [10.0])
+    retimed = retime_plan(lift_plan(L, 0.6), COLUMN, limits, target=1.0 - 1e-9, gap=GAP, smoothing=smoothing)
+    assert retimed.verified, retimed.reason
+    assert retimed.duration == pytest.approx(2 * math.sqrt(L / a) + smoothing, rel=0.01)
+    written = retimed.plan
+    np.testing.assert_allclose(written.accelerations[[0, -1], 0], 0.0, atol=0.01 * a)
+    _, zd, zdd = evaluate_plan(written, np.arange(0.0, written.duration, 2.5e-4))
+    assert np.max(np.abs(zdd[:, 0])) <= a * 1.01
+    # The acceleration ramps over the smoothing time: a tenth of it in, it is still about a fifth of the limit.
+    early = zdd[:, 0][:int(0.1 * smoothing / 2.5e-4)]
+    assert np.max(np.abs(early)) <= 0.25 * a
 
 
 def test_grasp_constraint_is_affine_in_path_acceleration_and_speed_squared_with_the_active_normal_bound():

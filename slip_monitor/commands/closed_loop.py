@@ -18,7 +18,8 @@ before the peaks that would make the ball slip.
 Run (c) adds ``slip_guard_node`` tapping the plan, and the grip controller
 acts on the guard's early ``~/grip_advice`` (from its forecast) instead of
 the monitor's; in run (d) the plan goes to the guard with ``guard.retime``
-and the cell runs its ``~/plan_safe``, at the nominal grip.
+and the cell runs its ``~/plan_safe`` (remapped onto the cell's
+``joint_trajectory``, as onto a controller), at the nominal grip.
 """
 
 from dataclasses import dataclass
@@ -121,7 +122,8 @@ class _Recorder:
         sub(JointTrajectory, 'gripper/joint_trajectory', self.commands.append, DEPTH)
         self.forecast, self.plan_safe = [], []
         sub(JointState, 'slip_guard/forecast', self._on_forecast, DEPTH)
-        sub(JointTrajectory, 'slip_guard/plan_safe', self.plan_safe.append, 10)
+        # What the cell is sent: in (d) only the guard's ~/plan_safe, remapped onto it as onto a controller.
+        sub(JointTrajectory, 'joint_trajectory', self.plan_safe.append, 10)
         self.plan = self.node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
         self.guard_plan = self.node.create_publisher(JointTrajectory, 'slip_guard/plan', 10)
         self.monitor_first_arrival = None
@@ -216,6 +218,7 @@ def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
             processes.append(start_process(['slip_guard_node', *ros, '--params-file', str(params_path),
                                             '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
                                             '-p', f'guard.retime:={"true" if name == "d" else "false"}',
+                                            *(['-r', '~/plan_safe:=joint_trajectory'] if name == 'd' else []),
                                             '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state']))
         if name in ADVICE:
             processes.append(start_process(['grip_controller_node', *ros, '-r', f'grip_advice:={ADVICE[name]}',

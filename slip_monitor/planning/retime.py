@@ -15,9 +15,10 @@ The written plan is what the controller executes, so it is verified as
 such: its points (positions, velocities, accelerations) are interpolated
 per segment with the controller's quintic and the model is run on that
 (:func:`slip_monitor.planning.check.check_plan`). toppra's path
-acceleration jumps between grid intervals and a quintic overshoots at a
-jump; every segment where Q_i exceeds the target or a limit is broken is
-split (more points there), down to ``min_step``. If that is not enough the
+acceleration jumps between grid intervals and at rest, and a quintic
+overshoots at a jump, so it is averaged over time first
+(:func:`smoothed_piece`); every segment where Q_i still exceeds the target
+or a limit is broken is split (more points there), down to ``min_step``. If that is not enough the
 retiming is repeated with the target and limits tightened.
 """
 
@@ -49,7 +50,7 @@ LIMIT_TOLERANCE = 0.01
 SPLIT_ROUNDS = 8
 # A piece of the plan gets at least this many toppra grid intervals, however short.
 MIN_PIECE_GRID = 50
-# The smoothed time law is held on a grid about this fine [s], so its s_dd changes in small steps.
+# The smoothed time law is held on a grid this fine [s] (or finer), so its s_dd changes in small steps.
 FINE_STEP = 2.5e-4
 # Longest k tried by uniform scaling (a plan 1000 times slower is no longer a plan) and its precision.
 K_MAX = 1000.0
@@ -179,14 +180,17 @@ class _Piece:
     def duration(self):
         return float(self.times[-1])
 
-    def sample(self, t):
-        """Path values, velocities, accelerations (T, n) at times t (T,) from the piece's start."""
+    def speed(self, t):
+        """Path coordinate s, s_d and s_dd (T,) each at times t (T,) from the piece's start."""
         i = np.clip(np.searchsorted(self.times, t, side='right') - 1, 0, self.sdd.size - 1)
         tau = np.clip(t - self.times[i], 0.0, None)
         s = np.clip(self.gridpoints[i] + self.sd[i] * tau + 0.5 * self.sdd[i] * tau ** 2, self.gridpoints[0],
                     self.gridpoints[-1])
-        sd = np.clip(self.sd[i] + self.sdd[i] * tau, 0.0, None)
-        sdd = self.sdd[i]
+        return s, np.clip(self.sd[i] + self.sdd[i] * tau, 0.0, None), self.sdd[i]
+
+    def sample(self, t):
+        """Path values, velocities, accelerations (T, n) at times t (T,) from the piece's start."""
+        s, sd, sdd = self.speed(t)
         dq, ddq = self.path(s, 1), self.path(s, 2)
         return self.path(s), dq * sd[:, None], dq * sdd[:, None] + ddq * (sd ** 2)[:, None]
 
@@ -262,35 +266,33 @@ def _toppra_speed(path, constraints, grid_points):
     return gridpoints, np.clip(sd, 0.0, None)
 
 
-def _integral(s, x, at):
-    """Integral from s[0] to at of the piecewise-linear x(s) through (s, x)."""
-    ds = np.diff(s)
-    cumulative = np.r_[0.0, np.cumsum(0.5 * (x[1:] + x[:-1]) * ds)]
-    i = np.clip(np.searchsorted(s, at, side='right') - 1, 0, ds.size - 1)
-    tau = np.clip(at - s[i], 0.0, ds[i])
-    return cumulative[i] + x[i] * tau + (x[i + 1] - x[i]) * tau ** 2 / (2.0 * ds[i])
+def smoothed_piece(piece, smoothing, step=FINE_STEP):
+    """The piece's time law with s_dd averaged over `smoothing` seconds (a triangular kernel in time), as a _Piece.
 
-
-def smoothed_speed(gridpoints, sd, smoothing, fine_points):
-    """The s_d^2 of toppra averaged over `smoothing` seconds of motion, on a finer grid: (s (F,), s_d (F,)).
-
-    toppra's s_dd is constant per grid interval and jumps between them; a
-    controller's quintic through points of such a law overshoots at every
-    jump. The moving average (in s, over s_d * smoothing) keeps s_d^2 = 0 at
-    both ends (the window shrinks there), never steepens it (the mean of
-    slopes within [-B, A] stays within), and turns each jump into a ramp.
+    toppra's s_dd is constant per grid interval and jumps between them, and
+    at both ends, from rest to full acceleration; a controller's quintic
+    through points of such a law overshoots at every jump (by a third of an
+    acceleration limit at a start from rest). Averaging s_dd over time turns
+    each jump into a ramp, the starts and stops too, and keeps |s_dd| within
+    the largest in the window. A convolution keeps the integrals of s_dd
+    and s_d, so the piece still goes from rest to rest over the same path
+    length, `smoothing` seconds longer. The law is held on a grid of `step`,
+    or of MIN_PIECE_GRID intervals when the piece is shorter.
     """
-    fine = np.linspace(gridpoints[0], gridpoints[-1], fine_points)
-    s, x = gridpoints, sd ** 2
-    # Two passes of half the length: a triangular kernel, whose ramps have no jerk steps either.
-    for _ in range(2):
-        half = np.minimum.reduce([0.25 * smoothing * np.sqrt(np.interp(fine, s, x)), fine - fine[0], fine[-1] - fine])
-        wide = half > 1e-12 * (fine[-1] - fine[0])
-        averaged = np.interp(fine, s, x)
-        width = np.where(wide, 2.0 * half, 1.0)
-        averaged[wide] = ((_integral(s, x, fine + half) - _integral(s, x, fine - half)) / width)[wide]
-        s, x = fine, np.clip(averaged, 0.0, None)
-    return fine, np.sqrt(x)
+    n = max(int(math.ceil(piece.duration / step)), MIN_PIECE_GRID)
+    dt = piece.duration / n
+    _, sd, _ = piece.speed(dt * np.arange(n + 1))
+    width = max(int(round(0.5 * smoothing / dt)), 1)
+    box = np.full(width, 1.0 / width)
+    sdd = np.convolve(np.convolve(np.diff(sd) / dt, box), box)
+    sd = np.clip(np.r_[0.0, np.cumsum(sdd) * dt], 0.0, None)
+    sd[-1] = 0.0  # the sum of s_dd is zero up to round-off
+    # s is the exact integral of the piecewise-constant s_dd; round-off in its end is taken out by scaling.
+    travelled = np.r_[0.0, np.cumsum(0.5 * (sd[1:] + sd[:-1]) * dt)]
+    scale = (piece.gridpoints[-1] - piece.gridpoints[0]) / travelled[-1]
+    sd = sd * scale
+    return _Piece(piece.path, piece.gridpoints[0] + scale * travelled, dt * np.arange(sd.size), sd,
+                  np.diff(sd) / dt)
 
 
 def _piece(path, gridpoints, sd):
@@ -348,9 +350,7 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
                                 n_grid)
         if refined is not None and _piece(path, *refined).duration <= _piece(path, gridpoints, sd).duration:
             gridpoints, sd = refined
-        coarse = _piece(path, gridpoints, sd)
-        fine_points = max(int(math.ceil(coarse.duration / FINE_STEP)), gridpoints.size) + 1
-        law.append((stop, _piece(path, *smoothed_speed(gridpoints, sd, smoothing, fine_points))))
+        law.append((stop, smoothed_piece(_piece(path, gridpoints, sd), smoothing)))
         stop = 0.0
     return law
 
@@ -410,7 +410,7 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
     :param grid_points: toppra grid over the whole plan (shared by its pieces).
     :param output_step: spacing of the written points [s], split down to min_step where needed.
     :param sides: sides of the inscribed friction polygons (multiple of 4).
-    :param smoothing: [s] toppra's path acceleration is averaged over this long (:func:`smoothed_speed`).
+    :param smoothing: [s] toppra's path acceleration is averaged over this long in time (:func:`smoothed_piece`).
     :return: :class:`Retiming`; ``plan`` None with the reason when none holds.
     """
     joints = joints or DEFAULT_JOINTS
