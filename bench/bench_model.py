@@ -77,9 +77,12 @@ def measure_thesis_setup():
 
 
 def measure_before(rev):
-    """measure_thesis_setup() on `rev`'s tree, in a subprocess; None when git cannot give it."""
+    """measure_thesis_setup() on `rev`'s tree, in a subprocess; None when git cannot give it.
+
+    package.xml comes along: it marks the source tree that share.py finds config/ in.
+    """
     with tempfile.TemporaryDirectory(prefix='bench_model_before_') as tree:
-        archive = subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'slip_monitor', 'config'],
+        archive = subprocess.run(['git', '-C', str(ROOT), 'archive', rev, 'slip_monitor', 'config', 'package.xml'],
                                  capture_output=True, check=False)
         if archive.returncode != 0:
             print(f'before: git archive {rev} failed: {archive.stderr.decode().strip()}')
