@@ -65,3 +65,9 @@ FRANKA = dataclasses.replace(THESIS, robot=RobotParams(source='urdf_file', urdf_
 # Hand pointing straight down, fingers closing along a horizontal axis.
 FRANKA_READY = np.array([0.0, 0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, np.pi / 4])
 IRB140_URDF = Path(__file__).resolve().parents[1] / 'urdf' / 'irb140_pg70.urdf'
+
+
+def rotation_log(R):
+    """Rotation vector of small rotations R (..., 3, 3), to first order: enough for finite differences."""
+    return 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
+                          axis=-1)

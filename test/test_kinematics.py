@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from model_cases import GAP, LEVEL_Q6, THESIS, smooth_motion
+from model_cases import GAP, LEVEL_Q6, THESIS, rotation_log, smooth_motion
 from thesis_oracles import (
     contact_frames,
     contact_jacobian,
@@ -72,11 +72,6 @@ def test_contact_frames_face_each_other():
         assert np.linalg.det(R) == pytest.approx(1.0)
 
 
-def _rotation_log(R):
-    """Rotation vector of a small rotation matrix (first order is enough for FD)."""
-    return 0.5 * np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-
-
 def test_contact_jacobian_matches_finite_differences():
     rng = np.random.default_rng(1)
     q = np.r_[rng.uniform(-1, 1, 6), GAP][None]
@@ -91,7 +86,7 @@ def test_contact_jacobian_matches_finite_differences():
         minus = contact_frames(forward_kinematics(q - dq, ROBOT), (q - dq)[:, -1], 0.01)[0]
         for i in range(2):
             v = (plus[i, :3, 3] - minus[i, :3, 3]) / (2 * step)
-            omega = _rotation_log(plus[i, :3, :3] @ minus[i, :3, :3].T) / (2 * step)
+            omega = rotation_log(plus[i, :3, :3] @ minus[i, :3, :3].T) / (2 * step)
             np.testing.assert_allclose(world[0, i, :3, j], v, atol=1e-8)
             np.testing.assert_allclose(world[0, i, 3:, j], omega, atol=1e-8)
             R = T_wc[0, i, :3, :3]

@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from model_cases import FRANKA, FRANKA_READY, FRANKA_URDF, GAP, IRB140_URDF, THESIS, with_section
+from model_cases import FRANKA, FRANKA_READY, FRANKA_URDF, GAP, IRB140_URDF, THESIS, rotation_log, with_section
 
 from slip_monitor.model import analyze, robot_model
 from slip_monitor.model.friction import object_force
@@ -63,11 +63,6 @@ def franka_motion(duration=2.0, rate=1000.0):
     return t, q, qd, qdd
 
 
-def _rotation_log(R):
-    return 0.5 * np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]],
-                          axis=-1)
-
-
 def test_franka_contact_twists_and_object_twist_match_finite_differences():
     t, q, qd, qdd = franka_motion()
     robot = robot_model(FRANKA.robot, FRANKA.gripper)
@@ -79,7 +74,7 @@ def test_franka_contact_twists_and_object_twist_match_finite_differences():
         np.testing.assert_allclose(T_wc[:, i], robot.frame_poses(q, f'contact_{i + 1}'), atol=1e-12)
         v_fd = (T_wc[2:, i, :3, 3] - T_wc[:-2, i, :3, 3]) / (2 * dt)
         R = T_wc[:, i, :3, :3]
-        omega_fd = _rotation_log(R[2:] @ np.swapaxes(R[:-2], -1, -2)) / (2 * dt)
+        omega_fd = rotation_log(R[2:] @ np.swapaxes(R[:-2], -1, -2)) / (2 * dt)
         twist = arm.arrays[1][:, 4 * i:4 * i + 4]
         # J qd in contact frame i: (R^T v, x . omega), from finite differences of the frames.
         np.testing.assert_allclose(twist[inner, :3], np.einsum('tji,tj->ti', R[inner], v_fd), atol=5e-6)
@@ -90,7 +85,7 @@ def test_franka_contact_twists_and_object_twist_match_finite_differences():
     # The object's twist (direct mode) against finite differences of the grasp pose.
     motion = direct_motion(arm)
     v_fd = (motion.p_wo[2:] - motion.p_wo[:-2]) / (2 * dt)
-    omega_fd = _rotation_log(motion.R_wo[2:] @ np.swapaxes(motion.R_wo[:-2], -1, -2)) / (2 * dt)
+    omega_fd = rotation_log(motion.R_wo[2:] @ np.swapaxes(motion.R_wo[:-2], -1, -2)) / (2 * dt)
     np.testing.assert_allclose(motion.nu[inner, :3], v_fd, atol=5e-6)
     np.testing.assert_allclose(motion.nu[inner, 3:], omega_fd, atol=5e-5)
     np.testing.assert_allclose(motion.nu_dot[inner], (motion.nu[2:] - motion.nu[:-2]) / (2 * dt), atol=3e-4)
