@@ -9,9 +9,11 @@ the squeeze and approach axes in the finger frames. From these come the
 contact frames H_c1, H_c2 of 3.8.2, added to the model as frames.
 
 The model's joint vector is the arm joints (in :attr:`Robot.joint_names`
-order) followed by the finger gap q_7 [m]. Pinocchio does the kinematics:
-per contact the frame pose, its twist J q_dot (3.9) and the rate of that
-twist d/dt (J q_dot) = J q_ddot + J_dot q_dot, both in the contact frame.
+order) followed by the finger gap q_7 [m]. Per contact the kinematics give
+the frame pose, its twist J q_dot (3.9) and the rate of that twist
+d/dt (J q_dot) = J q_ddot + J_dot q_dot, both in the contact frame: for a
+batch of samples chain.py evaluates the pinocchio model's tree in one
+compiled loop; pinocchio itself serves the other frames' poses and Jacobians.
 """
 
 import math
@@ -22,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from slip_monitor.model.chain import chain_from_model, chain_motion
 
 N_CONTACTS = 2
 GAP_NAME = 'finger_gap'
@@ -174,8 +178,9 @@ class Robot:
     """A pinocchio model with the gripper's contact frames and the map from the model's joint vector.
 
     joint_names: the arm joints then GAP_NAME, the columns of q; n_joints
-    their count; gravity (3,) in the world frame [m/s^2]. Not thread-safe:
-    one pinocchio Data is reused for every sample.
+    their count; gravity (3,) in the world frame [m/s^2]. frame_poses and
+    frame_jacobian are not thread-safe: one pinocchio Data is reused for
+    every sample.
     """
 
     def __init__(self, model, mimics, arm_joints, gripper, gravity, finger_scale=None):
@@ -219,13 +224,15 @@ class Robot:
         # (R, skew(p), |R|) of each H_ci, kept as arrays: the monitor moves a wrench into the fingers at 250 Hz.
         self._contact_in_finger = [(H.rotation.copy(), pin.skew(H.translation), np.abs(H.rotation))
                                    for H in self._finger_contact]
-        self.contact_frames = []
+        self.contact_frames, on_joints = [], []
         for i, link in enumerate(finger_links):
             finger_id = _find(model, 'link', f'gripper.finger_links[{i}]', link)
             finger = model.frames[finger_id]
-            placement = finger.placement * self._finger_contact[i]
-            self.contact_frames.append(model.addFrame(pin.Frame(f'contact_{i + 1}', parent_joint(finger), finger_id,
-                                                                placement, pin.FrameType.OP_FRAME)))
+            joint, placement = parent_joint(finger), finger.placement * self._finger_contact[i]
+            self.contact_frames.append(model.addFrame(pin.Frame(f'contact_{i + 1}', joint, finger_id, placement,
+                                                                pin.FrameType.OP_FRAME)))
+            on_joints.append((joint, placement))
+        self._chain = chain_from_model(model, on_joints)
         self.finger_links = tuple(finger_links)
         self.data = model.createData()
 
@@ -298,21 +305,10 @@ class Robot:
         Returns T_wc (T, 2, 4, 4) and per contact its twist and the twist's
         rate (T, 2, 6): J~ q_dot and d/dt of it, both (v, omega) in contact
         frame i (pinocchio's LOCAL frame velocity and acceleration; 3.7-3.9
-        before the selection S).
+        before the selection S), evaluated for the whole batch by chain.py.
         """
-        model, data, frames, local = self.model, self.data, self.contact_frames, pin.LOCAL
         configurations = q @ self._S.T + self._s0
-        rates, accelerations = qd @ self._S.T, qdd @ self._S.T
-        samples = len(configurations)
-        T_wc = np.empty((samples, len(frames), 4, 4))
-        twist, rate = np.empty((samples, len(frames), 6)), np.empty((samples, len(frames), 6))
-        for k in range(samples):
-            pin.forwardKinematics(model, data, configurations[k], rates[k], accelerations[k])
-            for i, frame in enumerate(frames):
-                T_wc[k, i] = pin.updateFramePlacement(model, data, frame).homogeneous
-                twist[k, i] = pin.getFrameVelocity(model, data, frame, local).vector
-                rate[k, i] = pin.getFrameAcceleration(model, data, frame, local).vector
-        return T_wc, twist, rate
+        return chain_motion(self._chain, configurations, qd @ self._S.T, qdd @ self._S.T)
 
     def frame_poses(self, q, name):
         """T_w,name (T, 4, 4) of a model frame (a link, finger or contact) for joint vectors q (T, n)."""
