@@ -51,7 +51,8 @@ class Chain(NamedTuple):
     joints), its placement in the parent (rotation (3, 3), translation (3)),
     prismatic (else revolute), unit axis (3) in its own frame, and where
     its value and rate sit in pinocchio's q and v (idx_q, idx_v). Per
-    frame: the joint it hangs on and its placement on that joint.
+    frame: the joint it hangs on and its placement on that joint. The
+    arrays are read-only: a Chain is built once per model and shared.
     """
 
     parent: np.ndarray
