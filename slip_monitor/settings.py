@@ -232,7 +232,8 @@ class DemoSettings:
 class GuardSettings:
     """The ``guard`` section: ``slip_guard_node`` and ``slip-monitor check-plan`` (plans before and while they run)."""
 
-    joint_names: tuple = setting('names of the six arm joints q1..q6 in plans and joint_states, in DH order')
+    joint_names: tuple = setting('names of the arm joints in plans and joint_states, in the robot model\'s order '
+                                 '(the default, the IRB 140\'s q1..q6, stands for a URDF robot\'s own names)')
     gripper_joint: str = setting("name of the finger gap q7 [m] in plans and joint_states; '' never reads it")
     finger_gap: float = setting('finger gap q7 [m] for plans and joint states without the gripper joint; '
                                 'changeable at run time', 0.0, 0.5, lo_open=True, dynamic=True)
@@ -240,10 +241,10 @@ class GuardSettings:
                             'below it', 0.0, 1.0, lo_open=True, hi_open=True)
     min_gap: float = setting('tightest finger gap the gripper may close to [m]', 0.0, 0.5, lo_open=True)
     retime: bool = setting('publish the slip-safe time-optimal retiming of every plan on ~/plan_safe')
-    velocity_limits: list = setting('joint speed limits [rad/s] x6 and the finger gap [m/s], for the retiming',
-                                    0.0, 1000.0, lo_open=True)
-    acceleration_limits: list = setting('joint acceleration limits [rad/s^2] x6 and the finger gap [m/s^2], for the '
-                                        'retiming', 0.0, 1e5, lo_open=True)
+    velocity_limits: list = setting('joint speed limits [rad/s or m/s], one per arm joint, then the finger gap\'s '
+                                    '[m/s], for the retiming', 0.0, 1000.0, lo_open=True)
+    acceleration_limits: list = setting('joint acceleration limits [rad/s^2 or m/s^2], one per arm joint, then the '
+                                        'finger gap\'s [m/s^2], for the retiming', 0.0, 1e5, lo_open=True)
     grid_points: int = setting('toppra grid points over a plan', 10, 100000)
     output_step: float = setting('[s] spacing of the retimed plan\'s points (closer where needed to hold the '
                                  'target)', 0.0005, 1.0)
@@ -264,12 +265,8 @@ class GuardSettings:
 
     def __post_init__(self):
         _validate(self, 'guard')
-        if len(self.joint_names) != 6:
-            raise ValueError(f'guard.joint_names={list(self.joint_names)!r}; expected the six arm joints')
-        for name in ('velocity_limits', 'acceleration_limits'):
-            if len(getattr(self, name)) != 7:
-                raise ValueError(f'guard.{name} has {len(getattr(self, name))} values; expected 7 (six joints, '
-                                 'the finger gap)')
+        if not self.joint_names:
+            raise ValueError('guard.joint_names is empty; expected the arm joints')
         if self.polygon_sides % 4:
             raise ValueError(f'guard.polygon_sides={self.polygon_sides}; expected a multiple of 4')
         if self.min_step > self.output_step:

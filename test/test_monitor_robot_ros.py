@@ -1,4 +1,7 @@
-"""slip_monitor_node with its robot from /robot_description, over real DDS: joints and finger gap from the URDF."""
+"""slip_monitor_node and slip_guard_node with their robot from /robot_description, over real DDS.
+
+Joints, finger gap and plans of the Franka-like URDF, not the IRB 140's DH table.
+"""
 
 import numpy as np
 import pytest
@@ -7,20 +10,23 @@ from model_cases import FRANKA_GRIPPER, FRANKA_READY, FRANKA_URDF, THESIS
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 from ros_harness import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
 
 from msg_bridge.grasp_outputs import read_state
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.robot_description import ROBOT_DESCRIPTION_QOS
+from msg_bridge.trajectory import read_record, trajectory_from_plan, VERDICT_CODES
 from slip_monitor.model.friction import object_force
+from slip_monitor.planning.plan import make_plan
 
 pytestmark = pytest.mark.ros
 M, G = THESIS.object.mass, 9.81
 FINGER = 0.02  # each Franka finger's joint [m]: the gap is 40 mm
 
 
-def franka_params_file(tmp_path, timeout):
+def franka_params_file(tmp_path, timeout, guard=None):
     gripper = {key: list(value) if isinstance(value, tuple) else value
                for key, value in vars(FRANKA_GRIPPER).items()}
     document = {'/**': {'ros__parameters': {
@@ -29,6 +35,7 @@ def franka_params_file(tmp_path, timeout):
         # The samples go out in a burst: answer each (no decimation), however late a loaded machine makes it.
         'monitor': {'qos_reliability': 'reliable', 'gripper_joint': '', 'max_latency': RELAXED_LATENCY,
                     'decimate': False, 'marker_frame': 'panda_link0'},
+        **({'guard': guard} if guard else {}),
     }}}
     path = tmp_path / 'franka.yaml'
     path.write_text(yaml.safe_dump(document))
@@ -78,3 +85,33 @@ def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_pat
     assert 'waiting up to 1 s for the URDF on /robot_description' in text
     assert ('slip_monitor_node: /robot_description: no robot description within robot.description_timeout=1 s'
             in text)
+
+
+def test_the_guard_checks_a_plan_of_the_franka_from_robot_description(ros, processes, tmp_path):
+    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
+    description.publish(String(data=FRANKA_URDF.read_text()))
+    checks = collect(ros, JointState, '/slip_guard/plan_check')
+    # The guard's default joint names are the IRB 140's: on this robot they stand for its own seven.
+    processes('slip_guard_node', '--params-file', str(franka_params_file(tmp_path, 20.0, {'finger_gap': 2 * FINGER})))
+    plans = ros.create_publisher(JointTrajectory, '/slip_guard/plan', 10)
+    spin_until(ros, lambda: plans.get_subscription_count() > 0, STARTUP_S, f'the guard\n{log_text(tmp_path)}')
+    names = [f'panda_joint{k}' for k in range(1, 8)]
+    still = np.tile(FRANKA_READY, (2, 1))
+    plan = make_plan(names, [0.0, 1.0], still, np.zeros_like(still), np.zeros_like(still))
+    plans.publish(trajectory_from_plan(plan, 0))
+    spin_until(ros, lambda: checks, 20.0, f'the plan check\n{log_text(tmp_path)}')
+    values = read_record(checks[-1])[1]
+    # Held still, hand down: each contact carries m g / 2 tangentially, no torsion, N = F_ob (3.22).
+    grip = float(object_force(2 * FINGER, THESIS.object.diameter, THESIS.object.force_poly))
+    assert values['verdict'] == VERDICT_CODES['ok']
+    assert values['peak_quality'] == pytest.approx((M * G / 2 / (THESIS.friction.mu * grip)) ** 2, rel=1e-6)
+
+
+def test_the_guard_refuses_limits_that_do_not_fit_the_robot(ros, processes, tmp_path):
+    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
+    description.publish(String(data=FRANKA_URDF.read_text()))
+    guard = processes('slip_guard_node', '--params-file', str(franka_params_file(tmp_path, 20.0, {'retime': True})))
+    spin_until(ros, lambda: guard.poll() is not None, STARTUP_S, f'the guard to stop\n{log_text(tmp_path)}')
+    assert guard.returncode == 2
+    assert ('guard.velocity_limits has 7 values; expected 8: one per arm joint (panda_joint1, '
+            in log_text(tmp_path))

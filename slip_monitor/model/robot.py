@@ -252,11 +252,11 @@ class Robot:
                      for name in self._finger_share if name in positions and self._finger_share[name] != 0.0]
         return sum(estimates) / len(estimates) if estimates else None
 
-    def arm_joint_names(self, names, default_names):
+    def arm_joint_names(self, names, default_names, key='monitor.joint_names'):
         """The JointState names that feed the arm joints, in the joint vector's order.
 
-        names: as configured; default_names: the configured default (the
-        IRB 140's). Names for every arm joint are taken as they are; the
+        names: as configured under `key`; default_names: the configured
+        default (the IRB 140's). Names for every arm joint are taken as they are; the
         untouched default on a model whose joints are named otherwise (a
         URDF's) gives the model's own names, as robot_state_publisher and
         the drivers use them. Any other count is refused, naming both.
@@ -266,7 +266,7 @@ class Robot:
         if names == tuple(default_names) and not set(names) <= set(self.model.names):
             return arm
         if len(names) != len(arm):
-            raise ValueError(f'monitor.joint_names has {len(names)} names ({", ".join(names)}); the robot model '
+            raise ValueError(f'{key} has {len(names)} names ({", ".join(names)}); the robot model '
                              f'has {len(arm)} arm joints ({", ".join(arm)})')
         return names
 

@@ -30,12 +30,13 @@ from trajectory_msgs.msg import JointTrajectory
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section, declare_tree
+from msg_bridge.robot_description import params_with_robot_description
 from msg_bridge.trajectory import forecast_record, plan_from_trajectory, plan_record, trajectory_from_plan
 from slip_monitor.joints import stamp_to_ns
-from slip_monitor.model import params_from_dict
+from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
-from slip_monitor.planning.assess import assess_plan, joint_map, report_lines, retime_with_settings
+from slip_monitor.planning.assess import assess_plan, joint_limits, joint_map, report_lines, retime_with_settings
 from slip_monitor.planning.check import grip_from_gaps
 from slip_monitor.planning.forecast import PlanForecaster
 from slip_monitor.planning.plan import with_start_state
@@ -65,6 +66,16 @@ class SlipGuardNode(Node):
         try:
             self._params = params_from_dict(tree)
             self._settings = GuardSettings(**tree['guard'])
+        except ValueError as err:
+            raise ValueError(f'parameter {err}') from None
+        # The robot model (a URDF from /robot_description, when robot.source says so) names and counts the joints.
+        self._params = params_with_robot_description(self, self._params)
+        robot = robot_model(self._params.robot, self._params.gripper)
+        try:
+            self._settings = replace(self._settings, joint_names=robot.arm_joint_names(
+                self._settings.joint_names, node_defaults('guard')['joint_names'], 'guard.joint_names'))
+            if self._settings.retime:
+                joint_limits(self._settings)
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         settings = self._settings

@@ -41,15 +41,26 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     motion = plan_motion(plan, joints, gap, hold)
     check = check_motion(motion, params, target)
     grip = grip_needed(motion, params, target, settings.min_gap) if grip else None
-    limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
+    limits = joint_limits(settings) if scaling else None
     scaled = uniform_scaling(motion, params, target, limits) if scaling else None
     retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None
     return PlanAssessment(check, grip, scaled, retimed, gap)
 
 
+def joint_limits(settings):
+    """JointLimits of GuardSettings: one per arm joint and the finger gap; ValueError naming the key otherwise."""
+    expected = len(settings.joint_names) + 1
+    for key in ('velocity_limits', 'acceleration_limits'):
+        values = getattr(settings, key)
+        if len(values) != expected:
+            raise ValueError(f'guard.{key} has {len(values)} values; expected {expected}: one per arm joint '
+                             f'({", ".join(settings.joint_names)}) and the finger gap')
+    return JointLimits(settings.velocity_limits, settings.acceleration_limits)
+
+
 def retime_with_settings(plan, params, settings, gap, target, hold=None):
     """retime_plan with the limits, grid, spacing, polygons and smoothing of GuardSettings."""
-    limits = JointLimits(settings.velocity_limits, settings.acceleration_limits)
+    limits = joint_limits(settings)
     return retime_plan(plan, params, limits, target, joint_map(settings), gap, hold, settings.grid_points,
                        settings.output_step, settings.min_step, settings.polygon_sides, settings.smoothing)
 

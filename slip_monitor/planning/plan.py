@@ -252,9 +252,9 @@ def evaluate_plan(plan, t):
 
 @dataclass(frozen=True)
 class JointMap:
-    """How the plan's joints feed the model's q (T, 7): six arm joints in DH order and the finger gap.
+    """How the plan's joints feed the model's q (T, n + 1): the n arm joints in the model's order and the finger gap.
 
-    arm_joints: the six names q1..q6; gripper_joint: the finger gap's name
+    arm_joints: the arm joints' names (the IRB 140's q1..q6); gripper_joint: the finger gap's name
     ('' = never in a plan).
     """
 
@@ -262,7 +262,7 @@ class JointMap:
     gripper_joint: str = ''
 
     def columns(self, plan, hold=None):
-        """Plan column of each model joint (7,), -1 where the plan lacks it.
+        """Plan column of each model joint (n + 1,), -1 where the plan lacks it.
 
         hold: {name: value} of joints the plan may leave out (the current
         state); a missing arm joint without one is a PlanError.
@@ -281,7 +281,7 @@ class JointMap:
         return np.array([index.get(name, -1) if name else -1 for name in names])
 
     def model_joints(self, plan, values, gap, hold=None, derivative=0):
-        """(T, 7) model joints from plan-joint values (T, n): q (derivative 0), q_d (1) or q_dd (2).
+        """(T, n + 1) model joints from plan-joint values (T, m): q (derivative 0), q_d (1) or q_dd (2).
 
         gap: finger gap [m] when the plan has no gripper joint (a scalar or
         (T,)); held joints and the held gap have zero rates.

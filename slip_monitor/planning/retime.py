@@ -59,9 +59,9 @@ K_TOLERANCE = 1e-4
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Symmetric limits of the seven model joints (six arm joints, the finger gap).
+    """Symmetric limits of the model joints (the arm joints, then the finger gap).
 
-    velocity (7,) [rad/s, m/s], acceleration (7,) [rad/s^2, m/s^2], all > 0.
+    velocity (n,) [rad/s or m/s], acceleration (n,) [rad/s^2 or m/s^2], all > 0, n >= 2.
     """
 
     velocity: tuple
@@ -70,9 +70,13 @@ class JointLimits:
     def __post_init__(self):
         for name in ('velocity', 'acceleration'):
             values = tuple(float(v) for v in getattr(self, name))
-            if len(values) != 7 or not all(math.isfinite(v) and v > 0 for v in values):
-                raise ValueError(f'{name}_limits={list(values)!r}; expected 7 values > 0 (six arm joints, the gap)')
+            if len(values) < 2 or not all(math.isfinite(v) and v > 0 for v in values):
+                raise ValueError(f'{name}_limits={list(values)!r}; expected values > 0, one per arm joint and the '
+                                 'finger gap')
             object.__setattr__(self, name, values)
+        if len(self.velocity) != len(self.acceleration):
+            raise ValueError(f'velocity_limits has {len(self.velocity)} values, acceleration_limits '
+                             f'{len(self.acceleration)}; expected one each per arm joint and the finger gap')
 
     def for_plan(self, plan, joints):
         """(n, 2) velocity and (n, 2) acceleration bounds in the plan's joint order."""
