@@ -136,13 +136,32 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
     start_ns = time.time_ns() + 2 * NS
     plans.publish(trajectory_from_plan(plan, start_ns))
     spin_until(ros, lambda: len(checks) >= 2, 30.0, 'the second plan check')
-    # The guard retimes a plan on its one executor thread, after checking it: stream once that is over,
-    # or a retiming slower than the stream leaves only the reader's queue of joint states to forecast.
-    spin_until(ros, lambda: guard_idle_after(diagnostics, plans=3), 60.0,
-               f'the guard to finish retiming the second plan\n{log_text(tmp_path)}')
+    # The guard retimes on a thread of its own, so the stream may come while it does.
     stream(ros, joints, plan, start_ns, offset=0.05, after=0.0)
     spin_until(ros, lambda: len(forecasts) > count + 10, 10.0, f'forecasts off the plan\n{log_text(tmp_path)}')
+    spin_until(ros, lambda: guard_idle_after(diagnostics, plans=3), 60.0,
+               f'the guard to finish retiming the second plan\n{log_text(tmp_path)}')
     off = [read_record(m)[1] for m in forecasts[count:]]
     assert all(v['on_plan'] == 0.0 and v['tracking_error'] == pytest.approx(0.05, abs=1e-6) for v in off)
     assert {m.header.frame_id for m in forecasts[count:]} == {'reactive'}
     assert any(math.isfinite(v['max_quality']) for v in off)
+
+
+@pytest.mark.ros
+def test_forecasts_go_on_while_the_plan_is_retimed(ros, processes, tmp_path):
+    """A retiming that takes seconds (a fine toppra grid) runs beside the forecasts, not before them."""
+    forecasts = collect(ros, JointState, '/slip_guard/forecast')
+    safe = collect(ros, JointTrajectory, '/slip_guard/plan_safe')
+    processes('slip_guard_node', '--params-file', str(PARAMS_FILE), '-p', f'guard.finger_gap:={GAP}',
+              '-p', 'guard.retime:=true', '-p', 'guard.grid_points:=20000')
+    plans = ros.create_publisher(JointTrajectory, '/slip_guard/plan', 10)
+    joints = ros.create_publisher(JointState, 'joint_states', RELIABLE)
+    spin_until(ros, lambda: ros.count_subscribers('/slip_guard/plan') > 0 and ros.count_subscribers('joint_states'),
+               STARTUP_S, 'the guard')
+    plan = swing_plan(T0)
+    start_ns = time.time_ns() + NS
+    plans.publish(trajectory_from_plan(plan, start_ns))
+    stream(ros, joints, plan, start_ns)
+    spin_until(ros, lambda: len(forecasts) > 10, 10.0, f'the forecasts\n{log_text(tmp_path)}')
+    assert not safe, 'the forecasts waited for the retiming'
+    spin_until(ros, lambda: safe, 60.0, f'the retimed plan\n{log_text(tmp_path)}')

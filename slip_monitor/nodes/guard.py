@@ -14,8 +14,10 @@ motion: the guard".
 """
 
 from dataclasses import replace
+from functools import partial
 import math
 import sys
+import threading
 import time
 
 import yaml
@@ -35,6 +37,7 @@ from msg_bridge.trajectory import forecast_record, plan_from_trajectory, plan_re
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.params import default_params_path, ros_parameters
+from slip_monitor.nodes.latest_worker import LatestWorker
 from slip_monitor.nodes.run import run_node
 from slip_monitor.planning.assess import assess_plan, joint_limits, joint_map, report_lines, retime_with_settings
 from slip_monitor.planning.check import grip_from_gaps
@@ -102,9 +105,14 @@ class SlipGuardNode(Node):
             self.create_subscription(JointState, settings.reactive_topic, self._on_reactive, qos)
         self.create_timer(DIAGNOSTICS_PERIOD, self._report, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        # The retiming thread publishes a plan's retiming only while that plan is the newest.
+        self._lock = threading.Lock()
+        self._plan_token = 0
+        self._retimer = None
         if settings.retime:
             # toppra (and the matplotlib it imports) takes a second to load: not on the first plan's clock.
             import toppra  # noqa: F401
+            self._retimer = LatestWorker('retiming', self.get_logger().error)
         self.get_logger().info(f'target Q_i <= {settings.target:g}, horizon {settings.forecast_horizon:g} s, '
                                f'retime {settings.retime}; joints {list(settings.joint_names)}')
 
@@ -124,6 +132,9 @@ class SlipGuardNode(Node):
     def _on_plan(self, msg):
         began = time.perf_counter()
         self._counts['plans'] += 1
+        with self._lock:
+            self._plan_token += 1
+            token = self._plan_token
         settings = self._settings
         try:
             plan = plan_from_trajectory(msg)
@@ -141,7 +152,8 @@ class SlipGuardNode(Node):
                                                                  settings.target, settings.min_gap))
         except ValueError as err:
             self._counts['rejected'] += 1
-            self._last_plan = ('ERROR', f'plan rejected: {err}', {})
+            with self._lock:
+                self._last_plan = ('ERROR', f'plan rejected: {err}', {})
             self.get_logger().error(f'plan rejected: {err}')
             return
         seconds = time.perf_counter() - began
@@ -157,29 +169,35 @@ class SlipGuardNode(Node):
                   'peak_quality': check.peak_quality, 'peak_time_s': check.peak_time, 'margin': check.margin,
                   'grip_gap_m': grip.gap, 'grip_force_N': grip.grip_force, 'check_s': seconds,
                   'interpolation': check.interpolation}
-        self._last_plan = (LEVELS[check.verdict], f'plan verdict: {check.verdict}', values)
+        with self._lock:
+            self._last_plan = (LEVELS[check.verdict], f'plan verdict: {check.verdict}', values)
         self._report()
         for line in report_lines(assessment):
             self.get_logger().info(line)
-        if settings.retime:
-            self._retime(plan, hold)
+        if self._retimer is not None:
+            self._retimer.submit(partial(self._retime, plan, hold, self._gap, token))
 
-    def _retime(self, plan, hold):
+    def _retime(self, plan, hold, gap, token):
+        """Retime a plan (on the retiming thread) and publish it if no newer plan came meanwhile."""
         began = time.perf_counter()
         try:
-            retiming = retime_with_settings(plan, self._params, self._settings, self._gap, self._settings.target, hold)
+            retiming = retime_with_settings(plan, self._params, self._settings, gap, self._settings.target, hold)
         except ValueError as err:
             self.get_logger().error(f'plan not retimed: {err}')
             return
-        level, message, values = self._last_plan
-        values = dict(values, retime_s=time.perf_counter() - began, retimed_duration_s=retiming.duration,
-                      retimed_max_quality=retiming.max_quality, retimed_verified=retiming.verified)
-        if retiming.plan is not None and retiming.verified:
-            self._plan_safe.publish(trajectory_from_plan(retiming.plan, plan.stamp_ns))
-            self.get_logger().info(f'retimed: {retiming.duration:.3f} s on ~/plan_safe; {retiming.reason}')
-        else:
-            self.get_logger().warning(f'no slip-safe retiming published: {retiming.reason}')
-        self._last_plan = (level, message, values)
+        with self._lock:
+            if token != self._plan_token:
+                self.get_logger().info('retiming dropped: a newer plan came while it ran')
+                return
+            level, message, values = self._last_plan
+            values = dict(values, retime_s=time.perf_counter() - began, retimed_duration_s=retiming.duration,
+                          retimed_max_quality=retiming.max_quality, retimed_verified=retiming.verified)
+            if retiming.plan is not None and retiming.verified:
+                self._plan_safe.publish(trajectory_from_plan(retiming.plan, plan.stamp_ns))
+                self.get_logger().info(f'retimed: {retiming.duration:.3f} s on ~/plan_safe; {retiming.reason}')
+            else:
+                self.get_logger().warning(f'no slip-safe retiming published: {retiming.reason}')
+            self._last_plan = (level, message, values)
 
     def _measured(self, msg):
         values = dict(zip(msg.name, msg.position)) if len(msg.name) == len(msg.position) else {}
@@ -225,6 +243,15 @@ class SlipGuardNode(Node):
             level, message, plan_values = self._last_plan
             statuses.append(diagnostic_status(f'{NODE_NAME}: plan', level, message, plan_values))
         self._diagnostics.publish(diagnostic_array(self._now_ns(), statuses))
+
+
+    def destroy_node(self):
+        """Stop taking retimings (one still running is dropped when it ends), then destroy the node."""
+        if self._retimer is not None:
+            self._retimer.close()
+        with self._lock:
+            self._plan_token += 1
+        return super().destroy_node()
 
 
 def main(args=None):
