@@ -19,12 +19,18 @@ def blocking(ran, name):
     return job, started, release
 
 
-def test_a_job_overtaken_while_waiting_is_dropped():
-    ran = []
+def busy_worker(ran):
+    """A worker running a blocking job: (worker, release)."""
     worker = LatestWorker('test', print)
     first, started, release = blocking(ran, 'first')
     worker.submit(first)
     assert started.wait(WAIT)
+    return worker, release
+
+
+def test_a_job_overtaken_while_waiting_is_dropped():
+    ran = []
+    worker, release = busy_worker(ran)
     done = threading.Event()
     worker.submit(lambda: ran.append('second'))
     worker.submit(lambda: (ran.append('third'), done.set()))
@@ -52,10 +58,7 @@ def test_a_failing_job_is_logged_and_the_next_one_runs():
 
 def test_close_drops_the_waiting_job_and_ends_the_thread_after_the_running_one():
     ran = []
-    worker = LatestWorker('test', print)
-    first, started, release = blocking(ran, 'first')
-    worker.submit(first)
-    assert started.wait(WAIT)
+    worker, release = busy_worker(ran)
     worker.submit(lambda: ran.append('waiting'))
     worker.close()
     release.set()
