@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slip_monitor.model.dynamics import object_wrenches
-from slip_monitor.model.friction import friction_limits, friction_quality, grasp_quality, object_force
+from slip_monitor.model.friction import contact_friction, friction_constants
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
 from slip_monitor.model.robot import robot_model
@@ -81,18 +81,13 @@ def contact_wrenches(arm, p_wo, wrench, solver='exact'):
 
 def friction_state(t, lam, gap, params):
     """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4)."""
-    grip = object_force(gap, params.object.diameter, params.object.force_poly)
-    grasp_lost = grip <= 0.0
-    normal = lam[:, :, 0] + grip[:, None]
-    tangential = np.hypot(lam[:, :, 1], lam[:, :, 2])
-    torsion = lam[:, :, 3]
-    f_t_max, m_n_max = friction_limits(normal, params.friction)
-    quality_contacts = np.where(grasp_lost[:, None], np.inf,
-                                friction_quality(tangential, torsion, f_t_max, m_n_max))
+    grip, normal, tangential, torsion, f_t_max, m_n_max, quality_contacts, quality, grasp_lost = contact_friction(
+        np.ascontiguousarray(lam, dtype=float), np.ascontiguousarray(gap, dtype=float), float(params.object.diameter),
+        np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction))
     slip = quality_contacts >= 1.0
     return dict(grip_force=grip, normal_force=normal, tangential_force=tangential, torsion=torsion,
                 f_t_max=f_t_max, m_n_max=m_n_max, quality_contacts=quality_contacts,
-                quality=grasp_quality(quality_contacts, grip), slip=slip, grasp_lost=grasp_lost,
+                quality=quality, slip=slip, grasp_lost=grasp_lost,
                 regions=slip_regions(t, slip, quality_contacts))
 
 

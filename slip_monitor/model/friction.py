@@ -1,9 +1,17 @@
-"""Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1)."""
+"""Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1).
+
+Each formula is written once, compiled (numba, as in vectors.py) on flat
+float arrays; the public functions take any shape and give it back, and
+:func:`contact_friction` runs them all for one model run in one call: a
+dozen small numpy calls cost more than the arithmetic for one sample.
+"""
 
 from functools import lru_cache
 
 import numpy as np
 from scipy.special import beta
+
+from slip_monitor.model.vectors import compiled
 
 
 def polynomial_force(force_poly, squeeze):
@@ -14,11 +22,7 @@ def polynomial_force(force_poly, squeeze):
     >>> round(float(polynomial_force([2.0e4, 100.0], 0.01)), 9)   # 2e4 * 0.01^2 + 100 * 0.01
     3.0
     """
-    squeeze = np.asarray(squeeze, dtype=float)
-    force = 0.0
-    for coefficient in force_poly:  # Horner; the missing constant term is the last multiplication
-        force = (force + coefficient) * squeeze
-    return force
+    return _elementwise(_polynomial_force, squeeze, np.asarray(force_poly, dtype=float))
 
 
 def object_force(gap, diameter, force_poly):
@@ -31,12 +35,36 @@ def object_force(gap, diameter, force_poly):
     >>> object_force([0.04, 0.06], 0.05, [100.0]).round(12).tolist()   # 100 N/m * 10 mm, and no squeeze
     [1.0, 0.0]
     """
-    squeeze = diameter - np.asarray(gap, dtype=float)
-    return np.where(squeeze > 0.0, polynomial_force(force_poly, squeeze), 0.0)
+    return _elementwise(_object_force, gap, float(diameter), np.asarray(force_poly, dtype=float))
 
 
 def contact_radius(normal_force, c, gamma):
     """Power-law contact radius a = c N^gamma, eq. (3.18); N (T, 2) [N] -> a [m]."""
+    return _elementwise(_contact_radius, normal_force, float(c), float(gamma))
+
+
+def _elementwise(core, x, *args):
+    """core(x.ravel(), *args) in x's shape: the compiled formulas below take flat float arrays only."""
+    x = np.asarray(x, dtype=float)
+    return core(np.ascontiguousarray(x).reshape(-1), *args).reshape(x.shape)
+
+
+@compiled
+def _polynomial_force(squeeze, force_poly):
+    force = squeeze * 0.0
+    for coefficient in force_poly:  # Horner; the missing constant term is the last multiplication
+        force = (force + coefficient) * squeeze
+    return force
+
+
+@compiled
+def _object_force(gap, diameter, force_poly):
+    squeeze = diameter - gap
+    return np.where(squeeze > 0.0, _polynomial_force(squeeze, force_poly), 0.0)
+
+
+@compiled
+def _contact_radius(normal_force, c, gamma):
     return c * np.power(np.maximum(normal_force, 0.0), gamma)
 
 
@@ -61,11 +89,21 @@ def friction_limits(normal_force, friction):
 
     Returns (f_t_max [N], m_n_max [N m]), each (T, 2).
     """
+    normal = np.asarray(normal_force, dtype=float)
+    f_t_max, m_n_max = _friction_limits(np.ascontiguousarray(normal).reshape(-1), *friction_constants(friction))
+    return f_t_max.reshape(normal.shape), m_n_max.reshape(normal.shape)
+
+
+def friction_constants(friction):
+    """(mu, c, gamma, kappa_k) of FrictionParams: what the compiled limits take."""
+    return (float(friction.mu), float(friction.contact_radius_c), float(friction.contact_radius_gamma),
+            float(torsion_coefficient(friction.pressure_exponent)))
+
+
+@compiled
+def _friction_limits(normal_force, mu, c, gamma, kappa):
     normal = np.maximum(normal_force, 0.0)
-    f_t_max = friction.mu * normal
-    radius = contact_radius(normal, friction.contact_radius_c, friction.contact_radius_gamma)
-    m_n_max = torsion_coefficient(friction.pressure_exponent) * friction.mu * radius * normal
-    return f_t_max, m_n_max
+    return mu * normal, kappa * mu * _contact_radius(normal, c, gamma) * normal
 
 
 def friction_quality(f_t, m_n, f_t_max, m_n_max):
@@ -74,6 +112,13 @@ def friction_quality(f_t, m_n, f_t_max, m_n_max):
     All (T, 2). A contact with no normal force can hold nothing: Q_i = inf.
     (Unit denominators stand in where the limits vanish, so nothing divides by zero.)
     """
+    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f_t, m_n, f_t_max, m_n_max)))
+    flat = [np.ascontiguousarray(x).reshape(-1) for x in arrays]
+    return _friction_quality(*flat).reshape(arrays[0].shape)
+
+
+@compiled
+def _friction_quality(f_t, m_n, f_t_max, m_n_max):
     holds = (f_t_max > 0.0) & (m_n_max > 0.0)
     quality = (f_t / np.where(holds, f_t_max, 1.0)) ** 2 + (m_n / np.where(holds, m_n_max, 1.0)) ** 2
     return np.where(holds, quality, np.inf)
@@ -84,5 +129,41 @@ def grasp_quality(quality_contacts, tightness):
 
     quality_contacts (T, 2); tightness f (T,), by default F_ob [N].
     """
-    margin = np.maximum(1.0 - quality_contacts, 0.0)
-    return np.multiply.reduce(margin, axis=-1) * tightness
+    quality_contacts = np.asarray(quality_contacts, dtype=float)
+    samples = quality_contacts.shape[:-1]
+    tightness = np.broadcast_to(np.asarray(tightness, dtype=float), samples)
+    return _grasp_quality(np.ascontiguousarray(quality_contacts).reshape(-1, quality_contacts.shape[-1]),
+                          np.ascontiguousarray(tightness).reshape(-1)).reshape(samples)
+
+
+@compiled
+def _grasp_quality(quality_contacts, tightness):
+    margins = np.ones(quality_contacts.shape[0])
+    for i in range(quality_contacts.shape[1]):
+        margins *= np.maximum(1.0 - quality_contacts[:, i], 0.0)
+    return margins * tightness
+
+
+@compiled
+def contact_friction(lam, gap, diameter, force_poly, mu, c, gamma, kappa):
+    """F_ob, N, f_t, m_n, f_t,max, m_n,max, Q_i and Q (4.3, 3.15, 3.16, 3.20, 3.22, 7.1) of local wrenches, compiled.
+
+    lam (T, 2, 4) per sample and contact at gaps (T,) [m]. Returns F_ob
+    (T,) [N], N, f_t, m_n, f_t,max, m_n,max, Q_i (T, 2; Q_i = inf where the
+    gap squeezes nothing), Q (T,) and that grasp-lost flag (T,): what one
+    model run's friction state needs, in one call instead of a dozen small
+    numpy ones.
+    """
+    grip = _object_force(gap, diameter, force_poly)
+    normal = lam[:, :, 0] + grip.reshape(-1, 1)
+    tangential = np.hypot(lam[:, :, 1], lam[:, :, 2])
+    torsion = lam[:, :, 3].copy()
+    f_t_max, m_n_max = _friction_limits(normal.ravel(), mu, c, gamma, kappa)
+    shape = normal.shape
+    quality = _friction_quality(tangential.ravel(), torsion.ravel(), f_t_max, m_n_max).reshape(shape)
+    lost = grip <= 0.0
+    for k in range(grip.size):
+        if lost[k]:
+            quality[k, :] = np.inf
+    return (grip, normal, tangential, torsion, f_t_max.reshape(shape), m_n_max.reshape(shape), quality,
+            _grasp_quality(quality, grip), lost)
