@@ -4,6 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.dynamics import object_wrenches
 from slip_monitor.model.friction import contact_friction, friction_constants
 from slip_monitor.model.grasp import grasp_matrix_transpose
@@ -13,6 +14,8 @@ from slip_monitor.model.slip import slip_regions
 from slip_monitor.model.wrench import OsqpContactWrenches, exact_two_soft_contact_wrenches
 
 MODES = ('direct', 'reference')
+# Any advice target in (0, 1) loads the same compiled code.
+WARM_UP_TARGET = 0.5
 
 
 @dataclass(frozen=True)
@@ -137,7 +140,7 @@ def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
 
 
 def warm_up(params, modes=MODES):
-    """Run the model once on two still samples, so its compiled code is loaded before real data arrives.
+    """Run the model and the grip advice once on still samples, so their compiled code is loaded in advance.
 
     The first call of each compiled function loads it from the cache (or
     compiles it, the first time after an install): about 1 s that a live
@@ -147,7 +150,8 @@ def warm_up(params, modes=MODES):
     q = np.zeros((2, n))
     q[:, -1] = 0.5 * params.object.diameter
     zero = np.zeros_like(q)
-    analyze_sample(q[0], zero[0], zero[0], params)
+    still = analyze_sample(q[0], zero[0], zero[0], params)
+    grip_advice(still.lam[0], params, WARM_UP_TARGET)
     for mode in modes:
         analyze(np.array([0.0, params.simulation.step]), q, zero, zero, params, mode=mode)
 
