@@ -18,8 +18,9 @@ per segment with the controller's quintic and the model is run on that
 acceleration jumps between grid intervals and at rest, and a quintic
 overshoots at a jump, so it is averaged over time first
 (:func:`smoothed_piece`); every segment where Q_i still exceeds the target
-or a limit is broken is split (more points there), down to ``min_step``. If that is not enough the
-retiming is repeated with the target and limits tightened.
+or a limit is broken is split (more points there), down to ``min_step``.
+If that is not enough the retiming is repeated with the target and limits
+tightened.
 """
 
 from dataclasses import dataclass
