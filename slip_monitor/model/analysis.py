@@ -1,6 +1,7 @@
 """The whole model over a motion: arm -> object -> wrenches -> friction -> slip."""
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -8,10 +9,13 @@ from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.dynamics import object_wrenches
 from slip_monitor.model.friction import contact_friction, friction_constants
 from slip_monitor.model.grasp import grasp_matrix_transpose
-from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
-from slip_monitor.model.robot import robot_model
+from slip_monitor.model.chain import chain_motion
+from slip_monitor.model.motion import (ObjectMotion, ReferenceMotion, arm_motion, direct_motion, direct_run,
+                                       pack_arm)
+from slip_monitor.model.robot import pinocchio_states, robot_model
 from slip_monitor.model.slip import slip_regions
-from slip_monitor.model.wrench import OsqpContactWrenches, exact_two_soft_contact_wrenches
+from slip_monitor.model.vectors import compiled
+from slip_monitor.model.wrench import OsqpContactWrenches, checked_wrenches, exact_all, exact_two_soft_contact_wrenches
 
 MODES = ('direct', 'reference')
 # Any advice target in (0, 1) loads the same compiled code.
@@ -84,9 +88,14 @@ def contact_wrenches(arm, p_wo, wrench, solver='exact'):
 
 def friction_state(t, lam, gap, params):
     """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4)."""
-    grip, normal, tangential, torsion, f_t_max, m_n_max, quality_contacts, quality, grasp_lost = contact_friction(
+    return friction_fields(t, contact_friction(
         np.ascontiguousarray(lam, dtype=float), np.ascontiguousarray(gap, dtype=float), float(params.object.diameter),
-        np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction))
+        np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction)))
+
+
+def friction_fields(t, friction):
+    """The GraspResult fields of contact_friction's answer, with slip (Q_i >= 1) and its regions."""
+    grip, normal, tangential, torsion, f_t_max, m_n_max, quality_contacts, quality, grasp_lost = friction
     slip = quality_contacts >= 1.0
     return dict(grip_force=grip, normal_force=normal, tangential_force=tangential, torsion=torsion,
                 f_t_max=f_t_max, m_n_max=m_n_max, quality_contacts=quality_contacts,
@@ -108,11 +117,10 @@ def analyze(t, q, qd, qdd, params, mode=None, solver=None):
     if mode not in MODES:
         raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
     t, q, qd, qdd = _check_motion(t, q, qd, qdd, robot_model(params.robot, params.gripper).n_joints)
-    arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     if mode == 'direct':
-        motion = direct_motion(arm)
-    else:
-        motion = ReferenceMotion(params).run(t, q, qd, qdd, arm=arm)
+        return direct_result(t, q, qd, qdd, params, solver)
+    arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
+    motion = ReferenceMotion(params).run(t, q, qd, qdd, arm=arm)
     return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver)
 
 
@@ -133,18 +141,56 @@ def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
         arrays.append(x)
     if not np.isfinite(arrays).all():
         raise ValueError('q, qd, qdd must be finite')
-    arm = arm_motion(*arrays, params.robot, params.gripper)
     solver = params.simulation.wrench_solver if solver is None else solver
-    return result_from_motion(np.array([float(t)]), arrays[0][:, -1], arm, direct_motion(arm), params, 'direct',
-                              solver)
+    return direct_result(np.array([float(t)]), *arrays, params, solver)
 
 
+def direct_result(t, q, qd, qdd, params, solver='exact'):
+    """Direct mode over checked samples t (T,), q, qd, qdd (T, n): GraspResult.
+
+    With the exact solver the whole chain runs as one compiled call
+    (:func:`direct_exact`); with OSQP it goes step by step.
+    """
+    if solver != 'exact':
+        arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
+        return result_from_motion(t, q[:, -1], arm, direct_motion(arm), params, 'direct', solver)
+    chain, S, s0 = robot_model(params.robot, params.gripper).kinematics
+    answer = direct_exact(chain, S, s0, q, qd, qdd, float(params.object.diameter), float(params.object.mass),
+                          np.asarray(params.robot.gravity, dtype=float),
+                          np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction))
+    T_wc, p_wo, R_wo, nu, nu_dot, wrench, lam, friction = answer
+    lam = checked_wrenches(lam, wrench).reshape(len(t), 2, 4)
+    motion = ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(t)))
+    return GraspResult(t=t, lam=lam, wrench=wrench, motion=motion, T_wc=T_wc, mode='direct',
+                       **friction_fields(t, friction))
+
+
+@compiled
+def direct_exact(chain, S, s0, q, qd, qdd, diameter, mass, gravity, force_poly, mu, c, gamma, kappa):
+    """Direct mode with the exact solver, compiled end to end (3.9, 3.12, 3.11, 3.15, then contact_friction).
+
+    The same steps as arm_motion, direct_motion and result_from_motion,
+    without a return to Python between them. Returns T_wc, p_wo, R_wo, nu,
+    nu_dot, wrench w, lambda (T, 8) and contact_friction's answer.
+    """
+    T_wc, twist, rate = chain_motion(chain, *pinocchio_states(S, s0, q, qd, qdd))
+    rows = pack_arm(T_wc, twist, rate)
+    p_wo, R_wo, nu, nu_dot = direct_run(rows)
+    gap = q[:, -1].copy()
+    wrench = object_wrenches(R_wo, nu, nu_dot, gap, diameter, mass, gravity)
+    lam = exact_all(rows, p_wo, wrench)
+    friction = contact_friction(lam.reshape(-1, 2, 4), gap, diameter, force_poly, mu, c, gamma, kappa)
+    return T_wc, p_wo, R_wo, nu, nu_dot, wrench, lam, friction
+
+
+@lru_cache(maxsize=8)
 def warm_up(params, modes=MODES):
     """Run the model and the grip advice once on still samples, so their compiled code is loaded in advance.
 
     The first call of each compiled function loads it from the cache (or
     compiles it, the first time after an install): about 1 s that a live
-    monitor should spend at start-up, not on its first joint sample.
+    monitor should spend at start-up, not on its first joint sample. Once
+    per process and parameters: the loaded code stays.
     """
     n = robot_model(params.robot, params.gripper).n_joints
     q = np.zeros((2, n))

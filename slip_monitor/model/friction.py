@@ -112,9 +112,10 @@ def friction_quality(f_t, m_n, f_t_max, m_n_max):
     All (T, 2). A contact with no normal force can hold nothing: Q_i = inf.
     (Unit denominators stand in where the limits vanish, so nothing divides by zero.)
     """
-    arrays = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (f_t, m_n, f_t_max, m_n_max)))
-    flat = [np.ascontiguousarray(x).reshape(-1) for x in arrays]
-    return _friction_quality(*flat).reshape(arrays[0].shape)
+    arrays = [np.asarray(x, dtype=float) for x in (f_t, m_n, f_t_max, m_n_max)]
+    shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    # Copies, not broadcast views: numba reads a view's writeable flag, which numpy 1.26 warns about.
+    return _friction_quality(*(np.array(np.broadcast_to(x, shape)).reshape(-1) for x in arrays)).reshape(shape)
 
 
 @compiled
@@ -131,9 +132,9 @@ def grasp_quality(quality_contacts, tightness):
     """
     quality_contacts = np.asarray(quality_contacts, dtype=float)
     samples = quality_contacts.shape[:-1]
-    tightness = np.broadcast_to(np.asarray(tightness, dtype=float), samples)
+    tightness = np.array(np.broadcast_to(np.asarray(tightness, dtype=float), samples))  # a copy, as above
     return _grasp_quality(np.ascontiguousarray(quality_contacts).reshape(-1, quality_contacts.shape[-1]),
-                          np.ascontiguousarray(tightness).reshape(-1)).reshape(samples)
+                          tightness.reshape(-1)).reshape(samples)
 
 
 @compiled

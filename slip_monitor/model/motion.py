@@ -215,7 +215,8 @@ def grasp_twist(arm, p):
 
 
 @compiled
-def _direct(rows):
+def direct_run(rows):
+    """The object rigidly following the fingers for arm rows (T, ARM_WIDTH), compiled: p_wo, R_wo, nu, nu_dot."""
     n = rows.shape[0]
     p_wo, R_wo = grasp_poses(rows)
     nu, nu_dot = np.empty((n, 6)), np.empty((n, 6))
@@ -231,7 +232,7 @@ def _direct(rows):
 
 def direct_motion(arm):
     """Object rigidly following the fingers: the grasp pose, nu = G^{+L} J qd, nu_dot from (3.12)."""
-    p_wo, R_wo, nu, nu_dot = _direct(arm.rows)
+    p_wo, R_wo, nu, nu_dot = direct_run(arm.rows)
     return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(arm.samples))
 
 

@@ -31,9 +31,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from slip_monitor.model.analysis import (MODES, GraspResult, analyze_sample, friction_state, result_from_motion,
-                                         warm_up)
-from slip_monitor.model.motion import ReferenceMotion, arm_motion, direct_motion
+from slip_monitor.model.analysis import (MODES, GraspResult, analyze_sample, direct_result, friction_state,
+                                         result_from_motion, warm_up)
+from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
 from slip_monitor.model.smoothing import JointStateWindow
@@ -254,9 +254,7 @@ class OnlineGrasp:
         q, qd, qdd = (np.stack(column) for column in zip(*((e.q, e.q_d, e.q_dd) for e in estimates)))
         try:
             with np.errstate(all='ignore'):
-                arm = arm_motion(q, qd, qdd, self.params.robot, self.params.gripper)
-                result = result_from_motion(t, q[:, -1], arm, direct_motion(arm), self.params, 'direct',
-                                            self.params.simulation.wrench_solver)
+                result = direct_result(t, q, qd, qdd, self.params, self.params.simulation.wrench_solver)
             check_finite_result(result)
         # The samples then go one by one, and each failure is reported against its own sample.
         except Exception:

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from slip_monitor.model.chain import chain_from_model, chain_motion
+from slip_monitor.model.vectors import compiled
 
 N_CONTACTS = 2
 GAP_NAME = 'finger_gap'
@@ -307,8 +308,12 @@ class Robot:
         frame i (pinocchio's LOCAL frame velocity and acceleration; 3.7-3.9
         before the selection S), evaluated for the whole batch by chain.py.
         """
-        configurations = q @ self._S.T + self._s0
-        return chain_motion(self._chain, configurations, qd @ self._S.T, qdd @ self._S.T)
+        return chain_motion(self._chain, *pinocchio_states(self._S, self._s0, q, qd, qdd))
+
+    @property
+    def kinematics(self):
+        """(Chain, S (nq, n), s0 (nq,)): what the compiled contact kinematics take (q_pin = S q + s0)."""
+        return self._chain, self._S, self._s0
 
     def frame_poses(self, q, name):
         """T_w,name (T, 4, 4) of a model frame (a link, finger or contact) for joint vectors q (T, n)."""
@@ -328,6 +333,21 @@ class Robot:
                                          pin.LOCAL_WORLD_ALIGNED)
             jacobians[k] = J @ self._S
         return jacobians
+
+
+@compiled
+def pinocchio_states(S, s0, q, qd, qdd):
+    """Pinocchio's q, v, a (T, nq) of model joint samples (T, n): q_pin = S q + s0, and S carries the rates."""
+    samples, n_pin = q.shape[0], S.shape[0]
+    q_pin, v_pin, a_pin = np.empty((samples, n_pin)), np.empty((samples, n_pin)), np.empty((samples, n_pin))
+    for k in range(samples):
+        for i in range(n_pin):
+            q_pin[k, i], v_pin[k, i], a_pin[k, i] = s0[i], 0.0, 0.0
+            for j in range(S.shape[1]):
+                q_pin[k, i] += S[i, j] * q[k, j]
+                v_pin[k, i] += S[i, j] * qd[k, j]
+                a_pin[k, i] += S[i, j] * qdd[k, j]
+    return q_pin, v_pin, a_pin
 
 
 def robot_from_params(robot, gripper):

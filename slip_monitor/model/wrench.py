@@ -73,7 +73,8 @@ def smallest_feasible_correction(lam_star, P):
     return solution
 
 
-def _checked(lam, wrench):
+def checked_wrenches(lam, wrench):
+    """The exact solver's lambda (T, 8) as it is, or ValueError naming the first sample it found none for."""
     bad = np.flatnonzero(np.isnan(lam[:, 0]))
     if bad.size:
         raise ValueError(f'QP (3.15) has no solution with both normals >= 0 at sample {bad[0]} '
@@ -98,7 +99,7 @@ def exact_contact_wrenches(G, wrench):
     lam_star = np.einsum('tij,ti->tj', G, solved[..., 0])
     P_cols = -np.einsum('tij,tik->tjk', G, solved[..., 1:])
     P_cols[:, NORMAL_ROWS, [0, 1]] += 1.0
-    return _checked(_corrections(lam_star, np.ascontiguousarray(np.swapaxes(P_cols, 1, 2))), wrench)
+    return checked_wrenches(_corrections(lam_star, np.ascontiguousarray(np.swapaxes(P_cols, 1, 2))), wrench)
 
 
 @compiled
@@ -123,7 +124,8 @@ def exact_contact_wrench(arm, p, force, torque):
 
 
 @compiled
-def _exact_all(arms, p_wo, wrench):
+def exact_all(arms, p_wo, wrench):
+    """exact_contact_wrench for every sample, compiled: arms (T, ARM_WIDTH), p_wo (T, 3), wrench (T, 6) -> (T, 8)."""
     out = np.empty((arms.shape[0], 8))
     for k in range(arms.shape[0]):
         out[k] = exact_contact_wrench(arms[k], vec.at(p_wo[k], 0), vec.at(wrench[k], 0), vec.at(wrench[k], 3))
@@ -132,7 +134,7 @@ def _exact_all(arms, p_wo, wrench):
 
 def exact_two_soft_contact_wrenches(arms, p_wo, wrench):
     """exact_contact_wrench for every sample: arms (T, ARM_WIDTH), p_wo (T, 3), wrench (T, 6) -> lambda (T, 8)."""
-    return _checked(_exact_all(arms, p_wo, wrench), wrench)
+    return checked_wrenches(exact_all(arms, p_wo, wrench), wrench)
 
 
 class OsqpContactWrenches:
