@@ -1,14 +1,45 @@
 """3-vectors as tuples of three floats, compiled with numba, for the per-sample model.
 
 The model's formulas are written once, for one sample, on these tuples;
-numba compiles them (cache=True keeps the machine code between runs), and a
-log is a compiled loop over its samples, so one sample and a whole log run
-the same code at compiled speed.
+numba compiles them (cache=True keeps the machine code between runs, see
+:func:`source_key` for where), and a log is a compiled loop over its
+samples, so one sample and a whole log run the same code at compiled speed.
 """
 
-from numba import njit
+import hashlib
+import os
+from pathlib import Path
+import sys
 
-# Compiled code is cached next to the sources: the first run compiles (a few seconds), later ones load it.
+import numba
+from numba import config, njit
+import numpy
+
+
+def source_key(folder=Path(__file__).parent):
+    """A digest of the model's sources (the folder's .py files, this one by default) and versions: 16 hex digits.
+
+    The versions are those of the Python, numpy and numba the code is
+    compiled for.
+
+    numba checks a cached function against its own file only, not against
+    the files of the functions it calls; after an update that changed only
+    a callee, the stale machine code is loaded and can fail at run time
+    ("NRT_adapt_ndarray_to_python: descr is NULL"). Nor does it tell numpy
+    versions apart (Ubuntu 24.04's 1.26 and PyPI's 2.x). So the cache lives
+    in a folder named for all of them at once.
+    """
+    digest = hashlib.sha256(f'{sys.version} numpy {numpy.__version__} numba {numba.__version__}'.encode())
+    for path in sorted(Path(folder).glob('*.py')):
+        digest.update(path.name.encode() + b'\0' + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+# Under NUMBA_CACHE_DIR if set, else the user's cache folder; set before any function below is decorated.
+config.CACHE_DIR = os.path.join(config.CACHE_DIR or os.path.join(
+    os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache'), 'slip_monitor'),
+    f'numba-{source_key()}')
+# The first run compiles (about 25 s for the whole model), later ones load the machine code.
 compiled = njit(cache=True, fastmath=False)
 
 

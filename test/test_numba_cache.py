@@ -1,0 +1,30 @@
+"""Where the compiled model is cached: a folder named for all the model's sources, so a changed callee is seen."""
+
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+from slip_monitor.model import vectors
+
+MODEL = Path(vectors.__file__).parent
+
+
+def test_the_key_covers_every_model_source(tmp_path):
+    copy = tmp_path / 'model'
+    shutil.copytree(MODEL, copy, ignore=shutil.ignore_patterns('__pycache__'))
+    key = vectors.source_key(copy)
+    assert key == vectors.source_key() and len(key) == 16
+    # A change in a file that only others call (friction.py's formulas are called from analysis.py).
+    friction = copy / 'friction.py'
+    friction.write_text(friction.read_text() + '\n')
+    assert vectors.source_key(copy) != key
+
+
+def test_the_cache_folder_is_named_for_the_sources_under_numba_cache_dir(tmp_path):
+    code = 'from numba import config; import slip_monitor.model.vectors as v; print(config.CACHE_DIR, v.source_key())'
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    folder, key = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                                 check=True).stdout.split()
+    assert folder == str(tmp_path / f'numba-{key}')
