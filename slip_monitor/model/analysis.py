@@ -7,7 +7,7 @@ import numpy as np
 
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.dynamics import object_wrenches
-from slip_monitor.model.friction import contact_friction, friction_constants
+from slip_monitor.model.friction import contact_friction, contact_friction_constants
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.chain import chain_motion
 from slip_monitor.model.motion import (ObjectMotion, ReferenceMotion, arm_motion, direct_motion, direct_run,
@@ -88,9 +88,9 @@ def contact_wrenches(arm, p_wo, wrench, solver='exact'):
 
 def friction_state(t, lam, gap, params):
     """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4)."""
-    return friction_fields(t, contact_friction(
-        np.ascontiguousarray(lam, dtype=float), np.ascontiguousarray(gap, dtype=float), float(params.object.diameter),
-        np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction)))
+    return friction_fields(t, contact_friction(np.ascontiguousarray(lam, dtype=float),
+                                               np.ascontiguousarray(gap, dtype=float),
+                                               *contact_friction_constants(params)))
 
 
 def friction_fields(t, friction):
@@ -155,9 +155,8 @@ def direct_result(t, q, qd, qdd, params, solver='exact'):
         arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
         return result_from_motion(t, q[:, -1], arm, direct_motion(arm), params, 'direct', solver)
     chain, S, s0 = robot_model(params.robot, params.gripper).kinematics
-    answer = direct_exact(chain, S, s0, q, qd, qdd, float(params.object.diameter), float(params.object.mass),
-                          np.asarray(params.robot.gravity, dtype=float),
-                          np.asarray(params.object.force_poly, dtype=float), *friction_constants(params.friction))
+    answer = direct_exact(chain, S, s0, q, qd, qdd, float(params.object.mass),
+                          np.asarray(params.robot.gravity, dtype=float), *contact_friction_constants(params))
     T_wc, p_wo, R_wo, nu, nu_dot, wrench, lam, friction = answer
     lam = checked_wrenches(lam, wrench).reshape(len(t), 2, 4)
     motion = ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(len(t)))
@@ -166,7 +165,7 @@ def direct_result(t, q, qd, qdd, params, solver='exact'):
 
 
 @compiled
-def direct_exact(chain, S, s0, q, qd, qdd, diameter, mass, gravity, force_poly, mu, c, gamma, kappa):
+def direct_exact(chain, S, s0, q, qd, qdd, mass, gravity, diameter, force_poly, mu, c, gamma, kappa):
     """Direct mode with the exact solver, compiled end to end (3.9, 3.12, 3.11, 3.15, then contact_friction).
 
     The same steps as arm_motion, direct_motion and result_from_motion,

@@ -100,6 +100,12 @@ def friction_constants(friction):
             float(torsion_coefficient(friction.pressure_exponent)))
 
 
+def contact_friction_constants(params):
+    """(d_e, p_ob, mu, c, gamma, kappa_k) of Params: what :func:`contact_friction` takes after lam and the gaps."""
+    return (float(params.object.diameter), np.asarray(params.object.force_poly, dtype=float),
+            *friction_constants(params.friction))
+
+
 @compiled
 def _friction_limits(normal_force, mu, c, gamma, kappa):
     normal = np.maximum(normal_force, 0.0)
