@@ -257,10 +257,11 @@ class Robot:
         """The JointState names that feed the arm joints, in the joint vector's order.
 
         names: as configured under `key`; default_names: the configured
-        default (the IRB 140's). Names for every arm joint are taken as they are; the
-        untouched default on a model whose joints are named otherwise (a
-        URDF's) gives the model's own names, as robot_state_publisher and
-        the drivers use them. Any other count is refused, naming both.
+        default (the IRB 140's). Names for every arm joint are taken as
+        they are; the untouched default on a model whose joints are named
+        otherwise (a URDF's) gives the model's own names, as
+        robot_state_publisher and the drivers use them. Any other count is
+        refused, naming both.
         """
         arm = self.joint_names[:-1]
         names = tuple(names)

@@ -20,9 +20,7 @@ def source_key(folder=Path(__file__).parent):
     """A digest of the model's sources (the folder's .py files, this one by default) and versions: 16 hex digits.
 
     The versions are those of the Python, numpy and numba the code is
-    compiled for.
-
-    numba checks a cached function against its own file only, not against
+    compiled for. numba checks a cached function against its own file only, not against
     the files of the functions it calls; after an update that changed only
     a callee, the stale machine code is loaded and can fail at run time
     ("NRT_adapt_ndarray_to_python: descr is NULL"). Nor does it tell numpy
@@ -36,9 +34,9 @@ def source_key(folder=Path(__file__).parent):
 
 
 # Under NUMBA_CACHE_DIR if set, else the user's cache folder; set before any function below is decorated.
-config.CACHE_DIR = os.path.join(config.CACHE_DIR or os.path.join(
-    os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache'), 'slip_monitor'),
-    f'numba-{source_key()}')
+_user_cache = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+config.CACHE_DIR = os.path.join(config.CACHE_DIR or os.path.join(_user_cache, 'slip_monitor'),
+                                f'numba-{source_key()}')
 # The first run compiles (about 25 s for the whole model), later ones load the machine code.
 compiled = njit(cache=True, fastmath=False)
 

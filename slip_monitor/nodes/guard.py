@@ -244,7 +244,6 @@ class SlipGuardNode(Node):
             statuses.append(diagnostic_status(f'{NODE_NAME}: plan', level, message, plan_values))
         self._diagnostics.publish(diagnostic_array(self._now_ns(), statuses))
 
-
     def destroy_node(self):
         """Stop taking retimings (one still running is dropped when it ends), then destroy the node."""
         if self._retimer is not None:

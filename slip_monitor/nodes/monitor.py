@@ -10,8 +10,8 @@ when samples queue up, all of them enter the estimator and the newest
 ``monitor.max_batch`` are answered in one run of the model, the rest
 counted as decimated, and no answer goes out later than
 ``monitor.max_latency`` after its sample's stamp. Each output is stamped
-with the time it describes (its sample minus ``estimation.delay``). Topics, parameters and QoS: README
-"ROS interface".
+with the time it describes (its sample minus ``estimation.delay``).
+Topics, parameters and QoS: README "ROS interface".
 """
 
 import sys

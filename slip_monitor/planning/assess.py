@@ -41,8 +41,7 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     motion = plan_motion(plan, joints, gap, hold)
     check = check_motion(motion, params, target)
     grip = grip_needed(motion, params, target, settings.min_gap) if grip else None
-    limits = joint_limits(settings) if scaling else None
-    scaled = uniform_scaling(motion, params, target, limits) if scaling else None
+    scaled = uniform_scaling(motion, params, target, joint_limits(settings)) if scaling else None
     retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None
     return PlanAssessment(check, grip, scaled, retimed, gap)
 
