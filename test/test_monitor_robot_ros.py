@@ -42,9 +42,14 @@ def franka_params_file(tmp_path, timeout, guard=None):
     return path
 
 
+def publish_franka_description(ros):
+    """The Franka-like URDF on /robot_description, transient local as robot_state_publisher sends it."""
+    ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS).publish(
+        String(data=FRANKA_URDF.read_text()))
+
+
 def test_franka_from_robot_description_holds_its_ball_with_the_gap_of_its_fingers(ros, processes, tmp_path):
-    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
-    description.publish(String(data=FRANKA_URDF.read_text()))
+    publish_franka_description(ros)
     states = collect(ros, JointState, '/slip_monitor/state')
     wrenches = collect(ros, WrenchStamped, '/slip_monitor/contact_1/wrench')
     markers = collect(ros, MarkerArray, '/slip_monitor/markers')
@@ -88,8 +93,7 @@ def test_no_robot_description_stops_the_monitor_with_one_line(processes, tmp_pat
 
 
 def test_the_guard_checks_a_plan_of_the_franka_from_robot_description(ros, processes, tmp_path):
-    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
-    description.publish(String(data=FRANKA_URDF.read_text()))
+    publish_franka_description(ros)
     checks = collect(ros, JointState, '/slip_guard/plan_check')
     # The guard's default joint names are the IRB 140's: on this robot they stand for its own seven.
     processes('slip_guard_node', '--params-file', str(franka_params_file(tmp_path, 20.0, {'finger_gap': 2 * FINGER})))
@@ -108,8 +112,7 @@ def test_the_guard_checks_a_plan_of_the_franka_from_robot_description(ros, proce
 
 
 def test_the_guard_refuses_limits_that_do_not_fit_the_robot(ros, processes, tmp_path):
-    description = ros.create_publisher(String, '/robot_description', ROBOT_DESCRIPTION_QOS)
-    description.publish(String(data=FRANKA_URDF.read_text()))
+    publish_franka_description(ros)
     guard = processes('slip_guard_node', '--params-file', str(franka_params_file(tmp_path, 20.0, {'retime': True})))
     spin_until(ros, lambda: guard.poll() is not None, STARTUP_S, f'the guard to stop\n{log_text(tmp_path)}')
     assert guard.returncode == 2
