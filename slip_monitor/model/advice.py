@@ -18,14 +18,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.friction import friction_limits, friction_quality, object_force
+from slip_monitor.model.friction import contact_friction, contact_friction_constants, object_force
+from slip_monitor.model.vectors import compiled
 
 # Gaps tried across (0, d_e), then across each refined bracket [lo, hi),
 # hi excluded (infeasible, or d_e). F_ob of a fitted polynomial need not be
 # monotone over the whole range; the first grid finds the widest feasible
 # stretch, and every further grid narrows its upper edge 64-fold. Grids
 # rather than brentq: one vectorised evaluation a level costs the monitor
-# far less than a dozen scalar ones (it runs online).
+# far less than a dozen scalar ones (it runs online), and each level is one
+# compiled call (contact_friction), not a chain of small numpy ones.
 GRID_POINTS = 64
 # Upper edge to within 0.2 um (52.7 mm / 65 / 64^2), below what a gripper
 # resolves (the PG 70 positions to 10 um); the feasible end is returned.
@@ -53,15 +55,13 @@ def quality_at_gaps(gaps, lam, params):
     """Q_i (3.22) at the fixed local wrenches lam (2, 4) for finger gaps (G,) [m] -> (G, 2).
 
     lam: (f_x, f_y, f_z, tau_x) per contact in its frame, before the grip
-    force (GraspResult.lam of one sample).
+    force (GraspResult.lam of one sample). Q_i = inf at a gap that squeezes
+    nothing, as the monitor reports it.
     """
-    gaps = np.asarray(gaps, dtype=float)
-    lam = np.asarray(lam, dtype=float)
-    grip = object_force(gaps, params.object.diameter, params.object.force_poly)
-    normal = lam[None, :, 0] + grip[:, None]
-    f_t_max, m_n_max = friction_limits(normal, params.friction)
-    # (2,) loads broadcast against the (G, 2) limits.
-    return friction_quality(np.hypot(lam[:, 1], lam[:, 2]), lam[:, 3], f_t_max, m_n_max)
+    gaps = np.array(gaps, dtype=float).reshape(-1)
+    # contact_friction takes one wrench per gap: the same lam G times (a copy, not a broadcast view, for numba).
+    lam = np.array(np.broadcast_to(np.asarray(lam, dtype=float), (gaps.size, 2, 4)))
+    return contact_friction(lam, gaps, *contact_friction_constants(params))[6]
 
 
 def _advice(gap, lam, params, reason):
@@ -90,25 +90,56 @@ def grip_advice(lam, params, target):
     if lam.shape != (2, 4) or not np.all(np.isfinite(lam)):
         raise ValueError(f'lam.shape={lam.shape}; expected (2, 4) finite local wrenches')
     diameter = params.object.diameter
-
-    def worst(gaps):
-        return np.max(quality_at_gaps(gaps, lam, params), axis=1)
-
-    gaps = diameter * np.arange(1, GRID_POINTS + 1) / (GRID_POINTS + 1)
-    quality = worst(gaps)
-    ok = np.flatnonzero(quality <= target)
-    if ok.size == 0:
+    constants = contact_friction_constants(params)
+    lo, hi, tightest = _widest_gap(lam.copy(), float(target), GRID_POINTS, REFINEMENTS, *constants)
+    if math.isnan(lo):
         return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan, quality_contacts=(math.nan, math.nan),
-                          reason=f'no gap in (0, d_e={diameter:g} m) brings both Q_i to <= {target:g}; '
-                                 f'the tightest tried, {gaps[0]:.4g} m, leaves max Q_i = {float(quality[0]):.3g}')
-    lo = float(gaps[ok[-1]])
-    hi = float(gaps[ok[-1] + 1]) if ok[-1] + 1 < gaps.size else diameter
-    for _ in range(REFINEMENTS):
-        # Inside the bracket Q_i grows with the gap (less squeeze), so the feasible points come first.
-        grid = np.linspace(lo, hi, GRID_POINTS, endpoint=False)
-        last = int(np.flatnonzero(worst(grid) <= target)[-1])
-        lo, hi = float(grid[last]), float(grid[last + 1]) if last + 1 < GRID_POINTS else hi
+                          reason=f'no gap in (0, d_e={diameter:g} m) brings both Q_i to <= {target:g}; the '
+                                 f'tightest tried, {diameter / (GRID_POINTS + 1):.4g} m, leaves max Q_i = '
+                                 f'{tightest:.3g}')
     reason = f'widest gap with max Q_i <= {target:g}'
     if hi == diameter:
         reason += ': the wrench alone meets it, so the lightest touch below d_e holds'
     return _advice(lo, lam, params, reason)
+
+
+@compiled
+def _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
+    """max(Q_1, Q_2) (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m]."""
+    tiled = np.empty((gaps.size, 2, 4))
+    for k in range(gaps.size):
+        tiled[k] = lam
+    quality = contact_friction(tiled, gaps, diameter, force_poly, mu, c, gamma, kappa)[6]
+    return np.maximum(quality[:, 0], quality[:, 1])
+
+
+@compiled
+def _last_at_most(values, bound):
+    """Index of the last value <= bound, -1 if none."""
+    for k in range(values.size - 1, -1, -1):
+        if values[k] <= bound:
+            return k
+    return -1
+
+
+@compiled
+def _widest_gap(lam, target, grid_points, refinements, diameter, force_poly, mu, c, gamma, kappa):
+    """The search of :func:`grip_advice`, compiled: (widest feasible gap [m], upper edge, tightest max Q_i).
+
+    The gap is nan if none is feasible; the upper edge is the bracket's
+    (infeasible, or d_e); the last is max Q_i at the tightest gap tried.
+    """
+    gaps = diameter * np.arange(1, grid_points + 1) / (grid_points + 1)
+    worst = _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa)
+    last = _last_at_most(worst, target)
+    if last < 0:
+        return np.nan, np.nan, worst[0]
+    lo = gaps[last]
+    hi = gaps[last + 1] if last + 1 < grid_points else diameter
+    for _ in range(refinements):
+        # Inside the bracket Q_i grows with the gap (less squeeze), so the feasible points come first; the
+        # first, lo, is feasible already.
+        grid = lo + (hi - lo) * np.arange(grid_points) / grid_points
+        last = _last_at_most(_worst_quality(grid, lam, diameter, force_poly, mu, c, gamma, kappa), target)
+        lo, hi = grid[last], grid[last + 1] if last + 1 < grid_points else hi
+    return lo, hi, worst[0]
