@@ -136,6 +136,7 @@ def friction_markers(stamp_ns, result, frame_id, force_scale, torque_scale, warn
     """
     stamp = ns_to_stamp(stamp_ns)
     markers = MarkerArray()
+    quaternions = rot_to_quat(result.T_wc[k, :, :3, :3])  # both contacts in one call: it is most of the cost
     for i in range(2):
         R_wc = result.T_wc[k, i, :3, :3]
         p_wc = result.T_wc[k, i, :3, 3]
@@ -144,7 +145,7 @@ def friction_markers(stamp_ns, result, frame_id, force_scale, torque_scale, warn
         ellipsoid = Marker(ns='friction_ellipsoid', id=i + 1, type=Marker.SPHERE, action=Marker.ADD, color=color)
         ellipsoid.header.stamp, ellipsoid.header.frame_id = stamp, frame_id
         ellipsoid.pose.position = Point(x=float(p_wc[0]), y=float(p_wc[1]), z=float(p_wc[2]))
-        w, x, y, z = (float(v) for v in rot_to_quat(R_wc))
+        w, x, y, z = (float(v) for v in quaternions[i])
         ellipsoid.pose.orientation.w, ellipsoid.pose.orientation.x = w, x
         ellipsoid.pose.orientation.y, ellipsoid.pose.orientation.z = y, z
         ellipsoid.scale.x = float(result.m_n_max[k, i]) * torque_scale
