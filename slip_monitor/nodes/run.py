@@ -5,6 +5,7 @@ KeyboardInterrupt and ExternalShutdownException end it quietly; ``finally`` try_
 """
 
 import argparse
+import gc
 import re
 import sys
 
@@ -36,6 +37,10 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
     try:
         node = make_node()
         check_unknown_parameters(node)
+        # What start-up made (the compiled model, the robot, message types) lives as long as the node: frozen out
+        # of the collector, so a full collection never scans it (65 ms for the monitor, a stalled sample).
+        gc.collect()
+        gc.freeze()
     except ValueError as err:
         print(f'{prog}: {err}', file=sys.stderr)
         _end(node)
