@@ -28,3 +28,12 @@ def test_the_cache_folder_is_named_for_the_sources_under_numba_cache_dir(tmp_pat
     folder, key = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
                                  check=True).stdout.split()
     assert folder == str(tmp_path / f'numba-{key}')
+
+
+def test_a_new_online_grasp_has_its_estimator_compiled_before_the_first_sample():
+    # In a process of its own: in this one, other tests may have run the spline already.
+    code = ('from slip_monitor.model import load_params; from slip_monitor.model.params import default_params_path; '
+            'from slip_monitor.model.online import OnlineGrasp; from slip_monitor.model.smoothing import _reinsch; '
+            'OnlineGrasp(load_params(default_params_path())); print(len(_reinsch.signatures))')
+    loaded = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True).stdout
+    assert int(loaded) >= 1

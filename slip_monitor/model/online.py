@@ -185,6 +185,7 @@ class OnlineGrasp:
                                                    n_joints=robot_model(params.robot, params.gripper).n_joints,
                                                    span=span, capacity=capacity)
         warm_up(params, (mode,))
+        self.window.warm_up()
         self.tracker = SlipEdgeTracker(regions_kept=regions_kept)
         self._origin_ns = None
         self._reference = None

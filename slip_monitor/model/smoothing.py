@@ -552,6 +552,17 @@ class JointStateWindow:
         return cls(window=params.window, delay=params.delay, max_gap=params.max_gap,
                    cutoff=params.online_cutoff, n_joints=n_joints, span=span, capacity=capacity)
 
+    def warm_up(self):
+        """Fit a throwaway still window once, so the compiled spline is loaded (or compiled) now.
+
+        Otherwise the first :meth:`estimate` pays for it: a live monitor's
+        first answer seconds late after an install. The window is untouched.
+        """
+        t = np.arange(float(self.window))
+        g, gamma = smoothing_spline_knots(t, np.zeros((self.window, self.n_joints)), self.smoothing_lam,
+                                          trapezoid_weights(t))
+        natural_spline_at(t, g, gamma, t[-1])
+
     def __len__(self):
         """Samples held now (0 after a reset, at most ``capacity``)."""
         return min(self._count, self.capacity)
