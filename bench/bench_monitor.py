@@ -4,6 +4,7 @@
     .venv/bin/python bench/bench_monitor.py --rates 1000 --duration 10
     .venv/bin/python bench/bench_monitor.py --soak 600               # 10 min at 250 Hz, one line per minute
     .venv/bin/python bench/bench_monitor.py --pin                    # the monitor on a core of its own
+    .venv/bin/python bench/bench_monitor.py --floor                  # an empty rclpy relay in its place
 
 A publisher process sends JointState (a level-gripper up-down motion,
 stamped with wall time when sent) at the given rate; this process listens
@@ -20,9 +21,15 @@ to the monitor's ~/state and /diagnostics. Per run:
   hand-over, which max_latency bounds;
 - CPU: the monitor process's user + system time over the run's wall time;
 - RSS: the monitor's resident memory at the start and the end of the run.
+
+With --floor an empty rclpy node (relay_node.py) answers each sample at
+once in the monitor's place: the same publisher, reader and DDS, no model.
+Its latency is the floor of this machine under any Python node's; the
+monitor's own counts are then absent (nan).
 """
 
 import argparse
+import gc
 import multiprocessing
 import os
 import signal
@@ -94,6 +101,16 @@ def publish(rate, duration, ready, sent):
     rclpy.try_shutdown()
 
 
+def reader_executor():
+    """rclpy's EventsExecutor where it has one (Jazzy 7.1.6 does): it takes messages in C++, so less of the
+    reader's own cost is in what it measures; its callbacks get the message only, all the reader needs."""
+    try:
+        from rclpy.experimental import EventsExecutor
+    except ImportError:
+        return SingleThreadedExecutor()
+    return EventsExecutor()
+
+
 class Listener:
     """The bench's reader of ~/state and /diagnostics."""
 
@@ -101,7 +118,7 @@ class Listener:
         self.arrivals, self.stamps, self.totals, self.node_max, self.node_p99 = [], [], {}, [], []
         node.create_subscription(JointState, '/slip_monitor/state', self._on_state, QOS)
         node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, QOS)
-        self.executor = SingleThreadedExecutor()
+        self.executor = reader_executor()
         self.executor.add_node(node)
 
     def _on_state(self, msg):
@@ -220,6 +237,8 @@ def main():
     parser.add_argument('--pin', action='store_true',
                         help='the monitor alone on the last core, this bench and its publisher on the others: '
                              'what the node does with a core of its own')
+    parser.add_argument('--floor', action='store_true',
+                        help='an empty rclpy relay in place of the monitor: the latency floor of this machine')
     args = parser.parse_args()
     cores = sorted(os.sched_getaffinity(0))
     if args.pin and len(cores) > 1:
@@ -229,11 +248,14 @@ def main():
                ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
     os.environ.update(env)
     report_period = 1.0
-    monitor = subprocess.Popen([executable('slip_monitor_node'), '--ros-args',
-                                '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
-                                '-p', f'monitor.diagnostics_period:={report_period}',
-                                '-p', f'simulation.mode:={args.mode}',
-                                *[word for param in args.param for word in ('-p', param)]], env=env,
+    if args.floor:
+        command = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), 'relay_node.py')]
+    else:
+        command = [executable('slip_monitor_node'), '--ros-args',
+                   '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
+                   '-p', f'monitor.diagnostics_period:={report_period}', '-p', f'simulation.mode:={args.mode}',
+                   *[word for param in args.param for word in ('-p', param)]]
+    monitor = subprocess.Popen(command, env=env,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     if args.pin and len(cores) > 1:
         os.sched_setaffinity(monitor.pid, cores[-1:])
@@ -241,8 +263,13 @@ def main():
     node = Node('bench_monitor')
     try:
         listener = Listener(node)
+        # The reader's own start-up objects out of the collector, so its full collections do not add to what it
+        # measures (as the nodes do, slip_monitor.nodes.run).
+        gc.collect()
+        gc.freeze()
         pinned = f', pinned to core {cores[-1]}' if args.pin and len(cores) > 1 else ''
-        print(f'slip_monitor_node ({args.mode} mode), delay {PARAMS.estimation.delay} s, on {os.cpu_count()} '
+        what = 'empty relay (--floor)' if args.floor else f'slip_monitor_node ({args.mode} mode)'
+        print(f'{what}, delay {PARAMS.estimation.delay} s, on {os.cpu_count()} '
               f'cores{pinned}; load average {os.getloadavg()}; {" ".join(args.param) or "default parameters"}',
               flush=True)
         if args.soak:
