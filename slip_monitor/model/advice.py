@@ -59,9 +59,8 @@ def quality_at_gaps(gaps, lam, params):
     nothing, as the monitor reports it.
     """
     gaps = np.array(gaps, dtype=float).reshape(-1)
-    # contact_friction takes one wrench per gap: the same lam G times (a copy, not a broadcast view, for numba).
-    lam = np.array(np.broadcast_to(np.asarray(lam, dtype=float), (gaps.size, 2, 4)))
-    return contact_friction(lam, gaps, *contact_friction_constants(params))[6]
+    lam = np.array(np.broadcast_to(np.asarray(lam, dtype=float), (2, 4)))  # a copy, not a view, for numba
+    return _quality_at_gaps(gaps, lam, *contact_friction_constants(params))
 
 
 def _advice(gap, lam, params, reason):
@@ -104,12 +103,19 @@ def grip_advice(lam, params, target):
 
 
 @compiled
-def _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
-    """max(Q_1, Q_2) (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m]."""
+def _quality_at_gaps(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m] -> (G, 2), compiled."""
+    # contact_friction takes one wrench per gap: the same lam G times.
     tiled = np.empty((gaps.size, 2, 4))
     for k in range(gaps.size):
         tiled[k] = lam
-    quality = contact_friction(tiled, gaps, diameter, force_poly, mu, c, gamma, kappa)[6]
+    return contact_friction(tiled, gaps, diameter, force_poly, mu, c, gamma, kappa)[6]
+
+
+@compiled
+def _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
+    """max(Q_1, Q_2) (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m]."""
+    quality = _quality_at_gaps(gaps, lam, diameter, force_poly, mu, c, gamma, kappa)
     return np.maximum(quality[:, 0], quality[:, 1])
 
 
