@@ -4,48 +4,33 @@ Each /joint_states sample is answered at once on /slip_monitor/state,
 stamped as the monitor stamps its answers (the sample's stamp minus
 estimation.delay), with no model in between: the latency it shows is what
 rclpy, the DDS and this machine cost any Python node, the floor under the
-monitor's.
+monitor's. It runs as the package's nodes run (slip_monitor.nodes.run).
 """
 
-import os
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-from msg_bridge.joint_state import ns_to_stamp  # noqa: E402
-from slip_monitor.joints import stamp_to_ns  # noqa: E402
-from slip_monitor.model import load_params  # noqa: E402
-from slip_monitor.model.params import default_params_path  # noqa: E402
-
-QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+from bench_monitor import DELAY_NS, QOS  # also puts the project on sys.path
+from msg_bridge.joint_state import ns_to_stamp
+from slip_monitor.joints import stamp_to_ns
+from slip_monitor.nodes.run import run_node
 
 
-def main():
-    delay_ns = round(load_params(default_params_path()).estimation.delay * 1e9)
-    rclpy.init()
-    node = Node('slip_monitor')
-    state = node.create_publisher(JointState, '~/state', QOS)
+class RelayNode(Node):
+    """Answers every joint sample with an empty ~/state, stamped as the monitor's answer to it."""
 
-    def answer(msg):
+    def __init__(self):
+        super().__init__('slip_monitor')
+        self._state = self.create_publisher(JointState, '~/state', QOS)
+        self.create_subscription(JointState, '/joint_states', self._answer, QOS)
+
+    def _answer(self, msg):
         out = JointState()
-        out.header.stamp = ns_to_stamp(stamp_to_ns(msg.header.stamp) - delay_ns)
-        state.publish(out)
-
-    node.create_subscription(JointState, '/joint_states', answer, QOS)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        out.header.stamp = ns_to_stamp(stamp_to_ns(msg.header.stamp) - DELAY_NS)
+        self._state.publish(out)
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_node('relay_node.py', __doc__.split('\n\n')[0], '', RelayNode))
