@@ -195,10 +195,10 @@ def warm_up(params, modes=MODES):
     q = np.zeros((2, n))
     q[:, -1] = 0.5 * params.object.diameter
     zero = np.zeros_like(q)
-    still = analyze_sample(q[0], zero[0], zero[0], params)
-    grip_advice(still.lam[0], params, WARM_UP_TARGET)
+    # analyze_sample and analyze share direct mode's compiled call (direct_result): one run per mode loads it all.
     for mode in modes:
-        analyze(np.array([0.0, params.simulation.step]), q, zero, zero, params, mode=mode)
+        still = analyze(np.array([0.0, params.simulation.step]), q, zero, zero, params, mode=mode)
+    grip_advice(still.lam[0], params, WARM_UP_TARGET)
 
 
 def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
