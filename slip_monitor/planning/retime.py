@@ -353,9 +353,11 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
         branch = np.where(d > 0, BRANCH_PUSH_1, np.where(d < 0, BRANCH_PUSH_2, 0))
         refined = _toppra_speed(path, limits_rows + [GraspConstraint(to_model, params, target, sides, branch)],
                                 n_grid)
-        if refined is not None and _piece(path, *refined).duration <= _piece(path, gridpoints, sd).duration:
-            gridpoints, sd = refined
-        law.append((stop, smoothed_piece(_piece(path, gridpoints, sd), smoothing)))
+        fastest = _piece(path, gridpoints, sd)
+        if refined is not None:
+            second = _piece(path, *refined)
+            fastest = second if second.duration <= fastest.duration else fastest
+        law.append((stop, smoothed_piece(fastest, smoothing)))
         stop = 0.0
     return law
 
