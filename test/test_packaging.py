@@ -48,7 +48,9 @@ OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments'}
 # Where the package's code is (exec_depend) and where only tests and benchmarks are (test_depend suffices).
 PACKAGE_CODE = ('slip_monitor', 'msg_bridge', 'launch')
 TEST_CODE = ('test', 'bench', 'data')
-FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for path in (ROOT / 'test').glob('*.py')}
+# The test and bench scripts import each other's modules by name (their folder is on sys.path when they run).
+FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for folder in ('test', 'bench')
+                                                for path in (ROOT / folder).glob('*.py')}
 INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf')
 
 
