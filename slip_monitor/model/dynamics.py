@@ -7,7 +7,33 @@ world-aligned body frame B_N at the CoM.
 import numpy as np
 
 from slip_monitor.model import vectors as vec
+from slip_monitor.model.params import inertia_matrix
 from slip_monitor.model.vectors import compiled
+
+_AXES = {'x': 0, 'y': 1, 'z': 2}
+
+
+def object_inertia(obj, gap):
+    """The object's inertia about its CoM in the grasp frame at finger gap q_7 [m]: (3, 3) [kg m^2].
+
+    obj: ObjectParams. soft_sphere: (3.25), squeezed along y by the gap;
+    sphere: 2/5 m r^2; box: m (b^2 + c^2) / 12 per axis; cylinder: m r^2 / 2
+    about its axis, m (3 r^2 + L^2) / 12 across; tensor: as given. Only the
+    soft sphere depends on the gap.
+    """
+    m = obj.mass
+    if obj.inertia == 'soft_sphere':
+        return np.diag(principal_inertia(float(gap), obj.diameter, m))
+    if obj.inertia == 'sphere':
+        return np.eye(3) * 0.4 * m * obj.radius**2
+    if obj.inertia == 'box':
+        x, y, z = np.square(obj.size)
+        return np.diag([y + z, x + z, x + y]) * m / 12.0
+    if obj.inertia == 'cylinder':
+        moments = np.full(3, m * (3.0 * obj.radius**2 + obj.length**2) / 12.0)
+        moments[_AXES[obj.axis]] = 0.5 * m * obj.radius**2
+        return np.diag(moments)
+    return inertia_matrix(obj.tensor)
 
 
 @compiled

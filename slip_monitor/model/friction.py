@@ -38,6 +38,47 @@ def object_force(gap, diameter, force_poly):
     return _elementwise(_object_force, gap, float(diameter), np.asarray(force_poly, dtype=float))
 
 
+# gripper.grip_force.source as the compiled code takes it.
+GRIP_SOURCES = {'polynomial': 0, 'constant': 1, 'measured': 2}
+
+
+def grip_constants(params):
+    """(source code, object width [m], p_ob, set force [N]) of Params: what the compiled grip force takes."""
+    grip = params.gripper.grip_force
+    return (GRIP_SOURCES[grip.source], float(params.object.width_m), np.asarray(params.object.force_poly, dtype=float),
+            float(grip.force))
+
+
+def grip_force(gap, params, measured=None):
+    """The grip force F added to both normals at finger gaps (T,) [m] -> (T,) [N], per gripper.grip_force.
+
+    polynomial: F_ob(w - q_7) (4.3) with w the object's width (d_e for the
+    thesis's ball); constant: the set force; measured: the readings
+    measured (T,) [N], the set force where one is NaN (missing or stale).
+    Every source gives 0 at a gap >= w: nothing is squeezed.
+
+    >>> from slip_monitor.model import load_params
+    >>> from slip_monitor.model.params import default_params_path
+    >>> thesis = load_params(default_params_path())
+    >>> grip_force([0.0527, 0.06], thesis).tolist()   # at and beyond d_e: no squeeze
+    [0.0, 0.0]
+    """
+    gap = np.ascontiguousarray(gap, dtype=float).reshape(-1)
+    readings = np.full(gap.shape, np.nan) if measured is None else np.ascontiguousarray(measured, dtype=float)
+    if readings.shape != gap.shape:
+        raise ValueError(f'measured.shape={readings.shape}; expected {gap.shape}, one reading per gap')
+    return _grip_forces(gap, readings, *grip_constants(params))
+
+
+@compiled
+def _grip_forces(gap, measured, source, width, force_poly, force):
+    squeeze = width - gap
+    if source == 0:
+        return np.where(squeeze > 0.0, _polynomial_force(squeeze, force_poly), 0.0)
+    held = np.where(np.isnan(measured), force, measured) if source == 2 else np.full(gap.size, force)
+    return np.where(squeeze > 0.0, held, 0.0)
+
+
 def contact_radius(normal_force, c, gamma):
     """Power-law contact radius a = c N^gamma, eq. (3.18); N (T, 2) [N] -> a [m]."""
     return _elementwise(_contact_radius, normal_force, float(c), float(gamma))

@@ -7,7 +7,7 @@ naming the dotted key, the value and the allowed range.
 """
 
 import math
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -134,6 +134,55 @@ class RobotParams:
         return np.array([kind == 'prismatic' for kind in self.joint_type])
 
 
+GRIP_FORCE_SOURCES = ('polynomial', 'constant', 'measured')
+ON_STALE = ('fallback', 'skip')
+
+
+@dataclass(frozen=True)
+class GripForceParams:
+    """Where the grip force F comes from (``gripper.grip_force``), added to both contact normals.
+
+    source: 'polynomial' (the thesis's soft object, F_ob(d_e - q_7) of 4.3,
+    object.force_poly), 'constant' (a force-controlled gripper's set force,
+    ``force`` [N], which a node may change at run time) or 'measured' (a
+    per-sample reading: effort_scale * effort + effort_offset [N] of the
+    finger joint ``effort_joint``, '' for the first of gripper.finger_joints).
+    A reading older than stale_after [s], or missing, is counted and either
+    replaced by ``force`` (on_stale 'fallback') or skips the sample
+    ('skip'). max_force [N]: the gripper's limit, bounding the grip advice
+    (0: unlimited). Whatever the source, a gap at or above the object's
+    width squeezes nothing (F = 0).
+    """
+
+    source: str = 'polynomial'
+    force: float = 0.0
+    max_force: float = 0.0
+    effort_joint: str = ''
+    effort_scale: float = 1.0
+    effort_offset: float = 0.0
+    stale_after: float = 0.1
+    on_stale: str = 'fallback'
+
+    def __post_init__(self):
+        key = 'gripper.grip_force'
+        check_choice(f'{key}.source', self.source, GRIP_FORCE_SOURCES)
+        check_choice(f'{key}.on_stale', self.on_stale, ON_STALE)
+        for name, hi in (('force', 1e4), ('max_force', 1e4), ('stale_after', 60.0)):
+            object.__setattr__(self, name, check_range(f'{key}.{name}', getattr(self, name), 0.0, hi))
+        object.__setattr__(self, 'effort_scale', check_range(f'{key}.effort_scale', self.effort_scale, -1e6, 1e6))
+        object.__setattr__(self, 'effort_offset', check_range(f'{key}.effort_offset', self.effort_offset, -1e4, 1e4))
+        if not isinstance(self.effort_joint, str):
+            raise ValueError(f'{key}.effort_joint={self.effort_joint!r}; expected a joint name or empty')
+        if self.effort_scale == 0.0:
+            raise ValueError(f'{key}.effort_scale=0.0; expected a non-zero scale from effort to newtons')
+        needs_force = self.source == 'constant' or (self.source == 'measured' and self.on_stale == 'fallback')
+        if needs_force and self.force <= 0.0:
+            raise ValueError(f'{key}.force={self.force!r}; expected force > 0 with source {self.source!r}'
+                             + (' (the fallback for a stale reading)' if self.source == 'measured' else ''))
+        if 0.0 < self.max_force < self.force:
+            raise ValueError(f'{key}.force={self.force!r}; expected force <= max_force={self.max_force:g}')
+
+
 @dataclass(frozen=True)
 class GripperParams:
     """The gripper in the robot model and its contact frames H_c1, H_c2 (3.8.2).
@@ -143,7 +192,8 @@ class GripperParams:
     it); squeeze_axis_i: contact i's normal into the object, in finger i's
     frame; approach_axis: the approach direction in the finger frames;
     contact_offset d_c [m]: the contact points sit d_c along it from the
-    finger frames' origins. The defaults are the thesis's DH gripper.
+    finger frames' origins; grip_force: GripForceParams. The defaults are
+    the thesis's DH gripper and its position-controlled squeeze.
     """
 
     contact_offset: float = 0.0
@@ -152,6 +202,7 @@ class GripperParams:
     squeeze_axis_1: tuple = (0.0, 0.0, -1.0)
     squeeze_axis_2: tuple = (0.0, 0.0, 1.0)
     approach_axis: tuple = (0.0, -1.0, 0.0)
+    grip_force: GripForceParams = field(default_factory=GripForceParams)
 
     def __post_init__(self):
         object.__setattr__(self, 'contact_offset',
@@ -162,42 +213,151 @@ class GripperParams:
         object.__setattr__(self, 'finger_joints', check_names('gripper.finger_joints', self.finger_joints))
         for key in ('squeeze_axis_1', 'squeeze_axis_2', 'approach_axis'):
             object.__setattr__(self, key, check_vector(f'gripper.{key}', getattr(self, key), 3))
+        if isinstance(self.grip_force, dict):
+            object.__setattr__(self, 'grip_force', _build(GripForceParams, 'gripper.grip_force', self.grip_force))
+
+    @property
+    def effort_joint(self):
+        """The finger joint whose effort a 'measured' grip force reads."""
+        return self.grip_force.effort_joint or self.finger_joints[0]
+
+
+INERTIA_KINDS = ('soft_sphere', 'sphere', 'box', 'cylinder', 'tensor')
+GRASP_AXES = ('x', 'y', 'z')
+# Relative slack on the triangle inequality of principal moments (a thin rod or plate sits on it).
+_TRIANGLE_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
 class ObjectParams:
-    """Soft object (4.4-4.6): equilibrium diameter, mass, force polynomial."""
+    """The held object, in the grasp frame: y the closing axis, z the approach, x = y x z, origin the grasp centre.
 
-    diameter: float           # d_e [m]
-    mass: float               # m_b [kg]
-    force_poly: tuple         # p_ob, highest power first [N/m^n ... N/m]
+    mass [kg]; com_offset [m]: the centre of mass from the grasp centre (the
+    midpoint of the contacts); inertia: about the CoM, 'soft_sphere' (the
+    thesis's squeezed ball, 3.25, from diameter d_e and the gap), 'sphere'
+    (radius), 'box' (size, xyz), 'cylinder' (radius, length, axis) or
+    'tensor' (Ixx Iyy Izz Ixy Ixz Iyz [kg m^2]); width [m]: the object's
+    size along the closing axis, at or above which a gap squeezes nothing
+    (0: from the shape, see :func:`object_width`); force_poly: p_ob of
+    F_ob(d_e - q_7) (4.3), highest power first, no constant term [N/m^n ...
+    N/m], for gripper.grip_force.source 'polynomial'.
+    """
+
+    mass: float
+    diameter: float = 0.0
+    force_poly: tuple = ()
+    com_offset: tuple = (0.0, 0.0, 0.0)
+    inertia: str = 'soft_sphere'
+    width: float = 0.0
+    radius: float = 0.0
+    size: tuple = (0.0, 0.0, 0.0)
+    length: float = 0.0
+    axis: str = 'z'
+    tensor: tuple = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        object.__setattr__(self, 'diameter',
-                           check_range('object.diameter', self.diameter, 0.0, 2.0, lo_open=True))
         object.__setattr__(self, 'mass', check_range('object.mass', self.mass, 0.0, 100.0, lo_open=True))
-        poly = check_vector('object.force_poly', self.force_poly)
-        if not poly:
-            raise ValueError('object.force_poly is empty; expected at least the linear coefficient')
-        object.__setattr__(self, 'force_poly', poly)
+        check_choice('object.inertia', self.inertia, INERTIA_KINDS)
+        check_choice('object.axis', self.axis, GRASP_AXES)
+        for key in ('diameter', 'width', 'radius', 'length'):
+            object.__setattr__(self, key, check_range(f'object.{key}', getattr(self, key), 0.0, 2.0))
+        object.__setattr__(self, 'com_offset', check_vector('object.com_offset', self.com_offset, 3))
+        for i, offset in enumerate(self.com_offset):
+            check_range(f'object.com_offset[{i}]', offset, -1.0, 1.0)
+        object.__setattr__(self, 'size', check_vector('object.size', self.size, 3))
+        for i, side in enumerate(self.size):
+            check_range(f'object.size[{i}]', side, 0.0, 2.0)
+        object.__setattr__(self, 'tensor', check_vector('object.tensor', self.tensor, 6))
+        object.__setattr__(self, 'force_poly', check_vector('object.force_poly', self.force_poly))
+        needed = {'soft_sphere': ('diameter',), 'sphere': ('radius',), 'cylinder': ('radius', 'length')}
+        for key in needed.get(self.inertia, ()):
+            if getattr(self, key) <= 0.0:
+                raise ValueError(f'object.{key}={getattr(self, key)!r}; expected 0 < {key} <= 2 with inertia '
+                                 f'{self.inertia!r}')
+        if self.inertia == 'box' and min(self.size) <= 0.0:
+            raise ValueError(f'object.size={list(self.size)!r}; expected three sides 0 < side <= 2 with inertia box')
+        if self.inertia == 'tensor':
+            _check_tensor(self.tensor)
+        if self.width_m <= 0.0:
+            raise ValueError(f'object.width={self.width!r}; expected 0 < width <= 2 (the shape gives none)')
+
+    @property
+    def width_m(self):
+        """The object's size along the closing axis [m] (:func:`object_width`)."""
+        return object_width(self)
+
+
+def _check_tensor(tensor):
+    moments = np.linalg.eigvalsh(inertia_matrix(tensor))
+    if moments[0] <= 0.0:
+        raise ValueError(f'object.tensor={list(tensor)!r}; expected a positive definite inertia '
+                         f'(principal moments {moments.tolist()})')
+    if moments[2] > (moments[0] + moments[1]) * (1.0 + _TRIANGLE_SLACK):
+        raise ValueError(f'object.tensor={list(tensor)!r}; expected principal moments with I_3 <= I_1 + I_2 '
+                         f'(a rigid body\'s), got {moments.tolist()}')
+
+
+def inertia_matrix(tensor):
+    """The symmetric (3, 3) matrix of (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) [kg m^2]."""
+    xx, yy, zz, xy, xz, yz = (float(v) for v in tensor)
+    return np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+
+
+def object_width(obj):
+    """The object's size along the closing axis (grasp y) [m]: object.width, else from the shape.
+
+    soft_sphere: d_e; sphere: 2 r; box: size[1]; cylinder: its length when
+    its axis is y, else 2 r; tensor: object.width (it has no shape).
+    """
+    if obj.width > 0.0:
+        return obj.width
+    if obj.inertia == 'soft_sphere':
+        return obj.diameter
+    if obj.inertia == 'sphere':
+        return 2.0 * obj.radius
+    if obj.inertia == 'box':
+        return obj.size[1]
+    if obj.inertia == 'cylinder':
+        return obj.length if obj.axis == 'y' else 2.0 * obj.radius
+    return 0.0
+
+
+PATCHES = ('power_law', 'fixed')
+LIMITS = ('ellipsoid', 'limit_surface')
 
 
 @dataclass(frozen=True)
 class FrictionParams:
-    """Friction ellipsoid (3.16-3.21) and contact-radius power law (3.18)."""
+    """The contact patch and the friction limit (3.16-3.22).
 
-    mu: float                      # static friction coefficient
-    contact_radius_c: float        # c [m/N^gamma]
-    contact_radius_gamma: float    # gamma
-    pressure_exponent: float = 4.0  # k of (3.19)
+    mu: static coefficient; patch: 'power_law' (a = c N^gamma, 3.18, with
+    contact_radius_c [m/N^gamma] and contact_radius_gamma) or 'fixed' (a
+    rigid pad of radius pad_radius [m]); pressure_exponent: k of the
+    pressure profile (3.19); limit: 'ellipsoid' (3.17, 3.22, the thesis) or
+    'limit_surface' (the exact soft-finger limit of that profile, see
+    friction.limit_surface_curve).
+    """
+
+    mu: float
+    contact_radius_c: float = 0.0
+    contact_radius_gamma: float = 0.0
+    pressure_exponent: float = 4.0
+    patch: str = 'power_law'
+    pad_radius: float = 0.0
+    limit: str = 'ellipsoid'
 
     def __post_init__(self):
         object.__setattr__(self, 'mu', check_range('friction.mu', self.mu, 0.0, 2.0, lo_open=True))
+        check_choice('friction.patch', self.patch, PATCHES)
+        check_choice('friction.limit', self.limit, LIMITS)
+        power_law = self.patch == 'power_law'
         object.__setattr__(self, 'contact_radius_c',
                            check_range('friction.contact_radius_c', self.contact_radius_c, 0.0, 1.0,
-                                        lo_open=True))
+                                       lo_open=power_law))
         object.__setattr__(self, 'contact_radius_gamma',
                            check_range('friction.contact_radius_gamma', self.contact_radius_gamma, 0.0, 1.0))
+        object.__setattr__(self, 'pad_radius',
+                           check_range('friction.pad_radius', self.pad_radius, 0.0, 1.0, lo_open=not power_law))
         object.__setattr__(self, 'pressure_exponent',
                            check_range('friction.pressure_exponent', self.pressure_exponent, 0.0, 100.0,
                                         lo_open=True))
@@ -264,6 +424,15 @@ class Params:
     simulation: SimulationParams = field(default_factory=SimulationParams)
     estimation: EstimationParams = field(default_factory=EstimationParams)
 
+    def __post_init__(self):
+        grip = self.gripper.grip_force
+        if grip.source == 'polynomial' and not self.object.force_poly:
+            raise ValueError('object.force_poly is empty; gripper.grip_force.source polynomial needs at least the '
+                             'linear coefficient')
+        if self.friction.limit == 'limit_surface' and self.friction.pressure_exponent < 1.0:
+            raise ValueError(f'friction.pressure_exponent={self.friction.pressure_exponent!r}; expected >= 1 with '
+                             'limit limit_surface')
+
 
 _SECTIONS = {
     'robot': RobotParams,
@@ -277,9 +446,12 @@ _SECTIONS = {
 # Keys the file holds in degrees, converted at this edge.
 _DEGREE_KEYS = {('robot', 'alpha_deg'): 'alpha', ('robot', 'theta_offset_deg'): 'theta_offset',
                 ('robot', 'base_rpy_deg'): 'base_rpy'}
+# Fields the file gives in degrees (or, for the DH table, only with robot.source dh): no default declared.
+_DEGREE_FIELDS = {RobotParams: ('joint_type', 'a', 'alpha', 'd', 'theta_offset', 'joint_scale', 'base_rpy', 'urdf')}
 
 
-def _section_kwargs(name, raw):
+def _section_kwargs(name, raw, cls=None):
+    cls = _SECTIONS[name] if cls is None else cls
     if not isinstance(raw, dict):
         raise ValueError(f'{name}={raw!r}; expected a mapping of keys')
     kwargs = {}
@@ -289,16 +461,52 @@ def _section_kwargs(name, raw):
             value = np.deg2rad(check_vector(f'{name}.{key}', value)).tolist()
             key = target
         kwargs[key] = value
-    allowed = {f.name for f in fields(_SECTIONS[name])}
+    allowed = {f.name for f in fields(cls)}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
         raise ValueError(f'{name}.{unknown[0]} is not a known key; expected one of {", ".join(sorted(allowed))}')
-    required = [f.name for f in fields(_SECTIONS[name])
-                if f.default is MISSING and f.default_factory is MISSING]
+    required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
     missing = [key for key in required if key not in kwargs]
     if missing:
         raise ValueError(f'{name}.{missing[0]} is missing; it has no default')
     return kwargs
+
+
+def _build(cls, name, raw):
+    """cls(**raw) for a nested section (gripper.grip_force), its keys checked as a section's are."""
+    return cls(**_section_kwargs(name, raw, cls))
+
+
+def schema_defaults():
+    """Every model key with its default, nested like the parameter file (required keys left out).
+
+    The nodes declare the model's ROS parameters from the thesis's file
+    merged onto this (:func:`with_defaults`), so a preset may set a key
+    that the thesis's file leaves at its default.
+    """
+    return {name: _dataclass_defaults(cls) for name, cls in _SECTIONS.items()}
+
+
+def _dataclass_defaults(cls):
+    tree = {}
+    for f in fields(cls):
+        if f.default_factory is not MISSING:
+            default = f.default_factory()
+            tree[f.name] = _dataclass_defaults(type(default)) if is_dataclass(default) else list(default)
+        elif f.default is not MISSING and f.name not in _DEGREE_FIELDS.get(cls, ()):
+            tree[f.name] = list(f.default) if isinstance(f.default, tuple) else f.default
+    return tree
+
+
+def with_defaults(tree):
+    """The nested parameter tree with every model key :func:`schema_defaults` has that it lacks filled in."""
+    def merge(defaults, given):
+        merged = dict(defaults)
+        for key, value in given.items():
+            merged[key] = merge(defaults[key], value) if isinstance(value, dict) and isinstance(
+                defaults.get(key), dict) else value
+        return merged
+    return merge(schema_defaults(), tree)
 
 
 def params_from_dict(raw):
