@@ -128,7 +128,7 @@ def test_bad_motion_arrays_are_refused():
 def test_wrench_on_object_matches_the_matrix_form_2_18():
     from thesis_oracles import body_inertia, object_wrench, world_inertia
 
-    from slip_monitor.model.dynamics import object_wrenches
+    from slip_monitor.model.dynamics import inertia_constants, object_wrenches
     from slip_monitor.model.rotations import quat_to_rot
 
     rng = np.random.default_rng(12)
@@ -139,5 +139,5 @@ def test_wrench_on_object_matches_the_matrix_form_2_18():
     nu, nu_dot = rng.normal(size=(n, 6)), rng.normal(size=(n, 6))
     inertia = world_inertia(R_wo, body_inertia(gap, THESIS.object.diameter, M))
     expected = object_wrench(nu, nu_dot, M, inertia, THESIS.robot.gravity)
-    got = object_wrenches(R_wo, nu, nu_dot, gap, THESIS.object.diameter, M, np.asarray(THESIS.robot.gravity))
+    got = object_wrenches(R_wo, nu, nu_dot, gap, inertia_constants(THESIS.object), M, np.asarray(THESIS.robot.gravity))
     np.testing.assert_allclose(got, expected, atol=1e-12)

@@ -1,4 +1,11 @@
-"""Grip advice: the finger gap that keeps both contacts under a target quality (3.22, 4.3, 7.1).
+"""Grip advice in the gripper's own terms: the gap or the force that keeps both contacts under a target Q_i.
+
+Position-controlled soft object (gripper.grip_force.source 'polynomial'):
+the widest finger gap, below. Force-controlled gripper ('constant' or
+'measured'): the least grip force F with every Q_i <= target, bounded by
+gripper.grip_force.max_force, found by bisection on F (Q_i falls as F
+grows: N_i = lambda_i,fx + F raises both f_t,max and m_n,max), to within
+FORCE_TOLERANCE of F; the answer's gap is NaN (no gap to command).
 
 The thesis's outlook (Ch. 7) suggests using the friction ellipsoids online
 to vary the grip. At the current contact wrench lambda (held fixed: the QP
@@ -18,8 +25,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.friction import contact_friction, contact_friction_constants, object_force
+from slip_monitor.model.friction import GRIP_SOURCES, contact_friction, contact_friction_constants, grip_force
 from slip_monitor.model.vectors import compiled
+
+MEASURED = GRIP_SOURCES['measured']
 
 # Gaps tried across (0, d_e), then across each refined bracket [lo, hi),
 # hi excluded (infeasible, or d_e). F_ob of a fitted polynomial need not be
@@ -32,16 +41,22 @@ GRID_POINTS = 64
 # Upper edge to within 0.2 um (52.7 mm / 65 / 64^2), below what a gripper
 # resolves (the PG 70 positions to 10 um); the feasible end is returned.
 REFINEMENTS = 2
+# Force mode: the bisection stops when the bracket is this fraction of the force (0.01 %), far below
+# what a force-controlled gripper resolves; without max_force the search tops out at FORCE_CEILING [N],
+# the schema's largest force.
+FORCE_TOLERANCE = 1e-4
+FORCE_CEILING = 1e4
 
 
 @dataclass(frozen=True)
 class GripAdvice:
     """Answer of :func:`grip_advice`.
 
-    gap: advised finger gap q_7 [m] (nan when none suffices); feasible: a gap
-    in (0, d_e) meets the target; grip_force: F_ob at that gap [N];
-    quality_contacts: (Q_1, Q_2) there; reason: one line saying why when not
-    feasible, or what limited the gap.
+    gap: advised finger gap q_7 [m] (nan when none suffices, and in force
+    mode); feasible: the target can be met; grip_force: F_ob at that gap, or
+    the least grip force (force mode) [N]; quality_contacts: (Q_1, Q_2)
+    there; reason: one line saying why when not feasible, or what limited
+    the answer.
     """
 
     gap: float
@@ -59,25 +74,36 @@ def quality_at_gaps(gaps, lam, params):
     nothing, as the monitor reports it.
     """
     gaps = np.array(gaps, dtype=float).reshape(-1)
-    lam = np.array(np.broadcast_to(np.asarray(lam, dtype=float), (2, 4)))  # a copy, not a view, for numba
-    return _quality_at_gaps(gaps, lam, *contact_friction_constants(params))
+    return _quality_at_gaps(gaps, _wrench_copy(lam), *contact_friction_constants(params))
+
+
+def quality_at_forces(forces, lam, params):
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for grip forces (G,) [N] -> (G, 2), at any gap that squeezes."""
+    forces = np.array(forces, dtype=float).reshape(-1)
+    return _quality_at_forces(forces, _wrench_copy(lam), *contact_friction_constants(params)[1:])
+
+
+def _wrench_copy(lam):
+    return np.array(np.broadcast_to(np.asarray(lam, dtype=float), (2, 4)))  # a copy, not a view, for numba
 
 
 def _advice(gap, lam, params, reason):
     quality = quality_at_gaps([gap], lam, params)[0]
-    grip = float(object_force([gap], params.object.diameter, params.object.force_poly)[0])
+    grip = float(grip_force([gap], params)[0])
     return GripAdvice(gap=float(gap), feasible=True, grip_force=grip,
                       quality_contacts=tuple(float(x) for x in quality), reason=reason)
 
 
 def grip_advice(lam, params, target):
-    """Widest finger gap in (0, d_e) whose Q_1 and Q_2 are both <= target, at the wrench lam.
+    """The gentlest grip whose Q_1 and Q_2 are both <= target at the wrench lam: a gap, or a force.
 
     :param lam: (2, 4) local contact wrenches before the grip force [N, N m].
-    :param params: Params (object.diameter, object.force_poly, friction).
+    :param params: Params (object, gripper.grip_force, friction).
     :param target: the margin, 0 < target < 1 (Q_i = 1 is slip).
-    :return: :class:`GripAdvice`; ``feasible`` False, gap nan, when even the
-        tightest gap tried (d_e / (GRID_POINTS + 1)) leaves a Q_i above target.
+    :return: :class:`GripAdvice`. Source 'polynomial': the widest finger gap
+        in (0, d_e); ``feasible`` False, gap nan, when even the tightest gap
+        tried (d_e / (GRID_POINTS + 1)) leaves a Q_i above target. Sources
+        'constant' and 'measured': the least grip force (:func:`force_advice`).
 
     Level static hold of the thesis's ball (lambda_i = (0, m g / 2, 0, 0)),
     target 0.25: F_ob = m g / (2 mu sqrt(0.25)) = 2.109 N, which the force
@@ -88,7 +114,9 @@ def grip_advice(lam, params, target):
     lam = np.asarray(lam, dtype=float)
     if lam.shape != (2, 4) or not np.all(np.isfinite(lam)):
         raise ValueError(f'lam.shape={lam.shape}; expected (2, 4) finite local wrenches')
-    diameter = params.object.diameter
+    if params.gripper.grip_force.source != 'polynomial':
+        return force_advice(lam, params, target)
+    diameter = params.object.width_m
     constants = contact_friction_constants(params)
     lo, hi, tightest = _widest_gap(lam.copy(), float(target), GRID_POINTS, REFINEMENTS, *constants)
     if math.isnan(lo):
@@ -102,20 +130,77 @@ def grip_advice(lam, params, target):
     return _advice(lo, lam, params, reason)
 
 
+def force_advice(lam, params, target):
+    """Least grip force F in (0, max_force] whose Q_1 and Q_2 are both <= target at the wrench lam (2, 4).
+
+    Static hold of a box lambda_i = (0, m g / 2, 0, 0) with the ellipsoid:
+    Q_i = (m g / (2 mu F))^2 <= target gives F = m g / (2 mu sqrt(target)).
+    Infeasible (grip_force nan) when max_force (or FORCE_CEILING) leaves a
+    Q_i above target.
+    """
+    grip = params.gripper.grip_force
+    ceiling = grip.max_force if grip.max_force > 0.0 else FORCE_CEILING
+    force, worst = _least_force(np.array(lam, dtype=float), float(target), ceiling, FORCE_TOLERANCE,
+                                *contact_friction_constants(params)[1:])
+    if math.isnan(force):
+        limit = f'max_force={ceiling:g} N' if grip.max_force > 0.0 else f'{ceiling:g} N'
+        return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan, quality_contacts=(math.nan, math.nan),
+                          reason=f'no grip force up to {limit} brings both Q_i to <= {target:g}: max Q_i = '
+                                 f'{worst:.3g} there')
+    quality = quality_at_forces([force], lam, params)[0]
+    return GripAdvice(gap=math.nan, feasible=True, grip_force=float(force),
+                      quality_contacts=tuple(float(x) for x in quality),
+                      reason=f'least grip force with max Q_i <= {target:g}')
+
+
 @compiled
-def _quality_at_gaps(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
-    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m] -> (G, 2), compiled."""
-    # contact_friction takes one wrench per gap: the same lam G times.
-    tiled = np.empty((gaps.size, 2, 4))
-    for k in range(gaps.size):
+def _tiled(lam, count):
+    """The same lam (2, 4) count times: contact_friction takes one wrench per sample."""
+    tiled = np.empty((count, 2, 4))
+    for k in range(count):
         tiled[k] = lam
-    return contact_friction(tiled, gaps, diameter, force_poly, mu, c, gamma, kappa)[6]
+    return tiled
 
 
 @compiled
-def _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa):
+def _quality_at_gaps(gaps, lam, source, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m] -> (G, 2), compiled."""
+    return contact_friction(_tiled(lam, gaps.size), gaps, np.full(gaps.size, np.nan), source, width, force_poly, force,
+                            mu, c, gamma, kappa, limit)[6]
+
+
+@compiled
+def _quality_at_forces(forces, lam, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for each grip force (G,) [N] -> (G, 2), compiled.
+
+    The forces go in as readings of source 'measured' at a gap that squeezes (0).
+    """
+    return contact_friction(_tiled(lam, forces.size), np.zeros(forces.size), forces, MEASURED, width, force_poly,
+                            force, mu, c, gamma, kappa, limit)[6]
+
+
+@compiled
+def _least_force(lam, target, ceiling, tolerance, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """Bisection of :func:`force_advice`, compiled: (least force meeting target [N] or nan, max Q_i at the ceiling)."""
+    at_ceiling = _quality_at_forces(np.array([ceiling]), lam, width, force_poly, force, mu, c, gamma, kappa, limit)
+    worst = max(at_ceiling[0, 0], at_ceiling[0, 1])
+    if not worst <= target:
+        return np.nan, worst
+    lo, hi = 0.0, ceiling   # no force holds nothing (Q_i = inf): lo is infeasible, hi feasible
+    while hi - lo > tolerance * hi:
+        middle = 0.5 * (lo + hi)
+        quality = _quality_at_forces(np.array([middle]), lam, width, force_poly, force, mu, c, gamma, kappa, limit)
+        if max(quality[0, 0], quality[0, 1]) <= target:
+            hi = middle
+        else:
+            lo = middle
+    return hi, worst
+
+
+@compiled
+def _worst_quality(gaps, lam, source, width, force_poly, force, mu, c, gamma, kappa, limit):
     """max(Q_1, Q_2) (3.22) at the fixed local wrenches lam (2, 4) for each of the gaps (G,) [m]."""
-    quality = _quality_at_gaps(gaps, lam, diameter, force_poly, mu, c, gamma, kappa)
+    quality = _quality_at_gaps(gaps, lam, source, width, force_poly, force, mu, c, gamma, kappa, limit)
     return np.maximum(quality[:, 0], quality[:, 1])
 
 
@@ -129,14 +214,16 @@ def _last_at_most(values, bound):
 
 
 @compiled
-def _widest_gap(lam, target, grid_points, refinements, diameter, force_poly, mu, c, gamma, kappa):
+def _widest_gap(lam, target, grid_points, refinements, source, diameter, force_poly, force, mu, c, gamma, kappa,
+                limit):
     """The search of :func:`grip_advice`, compiled: (widest feasible gap [m], upper edge, tightest max Q_i).
 
     The gap is nan if none is feasible; the upper edge is the bracket's
     (infeasible, or d_e); the last is max Q_i at the tightest gap tried.
     """
     gaps = diameter * np.arange(1, grid_points + 1) / (grid_points + 1)
-    worst = _worst_quality(gaps, lam, diameter, force_poly, mu, c, gamma, kappa)
+    constants = (source, diameter, force_poly, force, mu, c, gamma, kappa, limit)
+    worst = _worst_quality(gaps, lam, *constants)
     last = _last_at_most(worst, target)
     if last < 0:
         return np.nan, np.nan, worst[0]
@@ -146,6 +233,6 @@ def _widest_gap(lam, target, grid_points, refinements, diameter, force_poly, mu,
         # Inside the bracket Q_i grows with the gap (less squeeze), so the feasible points come first; the
         # first, lo, is feasible already.
         grid = lo + (hi - lo) * np.arange(grid_points) / grid_points
-        last = _last_at_most(_worst_quality(grid, lam, diameter, force_poly, mu, c, gamma, kappa), target)
+        last = _last_at_most(_worst_quality(grid, lam, *constants), target)
         lo, hi = grid[last], grid[last + 1] if last + 1 < grid_points else hi
     return lo, hi, worst[0]

@@ -1,12 +1,13 @@
 """The whole model over a motion: arm -> object -> wrenches -> friction -> slip."""
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from slip_monitor.model.advice import grip_advice
-from slip_monitor.model.dynamics import object_wrenches
+from slip_monitor.model.dynamics import inertia_constants, object_wrenches
 from slip_monitor.model.friction import contact_friction, contact_friction_constants
 from slip_monitor.model.grasp import grasp_matrix_transpose
 from slip_monitor.model.chain import chain_motion
@@ -28,12 +29,13 @@ class GraspResult:
 
     lam (T, 2, 4): local contact wrench lambda_i = (f_x, f_y, f_z, tau_x) in
         contact frame i [N, N m], the QP (3.15) answer before the grip force.
-    grip_force (T,): F_ob (4.3) [N], added to both normals.
-    normal_force (T, 2): N_i = lambda_i,fx + F_ob [N].
+    grip_force (T,): the grip force F [N] added to both normals, per
+        gripper.grip_force: F_ob (4.3), the set force, or the reading.
+    normal_force (T, 2): N_i = lambda_i,fx + F [N].
     tangential_force (T, 2): f_t = |(f_y, f_z)| [N]; torsion (T, 2): m_n = tau_x [N m].
     f_t_max, m_n_max (T, 2): friction limits (3.16, 3.20) [N, N m].
     quality_contacts (T, 2): Q_i (3.22); quality (T,): Q (7.1) with f = F_ob.
-    slip (T, 2): Q_i >= 1 (or the grasp lost); grasp_lost (T,): gap >= d_e, no squeeze.
+    slip (T, 2): Q_i >= 1 (or the grasp lost); grasp_lost (T,): no grip force (gap >= the object's width).
     regions: SlipRegion tuple. wrench (T, 6): total contact wrench w (3.11)
     at the CoM, world-aligned. motion: ObjectMotion; T_wc (T, 2, 4, 4)
     contact frames; mode: 'direct' or 'reference'.
@@ -86,11 +88,33 @@ def contact_wrenches(arm, p_wo, wrench, solver='exact'):
     raise ValueError(f"solver={solver!r}; expected 'exact' or 'osqp'")
 
 
-def friction_state(t, lam, gap, params):
-    """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4)."""
+def friction_state(t, lam, gap, params, measured_grip=None):
+    """Grip force, friction limits, Q_i, Q and slip for local wrenches lam (T, 2, 4) at gaps (T,) [m].
+
+    measured_grip (T,) [N]: the grip readings of source 'measured' (see :func:`analyze`).
+    """
     return friction_fields(t, contact_friction(np.ascontiguousarray(lam, dtype=float),
                                                np.ascontiguousarray(gap, dtype=float),
+                                               grip_readings(measured_grip, len(t)),
                                                *contact_friction_constants(params)))
+
+
+def grip_readings(measured_grip, samples):
+    """The measured grip (T,) [N] as the compiled model takes it: NaN (the set force) where None."""
+    if measured_grip is None:
+        return np.full(samples, np.nan)
+    readings = np.ascontiguousarray(measured_grip, dtype=float).reshape(-1)
+    if readings.shape != (samples,):
+        raise ValueError(f'measured_grip has {readings.size} values; expected {samples}, one per sample')
+    if np.any(np.isinf(readings)) or np.any(readings < 0.0):
+        raise ValueError('measured_grip must be finite and >= 0 N (NaN: no reading)')
+    return readings
+
+
+def object_constants(params):
+    """(mass, CoM offset, inertia_constants) of Params' object: what the compiled dynamics take."""
+    obj = params.object
+    return float(obj.mass), tuple(float(v) for v in obj.com_offset), inertia_constants(obj)
 
 
 def friction_fields(t, friction):
@@ -103,13 +127,16 @@ def friction_fields(t, friction):
                 regions=slip_regions(t, slip, quality_contacts))
 
 
-def analyze(t, q, qd, qdd, params, mode=None, solver=None):
+def analyze(t, q, qd, qdd, params, mode=None, solver=None, measured_grip=None):
     """Run the grasp model over a motion.
 
     t (T,) [s] strictly increasing; q, qd, qdd (T, n): six arm joints [rad,
     rad/s, rad/s^2] and the finger gap q_7 [m, m/s, m/s^2]; params: Params.
     mode: 'direct' or 'reference' (default params.simulation.mode);
-    solver: 'exact' or 'osqp' (default params.simulation.wrench_solver).
+    solver: 'exact' or 'osqp' (default params.simulation.wrench_solver);
+    measured_grip (T,) [N]: the grip force read at each sample, for
+    gripper.grip_force.source 'measured' (NaN: no fresh reading, the set
+    force stands in); the other sources ignore it.
     Returns GraspResult.
     """
     mode = params.simulation.mode if mode is None else mode
@@ -117,20 +144,22 @@ def analyze(t, q, qd, qdd, params, mode=None, solver=None):
     if mode not in MODES:
         raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
     t, q, qd, qdd = _check_motion(t, q, qd, qdd, robot_model(params.robot, params.gripper).n_joints)
+    readings = grip_readings(measured_grip, t.size)
     if mode == 'direct':
-        return direct_result(t, q, qd, qdd, params, solver)
+        return direct_result(t, q, qd, qdd, params, solver, readings)
     arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
     motion = ReferenceMotion(params).run(t, q, qd, qdd, arm=arm)
-    return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver)
+    return result_from_motion(t, q[:, -1], arm, motion, params, mode, solver, readings)
 
 
-def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
+def analyze_sample(q, qd, qdd, params, t=0.0, solver=None, measured_grip=math.nan):
     """The grasp model in direct mode for one joint sample, the live monitor's path.
 
     q, qd, qdd (n,): the joint vector [rad, m] and its rates (n =
     robot_model(params.robot, params.gripper).n_joints: the arm joints, then
-    the finger gap); t [s]: the time it describes. Returns GraspResult with
-    T = 1, the same numbers as analyze() on that sample.
+    the finger gap); t [s]: the time it describes; measured_grip [N]: the
+    grip force read then (source 'measured'; NaN: none). Returns GraspResult
+    with T = 1, the same numbers as analyze() on that sample.
     """
     n_joints = robot_model(params.robot, params.gripper).n_joints
     arrays = []
@@ -142,20 +171,23 @@ def analyze_sample(q, qd, qdd, params, t=0.0, solver=None):
     if not np.isfinite(arrays).all():
         raise ValueError('q, qd, qdd must be finite')
     solver = params.simulation.wrench_solver if solver is None else solver
-    return direct_result(np.array([float(t)]), *arrays, params, solver)
+    return direct_result(np.array([float(t)]), *arrays, params, solver, grip_readings([measured_grip], 1))
 
 
-def direct_result(t, q, qd, qdd, params, solver='exact'):
+def direct_result(t, q, qd, qdd, params, solver='exact', measured_grip=None):
     """Direct mode over checked samples t (T,), q, qd, qdd (T, n): GraspResult.
 
     With the exact solver the whole chain runs as one compiled call
-    (:func:`direct_exact`); with OSQP it goes step by step.
+    (:func:`direct_exact`); with OSQP it goes step by step. measured_grip:
+    (T,) [N] as in :func:`analyze`.
     """
+    readings = grip_readings(measured_grip, len(t))
     if solver != 'exact':
         arm = arm_motion(q, qd, qdd, params.robot, params.gripper)
-        return result_from_motion(t, q[:, -1], arm, direct_motion(arm), params, 'direct', solver)
+        motion = direct_motion(arm, params.object.com_offset)
+        return result_from_motion(t, q[:, -1], arm, motion, params, 'direct', solver, readings)
     chain, S, s0 = robot_model(params.robot, params.gripper).kinematics
-    answer = direct_exact(chain, S, s0, q, qd, qdd, float(params.object.mass),
+    answer = direct_exact(chain, S, s0, q, qd, qdd, readings, *object_constants(params),
                           np.asarray(params.robot.gravity, dtype=float), *contact_friction_constants(params))
     T_wc, p_wo, R_wo, nu, nu_dot, wrench, lam, friction = answer
     lam = checked_wrenches(lam, wrench).reshape(len(t), 2, 4)
@@ -165,20 +197,24 @@ def direct_result(t, q, qd, qdd, params, solver='exact'):
 
 
 @compiled
-def direct_exact(chain, S, s0, q, qd, qdd, mass, gravity, diameter, force_poly, mu, c, gamma, kappa):
+def direct_exact(chain, S, s0, q, qd, qdd, measured, mass, com_offset, inertia, gravity, source, width, force_poly,
+                 force, mu, c, gamma, kappa, limit):
     """Direct mode with the exact solver, compiled end to end (3.9, 3.12, 3.11, 3.15, then contact_friction).
 
     The same steps as arm_motion, direct_motion and result_from_motion,
-    without a return to Python between them. Returns T_wc, p_wo, R_wo, nu,
-    nu_dot, wrench w, lambda (T, 8) and contact_friction's answer.
+    without a return to Python between them; measured (T,) the grip
+    readings [N], then object_constants, gravity and
+    contact_friction_constants. Returns T_wc, p_wo, R_wo, nu, nu_dot,
+    wrench w, lambda (T, 8) and contact_friction's answer.
     """
     T_wc, twist, rate = chain_motion(chain, *pinocchio_states(S, s0, q, qd, qdd))
     rows = pack_arm(T_wc, twist, rate)
-    p_wo, R_wo, nu, nu_dot = direct_run(rows)
+    p_wo, R_wo, nu, nu_dot = direct_run(rows, com_offset)
     gap = q[:, -1].copy()
-    wrench = object_wrenches(R_wo, nu, nu_dot, gap, diameter, mass, gravity)
+    wrench = object_wrenches(R_wo, nu, nu_dot, gap, inertia, mass, gravity)
     lam = exact_all(rows, p_wo, wrench)
-    friction = contact_friction(lam.reshape(-1, 2, 4), gap, diameter, force_poly, mu, c, gamma, kappa)
+    friction = contact_friction(lam.reshape(-1, 2, 4), gap, measured, source, width, force_poly, force, mu, c, gamma,
+                                kappa, limit)
     return T_wc, p_wo, R_wo, nu, nu_dot, wrench, lam, friction
 
 
@@ -193,7 +229,7 @@ def warm_up(params, modes=MODES):
     """
     n = robot_model(params.robot, params.gripper).n_joints
     q = np.zeros((2, n))
-    q[:, -1] = 0.5 * params.object.diameter
+    q[:, -1] = 0.5 * params.object.width_m
     zero = np.zeros_like(q)
     # analyze_sample and analyze share direct mode's compiled call (direct_result): one run per mode loads it all.
     for mode in modes:
@@ -201,14 +237,16 @@ def warm_up(params, modes=MODES):
     grip_advice(still.lam[0], params, WARM_UP_TARGET)
 
 
-def result_from_motion(t, gap, arm, motion, params, mode, solver='exact'):
+def result_from_motion(t, gap, arm, motion, params, mode, solver='exact', measured_grip=None):
     """Wrenches (3.11, 3.15), friction and slip for an arm and object motion already computed.
 
-    gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion.
+    gap (T,) finger gap [m]; arm: ArmMotion; motion: ObjectMotion;
+    measured_grip (T,) [N] as in :func:`analyze`.
     """
     n = len(t)
-    wrench = object_wrenches(motion.R_wo, motion.nu, motion.nu_dot, gap, params.object.diameter, params.object.mass,
-                             np.asarray(params.robot.gravity))
+    mass, _, inertia = object_constants(params)
+    wrench = object_wrenches(motion.R_wo, motion.nu, motion.nu_dot, np.ascontiguousarray(gap, dtype=float), inertia,
+                             mass, np.asarray(params.robot.gravity, dtype=float))
     lam = contact_wrenches(arm, motion.p_wo, wrench, solver).reshape(n, 2, 4)
     return GraspResult(t=t, lam=lam, wrench=wrench, motion=motion, T_wc=arm.T_wc, mode=mode,
-                       **friction_state(t, lam, gap, params))
+                       **friction_state(t, lam, gap, params, measured_grip))

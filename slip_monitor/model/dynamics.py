@@ -1,6 +1,7 @@
 """Object dynamics (thesis 2.1.5, 3.5, 3.8.3).
 
-Variable inertia of the squeezed ball and the Newton-Euler equations in the
+The object's inertia about its CoM (the squeezed ball's variable one, 3.25,
+or a rigid object's constant tensor) and the Newton-Euler equations in the
 world-aligned body frame B_N at the CoM.
 """
 
@@ -48,40 +49,73 @@ def principal_inertia(gap, diameter, mass):
     return across, 0.4 * mass * x_e**2, across
 
 
+def inertia_constants(obj):
+    """(soft, d_e, body tensor) of ObjectParams: what the compiled inertia takes.
+
+    soft: the thesis's squeezed ball, whose inertia (3.25) follows the gap;
+    otherwise the tensor (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) [kg m^2] about the CoM
+    in the grasp frame is constant.
+    """
+    soft = obj.inertia == 'soft_sphere'
+    matrix = np.zeros((3, 3)) if soft else object_inertia(obj, 0.0)
+    tensor = (matrix[0, 0], matrix[1, 1], matrix[2, 2], matrix[0, 1], matrix[0, 2], matrix[1, 2])
+    return soft, float(obj.diameter), tuple(float(v) for v in tensor)
+
+
 @compiled
-def _inertia_times(body_axes, principal, u):
-    """I u with I = R I_b R^T (2.17): sum_k I_k (b_k . u) b_k."""
+def body_inertia(gap, inertia, mass):
+    """I_b about the CoM in the body (grasp) frame at gap q_7 [m]: (Ixx, Iyy, Izz, Ixy, Ixz, Iyz) [kg m^2].
+
+    inertia: inertia_constants; the soft sphere's from (3.25), else the constant tensor.
+    """
+    soft, diameter, tensor = inertia
+    if soft:
+        xx, yy, zz = principal_inertia(gap, diameter, mass)
+        return (xx, yy, zz, 0.0, 0.0, 0.0)
+    return tensor
+
+
+@compiled
+def _inertia_times(body_axes, inertia, u):
+    """I u with I = R I_b R^T (2.17): R (I_b (R^T u)), R's columns the body axes; inertia from body_inertia."""
+    xx, yy, zz, xy, xz, yz = inertia
+    b = (vec.dot(body_axes[0], u), vec.dot(body_axes[1], u), vec.dot(body_axes[2], u))
+    moment = (xx * b[0] + xy * b[1] + xz * b[2], xy * b[0] + yy * b[1] + yz * b[2], xz * b[0] + yz * b[1] + zz * b[2])
     total = (0.0, 0.0, 0.0)
     for k in range(3):
-        total = vec.add(total, vec.scale(principal[k] * vec.dot(body_axes[k], u), body_axes[k]))
+        total = vec.add(total, vec.scale(moment[k], body_axes[k]))
     return total
 
 
 @compiled
-def contact_wrench_on_object(omega, v_dot, omega_dot, body_axes, principal, mass, gravity):
+def contact_wrench_on_object(omega, v_dot, omega_dot, body_axes, inertia, mass, gravity):
     """Total contact wrench w = M_b nu_dot + C_b nu - w_app (3.11) written out, for one sample.
 
     omega, v_dot, omega_dot: angular velocity, CoM acceleration and angular
     acceleration; body_axes: the object's (x_o, y_o, z_o) in the world;
-    principal: (I_xx, I_yy, I_zz) from principal_inertia; gravity: vector.
-    Returns (force [N], torque [N m]) at the CoM.
+    inertia: I_b from body_inertia; gravity: vector. Newton at the CoM and
+    Euler with the full tensor, I omega_dot + omega x I omega. Returns
+    (force [N], torque [N m]) at the CoM.
     """
     force = vec.scale(mass, vec.sub(v_dot, gravity))
-    torque = vec.add(_inertia_times(body_axes, principal, omega_dot),
-                     vec.cross(omega, _inertia_times(body_axes, principal, omega)))
+    torque = vec.add(_inertia_times(body_axes, inertia, omega_dot),
+                     vec.cross(omega, _inertia_times(body_axes, inertia, omega)))
     return force, torque
 
 
 @compiled
-def object_wrenches(R_wo, nu, nu_dot, gap, diameter, mass, gravity):
-    """contact_wrench_on_object for every sample: R_wo (T, 3, 3), nu, nu_dot (T, 6), gap (T,) -> (T, 6)."""
+def object_wrenches(R_wo, nu, nu_dot, gap, inertia, mass, gravity):
+    """contact_wrench_on_object for every sample: R_wo (T, 3, 3), nu, nu_dot (T, 6), gap (T,) -> (T, 6).
+
+    inertia: inertia_constants of the object.
+    """
     out = np.empty((nu.shape[0], 6))
     g = (gravity[0], gravity[1], gravity[2])
     for k in range(nu.shape[0]):
         axes = ((R_wo[k, 0, 0], R_wo[k, 1, 0], R_wo[k, 2, 0]), (R_wo[k, 0, 1], R_wo[k, 1, 1], R_wo[k, 2, 1]),
                 (R_wo[k, 0, 2], R_wo[k, 1, 2], R_wo[k, 2, 2]))
         force, torque = contact_wrench_on_object(vec.at(nu[k], 3), vec.at(nu_dot[k], 0), vec.at(nu_dot[k], 3), axes,
-                                                 principal_inertia(gap[k], diameter, mass), mass, g)
+                                                 body_inertia(gap[k], inertia, mass), mass, g)
         for j in range(3):
             out[k, j], out[k, 3 + j] = force[j], torque[j]
     return out

@@ -1,4 +1,4 @@
-"""Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1).
+"""Grip force, friction limits and grasp quality (thesis 3.6, 3.7, 4.1.3, 7.1), and the exact limit surface.
 
 Each formula is written once, compiled (numba, as in vectors.py) on flat
 float arrays; the public functions take any shape and give it back, and
@@ -131,20 +131,28 @@ def friction_limits(normal_force, friction):
     Returns (f_t_max [N], m_n_max [N m]), each (T, 2).
     """
     normal = np.asarray(normal_force, dtype=float)
-    f_t_max, m_n_max = _friction_limits(np.ascontiguousarray(normal).reshape(-1), *friction_constants(friction))
+    mu, c, gamma, kappa, _ = friction_constants(friction)
+    f_t_max, m_n_max = _friction_limits(np.ascontiguousarray(normal).reshape(-1), mu, c, gamma, kappa)
     return f_t_max.reshape(normal.shape), m_n_max.reshape(normal.shape)
 
 
 def friction_constants(friction):
-    """(mu, c, gamma, kappa_k) of FrictionParams: what the compiled limits take."""
-    return (float(friction.mu), float(friction.contact_radius_c), float(friction.contact_radius_gamma),
-            float(torsion_coefficient(friction.pressure_exponent)))
+    """(mu, c, gamma, kappa_k, limit table) of FrictionParams: what the compiled limits take.
+
+    A fixed pad of radius a is the power law with c = a, gamma = 0. The
+    limit table is :func:`limit_surface_table` for limit 'limit_surface',
+    empty for the ellipsoid.
+    """
+    c, gamma = ((friction.contact_radius_c, friction.contact_radius_gamma) if friction.patch == 'power_law'
+                else (friction.pad_radius, 0.0))
+    table = (limit_surface_table(float(friction.pressure_exponent)) if friction.limit == 'limit_surface'
+             else np.empty(0))
+    return (float(friction.mu), float(c), float(gamma), float(torsion_coefficient(friction.pressure_exponent)), table)
 
 
 def contact_friction_constants(params):
-    """(d_e, p_ob, mu, c, gamma, kappa_k) of Params: what :func:`contact_friction` takes after lam and the gaps."""
-    return (float(params.object.diameter), np.asarray(params.object.force_poly, dtype=float),
-            *friction_constants(params.friction))
+    """grip_constants, then friction_constants, of Params: what :func:`contact_friction` takes after lam, gaps, readings."""
+    return (*grip_constants(params), *friction_constants(params.friction))
 
 
 @compiled
@@ -153,23 +161,119 @@ def _friction_limits(normal_force, mu, c, gamma, kappa):
     return mu * normal, kappa * mu * _contact_radius(normal, c, gamma) * normal
 
 
-def friction_quality(f_t, m_n, f_t_max, m_n_max):
+def friction_quality(f_t, m_n, f_t_max, m_n_max, limit=None):
     """Q_i = (f_t / f_t,max)^2 + (m_n / m_n,max)^2, eq. (3.22); Q_i >= 1 is slip (3.7).
 
     All (T, 2). A contact with no normal force can hold nothing: Q_i = inf.
     (Unit denominators stand in where the limits vanish, so nothing divides by zero.)
+    limit: a :func:`limit_surface_table`, for the exact limit's Q_i instead
+    (:func:`limit_surface_quality`).
     """
     arrays = [np.asarray(x, dtype=float) for x in (f_t, m_n, f_t_max, m_n_max)]
     shape = np.broadcast_shapes(*(x.shape for x in arrays))
+    table = np.empty(0) if limit is None else np.asarray(limit, dtype=float)
     # Copies, not broadcast views: numba reads a view's writeable flag, which numpy 1.26 warns about.
-    return _friction_quality(*(np.array(np.broadcast_to(x, shape)).reshape(-1) for x in arrays)).reshape(shape)
+    flat = (np.array(np.broadcast_to(x, shape)).reshape(-1) for x in arrays)
+    return _friction_quality(*flat, table).reshape(shape)
 
 
 @compiled
-def _friction_quality(f_t, m_n, f_t_max, m_n_max):
+def _friction_quality(f_t, m_n, f_t_max, m_n_max, limit):
     holds = (f_t_max > 0.0) & (m_n_max > 0.0)
-    quality = (f_t / np.where(holds, f_t_max, 1.0)) ** 2 + (m_n / np.where(holds, m_n_max, 1.0)) ** 2
+    translation, torsion = f_t / np.where(holds, f_t_max, 1.0), m_n / np.where(holds, m_n_max, 1.0)
+    quality = translation**2 + torsion**2
+    if limit.size:
+        for k in range(quality.size):
+            quality[k] *= _limit_scale(translation[k], torsion[k], limit)
     return np.where(holds, quality, np.inf)
+
+
+# --- the exact soft-finger limit surface ----------------------------------
+
+# Rotation centres c / a = tan(phi), phi uniform over [0, pi/2): pure torsion (c = 0) to nearly pure
+# translation; the curve's end (1, 0), c = inf, is appended. Dense where the curve turns (c ~ a).
+LIMIT_CENTRES = 257
+# Midpoint rule over the patch in polar coordinates; the same sums normalise f_t and m_n, so the
+# curve's ends are (1, 0) and (0, 1) exactly and the sampling error cancels to first order.
+LIMIT_RADII, LIMIT_ANGLES = 160, 256
+# Entries of the table over the polar angle of (f_t / f_t,max, m_n / m_n,max) in [0, pi/2].
+LIMIT_TABLE_POINTS = 257
+
+
+def power_law_pressure(k):
+    """The pressure profile (3.19) over the patch, p(rho) / p(0) = (1 - rho^k)^(1/k), rho = r / a."""
+    return lambda rho: np.power(np.clip(1.0 - np.power(rho, k), 0.0, None), 1.0 / k)
+
+
+def limit_surface_curve(pressure, centres=LIMIT_CENTRES, radii=LIMIT_RADII, angles=LIMIT_ANGLES):
+    """The soft finger's exact limit curve (f_t / mu N, m_n / m_n,max): (centres + 1,) each, torsion to translation.
+
+    Coulomb friction integrated over a disc of radius a with pressure
+    pressure(rho) (rho = r / a, any scale), sliding as a rigid rotation
+    about an instantaneous centre at distance c from the patch centre: each
+    patch element pushes back with mu p dA against its own velocity. With
+    the centre at (0, -c) and d the element's distance from it,
+    f_t = mu sum p (y + c) / d dA and m_n = mu sum p (r^2 + c y) / d dA;
+    divided by mu N = mu sum p dA and m_n,max = mu sum p r dA (3.20, c = 0).
+    c runs from 0 (pure torsion, (0, 1)) to infinity (pure translation, (1, 0)).
+    """
+    rho = (np.arange(radii) + 0.5) / radii
+    theta = 2.0 * np.pi * (np.arange(angles) + 0.5) / angles
+    x, y = np.outer(rho, np.cos(theta)).ravel(), np.outer(rho, np.sin(theta)).ravel()
+    weight = np.repeat(pressure(rho) * rho, angles)
+    r = np.hypot(x, y)
+    load, moment_max = weight.sum(), (weight * r).sum()
+    distance_from_centre = np.tan(0.5 * np.pi * np.arange(centres) / centres)
+    translation, torsion = np.empty(centres + 1), np.empty(centres + 1)
+    for j, c in enumerate(distance_from_centre):
+        d = np.hypot(x, y + c)
+        translation[j] = (weight * (y + c) / d).sum() / load
+        torsion[j] = (weight * (r * r + c * y) / d).sum() / moment_max
+    translation[-1], torsion[-1] = 1.0, 0.0
+    return translation, torsion
+
+
+def limit_table(translation, torsion, points=LIMIT_TABLE_POINTS):
+    """1 / rho_L(theta)^2 at theta = (0 .. pi/2) in `points` steps, rho_L the limit curve's distance from the origin.
+
+    translation, torsion: the curve (f_t / f_t,max, m_n / m_n,max) from pure
+    torsion to pure translation (its polar angle falls monotonically: limit
+    curves are convex).
+    """
+    angle = np.arctan2(torsion, translation)[::-1]
+    radius_squared = (translation**2 + torsion**2)[::-1]
+    return 1.0 / np.interp(np.linspace(0.0, 0.5 * np.pi, points), angle, radius_squared)
+
+
+@lru_cache(maxsize=8)
+def limit_surface_table(k):
+    """limit_table of the power-law profile (3.19) with exponent k, computed once per k (under a second)."""
+    table = limit_table(*limit_surface_curve(power_law_pressure(k)))
+    table.flags.writeable = False
+    return table
+
+
+@compiled
+def _limit_scale(translation, torsion, table):
+    """1 / rho_L^2 at the polar angle of (|f_t| / f_t,max, |m_n| / m_n,max), linear in the table."""
+    position = np.arctan2(abs(torsion), abs(translation)) / (0.5 * np.pi) * (table.size - 1)
+    j = min(int(position), table.size - 2)
+    fraction = position - j
+    return table[j] + fraction * (table[j + 1] - table[j])
+
+
+def limit_surface_quality(f_t, m_n, f_t_max, m_n_max, k):
+    """Q_i against the exact limit surface of pressure exponent k: the squared radial scale to the limit.
+
+    With u = f_t / f_t,max, w = m_n / m_n,max and rho_L(theta) the exact
+    limit curve's distance from the origin in the direction of (u, w),
+    Q_i = (u^2 + w^2) / rho_L^2: the square of the factor by which the
+    friction use (u, w) sits inside (< 1) or outside (> 1) the limit along
+    its own ray. On the axes rho_L = 1, so pure translation gives u^2 and
+    pure torsion w^2, the ellipsoid's (3.22); everywhere Q_i = 1 is the
+    limit. Arrays of any one shape; a :func:`friction_quality` with the table.
+    """
+    return friction_quality(f_t, m_n, f_t_max, m_n_max, limit_surface_table(float(k)))
 
 
 def grasp_quality(quality_contacts, tightness):
@@ -193,22 +297,24 @@ def _grasp_quality(quality_contacts, tightness):
 
 
 @compiled
-def contact_friction(lam, gap, diameter, force_poly, mu, c, gamma, kappa):
-    """F_ob, N, f_t, m_n, f_t,max, m_n,max, Q_i and Q (4.3, 3.15, 3.16, 3.20, 3.22, 7.1) of local wrenches, compiled.
+def contact_friction(lam, gap, measured, source, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """F, N, f_t, m_n, f_t,max, m_n,max, Q_i and Q (4.3, 3.15, 3.16, 3.20, 3.22, 7.1) of local wrenches, compiled.
 
-    lam (T, 2, 4) per sample and contact at gaps (T,) [m]. Returns F_ob
-    (T,) [N], N, f_t, m_n, f_t,max, m_n,max, Q_i (T, 2; Q_i = inf where the
-    gap squeezes nothing), Q (T,) and that grasp-lost flag (T,): what one
-    model run's friction state needs, in one call instead of a dozen small
-    numpy ones.
+    lam (T, 2, 4) per sample and contact at gaps (T,) [m]; measured (T,):
+    the grip readings [N] of source 'measured' (NaN: use the set force;
+    ignored by the other sources); then contact_friction_constants.
+    Returns the grip force F (T,) [N], N, f_t, m_n, f_t,max, m_n,max, Q_i
+    (T, 2; Q_i = inf where nothing is squeezed), Q (T,) and that grasp-lost
+    flag (T,): what one model run's friction state needs, in one call
+    instead of a dozen small numpy ones.
     """
-    grip = _object_force(gap, diameter, force_poly)
+    grip = _grip_forces(gap, measured, source, width, force_poly, force)
     normal = lam[:, :, 0] + grip.reshape(-1, 1)
     tangential = np.hypot(lam[:, :, 1], lam[:, :, 2])
     torsion = lam[:, :, 3].copy()
     f_t_max, m_n_max = _friction_limits(normal.ravel(), mu, c, gamma, kappa)
     shape = normal.shape
-    quality = _friction_quality(tangential.ravel(), torsion.ravel(), f_t_max, m_n_max).reshape(shape)
+    quality = _friction_quality(tangential.ravel(), torsion.ravel(), f_t_max, m_n_max, limit).reshape(shape)
     lost = grip <= 0.0
     for k in range(grip.size):
         if lost[k]:

@@ -1,7 +1,8 @@
 """Object motion from the arm's motion (thesis 3.5, 3.8.3), two modes that must agree.
 
 - direct: the object rigidly follows the fingers. Its pose is the grasp
-  pose (CoM at the midpoint of the contacts, body y along the closing axis),
+  pose (CoM at object.com_offset from the midpoint of the contacts, body y
+  along the closing axis),
   nu = G^{+L} J qd and nu_dot from (3.12), all samples at once.
 - reference: the thesis's simulation. RK4 (Table 3.3) of
   y = (p, eps, nu) with y_dot = (v, 1/2 [0; omega] (x) eps,
@@ -41,6 +42,7 @@ from slip_monitor.model.vectors import compiled
 
 STATE_SIZE = 13  # y = (p (3), eps (4), v (3), omega (3))
 GRASP_SIZE = 7   # the grasp pose per stage: p_grasp (3), eps_grasp (4)
+NO_OFFSET = (0.0, 0.0, 0.0)  # the thesis's ball: CoM at the grasp centre
 
 
 @dataclass(frozen=True)
@@ -153,24 +155,29 @@ def arm_motion(q, qd, qdd, robot, gripper):
 
 
 @compiled
-def grasp_pose(arm):
-    """Where the fingers hold the object: midpoint of the contacts and body axes (x_o, y_o, z_o) (vectors).
+def grasp_pose(arm, com_offset):
+    """Where the fingers hold the object: its CoM and body axes (x_o, y_o, z_o) (vectors).
 
     Body y is the closing axis (against contact 1's normal), along which
-    (3.25) squeezes the ball; body z is the approach axis.
+    (3.25) squeezes the ball; body z is the approach axis; the grasp centre
+    is the midpoint of the contacts, and the CoM sits com_offset (grasp
+    frame, m) from it: p = (c_1 + c_2) / 2 + R_o com_offset.
     """
     c1, x1, _, z1, _ = contact(arm, 0)
     c2 = vec.at(arm, CONTACT_WIDTH)
     y_o = vec.scale(-1.0, x1)
-    return vec.scale(0.5, vec.add(c1, c2)), (vec.cross(y_o, z1), y_o, z1)
+    x_o = vec.cross(y_o, z1)
+    lever = vec.add(vec.add(vec.scale(com_offset[0], x_o), vec.scale(com_offset[1], y_o)),
+                    vec.scale(com_offset[2], z1))
+    return vec.add(vec.scale(0.5, vec.add(c1, c2)), lever), (x_o, y_o, z1)
 
 
 @compiled
-def grasp_poses(rows):
+def grasp_poses(rows, com_offset):
     """grasp_pose of every arm row: p_wo (T, 3) and R_wo (T, 3, 3) (columns the body axes)."""
     p_wo, R_wo = np.empty((rows.shape[0], 3)), np.empty((rows.shape[0], 3, 3))
     for k in range(rows.shape[0]):
-        p, axes = grasp_pose(rows[k])
+        p, axes = grasp_pose(rows[k], com_offset)
         for a in range(3):
             p_wo[k, a] = p[a]
             for axis in range(3):
@@ -178,14 +185,17 @@ def grasp_poses(rows):
     return p_wo, R_wo
 
 
-def grasp_attitudes(rows):
-    """The grasp pose of every arm row as (T, GRASP_SIZE): p_grasp and the body orientation's unit quaternion."""
-    p_wo, R_wo = grasp_poses(rows)
+def grasp_attitudes(rows, com_offset=NO_OFFSET):
+    """The grasp pose of every arm row as (T, GRASP_SIZE): the CoM p_grasp and the body orientation's unit quaternion.
+
+    com_offset: the CoM from the grasp centre in the grasp frame [m].
+    """
+    p_wo, R_wo = grasp_poses(rows, tuple(float(v) for v in com_offset))
     return np.concatenate([p_wo, rot_to_quat(R_wo)], axis=1)
 
 
-def _pose_drift(p_wo, R_wo, arm, radius):
-    p_grasp, R_grasp = grasp_poses(arm.rows)
+def _pose_drift(p_wo, R_wo, arm, radius, com_offset):
+    p_grasp, R_grasp = grasp_poses(arm.rows, com_offset)
     angle = rotation_angle(np.swapaxes(R_grasp, -1, -2) @ R_wo)
     return np.linalg.norm(p_wo - p_grasp, axis=-1) + radius * angle
 
@@ -215,10 +225,16 @@ def grasp_twist(arm, p):
 
 
 @compiled
-def direct_run(rows):
-    """The object rigidly following the fingers for arm rows (T, ARM_WIDTH), compiled: p_wo, R_wo, nu, nu_dot."""
+def direct_run(rows, com_offset):
+    """The object rigidly following the fingers for arm rows (T, ARM_WIDTH), compiled: p_wo, R_wo, nu, nu_dot.
+
+    com_offset: the CoM from the grasp centre in the grasp frame [m]. The
+    grasp matrix takes p = the CoM, so nu is the CoM's twist and (3.12)'s
+    nu_dot its acceleration, lever arm included
+    (a_c + alpha x r + omega x (omega x r)).
+    """
     n = rows.shape[0]
-    p_wo, R_wo = grasp_poses(rows)
+    p_wo, R_wo = grasp_poses(rows, com_offset)
     nu, nu_dot = np.empty((n, 6)), np.empty((n, 6))
     zero = (0.0, 0.0, 0.0)
     for k in range(n):
@@ -230,9 +246,9 @@ def direct_run(rows):
     return p_wo, R_wo, nu, nu_dot
 
 
-def direct_motion(arm):
+def direct_motion(arm, com_offset=NO_OFFSET):
     """Object rigidly following the fingers: the grasp pose, nu = G^{+L} J qd, nu_dot from (3.12)."""
-    p_wo, R_wo, nu, nu_dot = direct_run(arm.rows)
+    p_wo, R_wo, nu, nu_dot = direct_run(arm.rows, tuple(float(v) for v in com_offset))
     return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot, pose_drift=np.zeros(arm.samples))
 
 
@@ -334,7 +350,8 @@ class ReferenceMotion:
         self._robot, self._gripper = params.robot, params.gripper
         self._alpha, self._h = params.simulation.baumgarte_alpha, params.simulation.step
         self._beta = params.simulation.baumgarte_beta
-        self._radius = 0.5 * params.object.diameter
+        self._radius = 0.5 * params.object.width_m
+        self._offset = tuple(float(v) for v in params.object.com_offset)
         self._last = None        # (t, q, qd, qdd) of the previous sample
         self._last_stage = None  # its arm row and grasp
         self._y = None           # state (p, eps, nu) (13,) at the previous sample
@@ -348,7 +365,7 @@ class ReferenceMotion:
         arm: their ArmMotion, when the caller has it already.
         """
         arm = self._arm(q, qd, qdd) if arm is None else arm
-        grasp = grasp_attitudes(arm.rows)
+        grasp = grasp_attitudes(arm.rows, self._offset)
         if self._y is None:
             v0, omega0 = grasp_twist(arm.rows[0], tuple(grasp[0, :3]))
             self._y = np.concatenate([grasp[0], v0, omega0])
@@ -368,7 +385,7 @@ class ReferenceMotion:
             times = np.concatenate([t0 + hk * np.arange(1, 2 * n) / 2.0 for t0, hk, n in zip(knot_t, h, n_steps)])
             trajectory = joint_trajectory(knot_t, *knots)
             inner_rows = self._arm(trajectory(times), trajectory(times, 1), trajectory(times, 2)).rows
-            inner_grasp = grasp_attitudes(inner_rows)
+            inner_grasp = grasp_attitudes(inner_rows, self._offset)
         states = integrate(self._y, h, n_steps, node_rows, node_grasp, inner_rows, inner_grasp, self._alpha,
                            self._beta)
         if states.shape[0]:
@@ -378,4 +395,4 @@ class ReferenceMotion:
         p_wo, R_wo, nu = y[:, :3], quat_to_rot(y[:, 3:7]), y[:, 7:]
         nu_dot = _accelerations(arm.rows, y, grasp, self._alpha, self._beta)
         return ObjectMotion(p_wo=p_wo, R_wo=R_wo, nu=nu, nu_dot=nu_dot,
-                            pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius))
+                            pose_drift=_pose_drift(p_wo, R_wo, arm, self._radius, self._offset))

@@ -131,7 +131,7 @@ def no_object_result(t, params):
     """
     t = np.asarray(t, dtype=float)
     lam = np.zeros((t.size, 2, 4))
-    state = friction_state(t, lam, np.full(t.size, params.object.diameter), params)
+    state = friction_state(t, lam, np.full(t.size, params.object.width_m), params)
     return GraspResult(t=t, lam=lam, wrench=np.zeros((t.size, 6)), motion=None,
                        T_wc=np.broadcast_to(np.eye(4), (t.size, 2, 4, 4)).copy(), mode='no_object', **state)
 
@@ -175,9 +175,9 @@ class OnlineGrasp:
         mode = params.simulation.mode if mode is None else mode
         if mode not in MODES:
             raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
-        if not (isinstance(gap_min, (int, float)) and 0.0 <= gap_min < params.object.diameter):
-            raise ValueError(f'gap_min={gap_min!r}; expected 0 <= gap_min < object.diameter='
-                             f'{params.object.diameter:g}')
+        width = params.object.width_m
+        if not (isinstance(gap_min, (int, float)) and 0.0 <= gap_min < width):
+            raise ValueError(f'gap_min={gap_min!r}; expected 0 <= gap_min < the object\'s width={width:g}')
         self.params = params
         self.mode = mode
         self.gap_min = float(gap_min)
@@ -192,18 +192,25 @@ class OnlineGrasp:
         self._resets_seen = 0
         self._pending_reset = ''
         self._pending_events = []
+        # (t [s], reading [N]) of the samples the window holds, newest last: the grip of an estimate's time.
+        self._grips = deque(maxlen=self.window.capacity)
         self.processed = 0
 
-    def add(self, stamp_ns, q):
+    def add(self, stamp_ns, q, grip_force=math.nan):
         """Store one sample, stamp_ns [ns], q (n,) joints [rad, m]; returns the window's outcome.
 
-        'added', 'duplicate', 'restamped', 'reset' or 'rejected' (see
-        :meth:`JointStateWindow.add`); a reset closes the open slip regions,
-        whose events the next :meth:`answer` returns.
+        grip_force [N]: the grip reading of this sample (source 'measured';
+        NaN: none, the set force stands in). 'added', 'duplicate',
+        'restamped', 'reset' or 'rejected' (see :meth:`JointStateWindow.add`);
+        a reset closes the open slip regions, whose events the next
+        :meth:`answer` returns.
         """
         if self._origin_ns is None:
             self._origin_ns = int(stamp_ns)
-        outcome = self.window.add((int(stamp_ns) - self._origin_ns) / NS_PER_S, q)
+        t = (int(stamp_ns) - self._origin_ns) / NS_PER_S
+        outcome = self.window.add(t, q)
+        if outcome not in ('rejected', 'duplicate'):
+            self._grips.append((t, float(grip_force)))
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
             self._pending_reset = self.window.last_reset_reason
@@ -253,9 +260,10 @@ class OnlineGrasp:
             return None
         t = np.array([e.t for e in estimates])
         q, qd, qdd = (np.stack(column) for column in zip(*((e.q, e.q_d, e.q_dd) for e in estimates)))
+        grips = np.array([self.grip_at(e.t) for e in estimates])
         try:
             with np.errstate(all='ignore'):
-                result = direct_result(t, q, qd, qdd, self.params, self.params.simulation.wrench_solver)
+                result = direct_result(t, q, qd, qdd, self.params, self.params.simulation.wrench_solver, grips)
             check_finite_result(result)
         # The samples then go one by one, and each failure is reported against its own sample.
         except Exception:
@@ -285,20 +293,30 @@ class OnlineGrasp:
                                            result.grasp_lost[k]))
         return OnlineStep(stamp_ns, result, events, '', '', no_object=no_object, index=k)
 
+    def grip_at(self, t):
+        """The grip reading [N] of the newest sample at or before t [s] (seconds since the origin), NaN if none."""
+        reading = math.nan
+        for sample_t, grip in self._grips:
+            if sample_t > t:
+                break
+            reading = grip
+        return reading
+
     def _model(self, t, estimate):
+        grip = self.grip_at(estimate.t)
         if self.mode == 'direct':
-            return analyze_sample(estimate.q, estimate.q_d, estimate.q_dd, self.params, t=t[0])
+            return analyze_sample(estimate.q, estimate.q_d, estimate.q_dd, self.params, t=t[0], measured_grip=grip)
         q_e, qd_e, qdd_e = estimate.q[None], estimate.q_d[None], estimate.q_dd[None]
         if self._reference is None:
             self._reference = ReferenceMotion(self.params)
         arm = arm_motion(q_e, qd_e, qdd_e, self.params.robot, self.params.gripper)
         motion = self._reference.run(t, q_e, qd_e, qdd_e, arm=arm)
         return result_from_motion(t, q_e[:, -1], arm, motion, self.params, 'reference',
-                                  self.params.simulation.wrench_solver)
+                                  self.params.simulation.wrench_solver, np.array([grip]))
 
-    def push(self, stamp_ns, q):
-        """:meth:`add` then :meth:`answer`: one sample, stamp_ns [ns], q (n,) -> :class:`OnlineStep`."""
-        outcome = self.add(stamp_ns, q)
+    def push(self, stamp_ns, q, grip_force=math.nan):
+        """:meth:`add` then :meth:`answer`: one sample, stamp_ns [ns], q (n,), grip [N] -> :class:`OnlineStep`."""
+        outcome = self.add(stamp_ns, q, grip_force)
         if outcome in ('rejected', 'duplicate'):
             reason = self.window.last_reject_reason if outcome == 'rejected' else 'exact repeat of the last sample'
             return OnlineStep(None, None, (), '', reason)
