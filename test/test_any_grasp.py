@@ -4,7 +4,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from model_cases import GAP, LEVEL_Q6, LIFT, THESIS, smooth_motion, with_section
+from model_cases import GAP, LIFT, THESIS, smooth_motion, with_section
 from scipy.integrate import quad
 
 from slip_monitor.model import analyze, params_from_dict

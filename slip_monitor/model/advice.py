@@ -78,7 +78,7 @@ def quality_at_gaps(gaps, lam, params):
 
 
 def quality_at_forces(forces, lam, params):
-    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for grip forces (G,) [N] -> (G, 2), at any gap that squeezes."""
+    """Q_i (3.22) at the fixed local wrenches lam (2, 4) for grip forces (G,) [N] -> (G, 2), at a squeezing gap."""
     forces = np.array(forces, dtype=float).reshape(-1)
     return _quality_at_forces(forces, _wrench_copy(lam), *contact_friction_constants(params)[1:])
 

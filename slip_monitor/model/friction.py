@@ -151,7 +151,7 @@ def friction_constants(friction):
 
 
 def contact_friction_constants(params):
-    """grip_constants, then friction_constants, of Params: what :func:`contact_friction` takes after lam, gaps, readings."""
+    """grip_constants, then friction_constants, of Params: what :func:`contact_friction` takes after its arrays."""
     return (*grip_constants(params), *friction_constants(params.friction))
 
 
