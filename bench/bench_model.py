@@ -152,7 +152,7 @@ def main():
         print(row(f'IRB 140 DH, {args.before}', before))
     thesis = load_params(default_params_path())
     franka = dataclasses.replace(
-        thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'test' / 'franka_like.urdf')),
+        thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'urdf' / 'franka_like.urdf')),
         gripper=GripperParams(finger_links=('panda_leftfinger', 'panda_rightfinger'),
                               finger_joints=('panda_finger_joint1', 'panda_finger_joint2'),
                               squeeze_axis_1=(0.0, -1.0, 0.0), squeeze_axis_2=(0.0, 1.0, 0.0),

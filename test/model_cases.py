@@ -52,7 +52,7 @@ def smooth_motion(duration=10.0, rate=1000.0, amplitudes=(0.3, 0.25, -0.3, 0.4, 
     return t, q, qd, qdd
 
 
-FRANKA_URDF = Path(__file__).with_name('franka_like.urdf')
+FRANKA_URDF = Path(__file__).resolve().parents[1] / 'urdf' / 'franka_like.urdf'
 # The Franka-like arm's fingers: each contact sits on its finger's origin
 # plane, d_c = 45 mm out along the approach axis (the hand's z), and its
 # normal points back towards the other finger.

@@ -142,6 +142,9 @@ def test_console_scripts_name_existing_functions():
 
 def test_files_are_found_where_this_package_runs_from():
     assert share_path('config', 'irb140_pg70_ball.yaml').is_file()
+    # The presets and the URDFs they name (relative to the installed config folder).
+    for preset, urdf in (('franka_hand_box.yaml', 'franka_like.urdf'), ('ur_bottle.yaml', 'ur_like_adaptive.urdf')):
+        assert share_path('config', preset).is_file() and share_path('urdf', urdf).is_file()
     assert share_path('data', 'experiments', 'UD-7.csv').is_file()
     assert share_path('launch', 'monitor.launch.py').is_file()
     if INSTALL_PREFIX is None:
