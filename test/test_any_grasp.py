@@ -1,6 +1,7 @@
 """Rigid objects held off their centre of mass, force-controlled grip, fixed pads: by hand and by oracles."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -191,3 +192,27 @@ def test_the_exact_limit_in_the_model():
     np.testing.assert_allclose(ellipsoid.quality_contacts, u**2 + w**2, rtol=1e-12)
     # Combined load: the exact limit is nearer than the ellipsoid says.
     assert np.all(result.quality_contacts > 1.02 * ellipsoid.quality_contacts)
+
+
+def test_force_needed_over_a_plan_by_hand():
+    from slip_monitor.commands.check_plan import with_force
+    from slip_monitor.planning.assess import PlanAssessment, report_lines
+    from slip_monitor.planning.check import PlanMotion, force_needed, grip_needed
+
+    # Raised at 3 m/s^2 then held: the lift is the worst, f_t = m (g + a) / 2 per contact, no torsion.
+    t, q, qd, qdd = lift(3.0)
+    qdd[25:] = 0.0
+    motion = PlanMotion(t, q, qd, qdd, 'test', True)
+    params, target = grasp(LIFT), 0.5
+    grip = grip_needed(motion, params, target)
+    assert grip == force_needed(motion, params, target) and grip.feasible and grip.gap == GAP
+    assert grip.grip_force == pytest.approx(MASS * (G + 3.0) / (2 * THESIS.friction.mu * np.sqrt(target)), rel=2e-4)
+    assert grip.max_quality <= target
+    assert with_force(params, 33.0).gripper.grip_force.force == 33.0
+    with pytest.raises(ValueError, match='--force needs gripper.grip_force.source constant or measured'):
+        with_force(THESIS, 33.0)
+    check = SimpleNamespace(verdict='ok', target=target, interpolation='test', t=t, first_slip=None, peak_contact=1,
+                            peak_quality=0.1, peak_time=0.0, margin=0.4)
+    lines = report_lines(PlanAssessment(check=check, grip=grip, scaling=None, retiming=None, gap=GAP,
+                                        force_controlled=True))
+    assert f'grip needed: force {grip.grip_force:.3f} N' in lines[-1]

@@ -1,5 +1,6 @@
 """``slip-monitor check-plan PLAN``: slip verdict, grip needed, uniform scaling and a slip-safe retiming of a plan."""
 
+import dataclasses
 from pathlib import Path
 
 from slip_monitor.logs.plan_file import read_plan, write_plan
@@ -16,13 +17,17 @@ def register(subparsers):
     parser = subparsers.add_parser(
         'check-plan', help='check a planned trajectory before it runs: slip, grip needed, slip-safe retiming',
         description='Evaluate a JointTrajectory the way joint_trajectory_controller interpolates it, predict slip '
-                    'over it, find the widest finger gap that keeps every Q_i at or below the target, the uniform '
+                    'over it, find the widest finger gap (position-controlled soft object) or the least grip force '
+                    '(force-controlled gripper) that keeps every Q_i at or below the target, the uniform '
                     'slow-down k that would, and a time-optimal slip-safe retiming (toppra). Settings not given '
                     'here come from the guard section of config/nodes.yaml.')
     parser.add_argument('plan', type=Path, help='JointTrajectory as YAML (the layout of ros2 topic echo --once), '
                                                 'or a CSV joint log (positions only)')
     parser.add_argument('--gap', type=float, metavar='M',
                         help='finger gap [m] when the plan has no gripper joint (default guard.finger_gap)')
+    parser.add_argument('--force', type=float, metavar='N',
+                        help='grip force [N] to check the plan with, for a force-controlled gripper (grip source '
+                             'constant or measured; default gripper.grip_force.force)')
     parser.add_argument('--target', type=float, metavar='Q', help='Q_i target, 0 < Q < 1 (default guard.target)')
     parser.add_argument('--retime', type=Path, metavar='OUT', help='write the retimed plan here (same YAML layout)')
     parser.add_argument('--plot', type=Path, metavar='PNG', help='plot Q_i over time: plan, scaled, retimed')
@@ -32,8 +37,20 @@ def register(subparsers):
     parser.set_defaults(func=run)
 
 
+def with_force(params, force):
+    """Params holding the set grip force [N]; ValueError unless the gripper is force-controlled."""
+    grip = params.gripper.grip_force
+    if grip.source == 'polynomial':
+        raise ValueError('--force needs gripper.grip_force.source constant or measured; this parameter file '
+                         'squeezes a soft object by position (use --gap)')
+    return dataclasses.replace(params, gripper=dataclasses.replace(
+        params.gripper, grip_force=dataclasses.replace(grip, force=force)))
+
+
 def run(args):
     params = load_params(args.params or default_params_path())
+    if args.force is not None:
+        params = with_force(params, args.force)
     settings = GuardSettings(**node_defaults('guard'))
     plan = read_plan(args.plan, settings.joint_names, settings.gripper_joint)
     assessment = assess_plan(plan, params, settings, gap=args.gap, target=args.target)

@@ -138,15 +138,10 @@ def force_advice(lam, params, target):
     Infeasible (grip_force nan) when max_force (or FORCE_CEILING) leaves a
     Q_i above target.
     """
-    grip = params.gripper.grip_force
-    ceiling = grip.max_force if grip.max_force > 0.0 else FORCE_CEILING
-    force, worst = _least_force(np.array(lam, dtype=float), float(target), ceiling, FORCE_TOLERANCE,
-                                *contact_friction_constants(params)[1:])
+    force, reason = least_force(np.asarray(lam, dtype=float)[None], params, target)
     if math.isnan(force):
-        limit = f'max_force={ceiling:g} N' if grip.max_force > 0.0 else f'{ceiling:g} N'
         return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan, quality_contacts=(math.nan, math.nan),
-                          reason=f'no grip force up to {limit} brings both Q_i to <= {target:g}: max Q_i = '
-                                 f'{worst:.3g} there')
+                          reason=reason)
     quality = quality_at_forces([force], lam, params)[0]
     return GripAdvice(gap=math.nan, feasible=True, grip_force=float(force),
                       quality_contacts=tuple(float(x) for x in quality),
@@ -179,18 +174,42 @@ def _quality_at_forces(forces, lam, width, force_poly, force, mu, c, gamma, kapp
                             force, mu, c, gamma, kappa, limit)[6]
 
 
+def least_force(lams, params, target):
+    """Least grip force F [N] with every Q_i <= target at all the wrenches lams (T, 2, 4), and a reason.
+
+    Bounded by gripper.grip_force.max_force (FORCE_CEILING when 0); F is
+    nan, the reason saying why, when the bound does not suffice.
+    """
+    grip = params.gripper.grip_force
+    ceiling = grip.max_force if grip.max_force > 0.0 else FORCE_CEILING
+    lams = np.ascontiguousarray(lams, dtype=float)
+    force, worst = _least_force(lams, float(target), ceiling, FORCE_TOLERANCE, *contact_friction_constants(params)[1:])
+    if math.isnan(force):
+        limit = f'max_force={ceiling:g} N' if grip.max_force > 0.0 else f'{ceiling:g} N'
+        return force, f'no grip force up to {limit} brings every Q_i to <= {target:g}: max Q_i = {worst:.3g} there'
+    return force, f'least grip force with max Q_i <= {target:g}'
+
+
 @compiled
-def _least_force(lam, target, ceiling, tolerance, width, force_poly, force, mu, c, gamma, kappa, limit):
-    """Bisection of :func:`force_advice`, compiled: (least force meeting target [N] or nan, max Q_i at the ceiling)."""
-    at_ceiling = _quality_at_forces(np.array([ceiling]), lam, width, force_poly, force, mu, c, gamma, kappa, limit)
-    worst = max(at_ceiling[0, 0], at_ceiling[0, 1])
+def _worst_at_force(lams, grip, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """The largest Q_i over all samples and contacts of the wrenches lams (T, 2, 4) held with grip force grip [N]."""
+    samples = lams.shape[0]
+    quality = contact_friction(lams, np.zeros(samples), np.full(samples, grip), MEASURED, width, force_poly, force,
+                               mu, c, gamma, kappa, limit)[6]
+    return quality.max()
+
+
+@compiled
+def _least_force(lams, target, ceiling, tolerance, width, force_poly, force, mu, c, gamma, kappa, limit):
+    """Bisection of :func:`least_force`, compiled: (least force meeting target [N] or nan, max Q_i at the ceiling)."""
+    constants = (width, force_poly, force, mu, c, gamma, kappa, limit)
+    worst = _worst_at_force(lams, ceiling, *constants)
     if not worst <= target:
         return np.nan, worst
     lo, hi = 0.0, ceiling   # no force holds nothing (Q_i = inf): lo is infeasible, hi feasible
     while hi - lo > tolerance * hi:
         middle = 0.5 * (lo + hi)
-        quality = _quality_at_forces(np.array([middle]), lam, width, force_poly, force, mu, c, gamma, kappa, limit)
-        if max(quality[0, 0], quality[0, 1]) <= target:
+        if _worst_at_force(lams, middle, *constants) <= target:
             hi = middle
         else:
             lo = middle

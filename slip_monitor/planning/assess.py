@@ -13,7 +13,8 @@ class PlanAssessment:
 
     check (PlanCheck), grip (GripNeeded), scaling (UniformScaling or None),
     retiming (Retiming or None); gap: the finger gap used when the plan has
-    none [m].
+    none [m]; force_controlled: the grip needed is a force (the gripper's
+    grip source is constant or measured), not a gap.
     """
 
     check: object
@@ -21,6 +22,7 @@ class PlanAssessment:
     scaling: object
     retiming: object
     gap: float
+    force_controlled: bool = False
 
 
 def joint_map(settings):
@@ -43,7 +45,7 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     grip = grip_needed(motion, params, target, settings.min_gap) if grip else None
     scaled = uniform_scaling(motion, params, target, joint_limits(settings)) if scaling else None
     retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None
-    return PlanAssessment(check, grip, scaled, retimed, gap)
+    return PlanAssessment(check, grip, scaled, retimed, gap, params.gripper.grip_force.source != 'polynomial')
 
 
 def joint_limits(settings):
@@ -76,7 +78,9 @@ def report_lines(assessment):
              f'first slip: {_ms(check.first_slip)}',
              f'peak Q_{check.peak_contact} = {check.peak_quality:.4g} at {check.peak_time:.3f} s '
              f'(margin {check.margin:+.4g})']
-    if grip.feasible:
+    if grip.feasible and assessment.force_controlled:
+        lines.append(f'grip needed: force {grip.grip_force:.3f} N (max Q_i {grip.max_quality:.4g} there)')
+    elif grip.feasible:
         lines.append(f'grip needed: gap {grip.gap * 1e3:.3f} mm, F_ob = {grip.grip_force:.3f} N '
                      f'(max Q_i {grip.max_quality:.4g} there)')
     else:

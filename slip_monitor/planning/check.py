@@ -11,6 +11,7 @@ geometry and the object's inertia change with the gap, so each trial gap
 reruns the model rather than holding the contact wrenches fixed.
 """
 
+import dataclasses
 from dataclasses import dataclass
 import math
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model import analyze
+from slip_monitor.model.advice import least_force
 from slip_monitor.planning.plan import evaluate_plan, interpolation_name, JointMap, plan_grid, PlanError
 
 # The monitor's joint names (config/nodes.yaml), the default mapping of a plan's joints.
@@ -225,7 +227,7 @@ def _worst(motion, gaps, params):
 
 
 def _check_min_gap(min_gap, params):
-    diameter = params.object.diameter
+    diameter = params.object.width_m
     min_gap = diameter / 2.0 if min_gap is None else float(min_gap)
     if not 0.0 < min_gap < diameter:
         raise ValueError(f'min_gap={min_gap!r}; expected 0 < min_gap < d_e = {diameter:g} m')
@@ -251,7 +253,7 @@ def widest_gaps(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     evaluations = worst.size
     reachable = worst <= target
     lo = np.where(reachable, min_gap, np.nan)
-    hi = np.full(worst.size, params.object.diameter if max_gap is None else float(max_gap))
+    hi = np.full(worst.size, params.object.width_m if max_gap is None else float(max_gap))
     live = np.flatnonzero(reachable)
     while live.size:
         if prune:
@@ -276,8 +278,11 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     :param target: 0 < target < 1.
     :param min_gap: tightest gap the gripper allows [m] (default d_e / 2).
     :param tolerance: bracket width that ends the bisection [m].
-    :return: :class:`GripNeeded`.
+    :return: :class:`GripNeeded`. A force-controlled gripper (grip source
+        constant or measured) gets :func:`force_needed` instead.
     """
+    if params.gripper.grip_force.source != 'polynomial':
+        return force_needed(motion, params, target)
     min_gap = _check_min_gap(min_gap, params)
     # Every GRIP_STRIDE-th sample first: its answer bounds the full one from above. Only the samples
     # that exceed the target at that gap can need a tighter one.
@@ -293,6 +298,26 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
                                      max_gap=bound)
             evaluations += more
     return grip_from_gaps(motion, gaps, params, target, min_gap, evaluations)
+
+
+def force_needed(motion, params, target=0.5):
+    """Least constant grip force with max Q_i <= target over the whole motion, for a force-controlled gripper.
+
+    The QP's wrenches (3.15) do not depend on the grip force, so one model
+    run at the motion's own gap gives them all, and the force follows by
+    bisection (advice.least_force), bounded by gripper.grip_force.max_force.
+    :return: :class:`GripNeeded` with gap the motion's (first) gap.
+    """
+    target = check_target(target)
+    result = analyze_motion(motion, params, mode='direct')
+    force, reason = least_force(result.lam, params, target)
+    gap = float(motion.q[0, -1])
+    if math.isnan(force):
+        return GripNeeded(False, gap, math.nan, float(np.max(result.quality_contacts)), reason, motion.t.size)
+    held = dataclasses.replace(params, gripper=dataclasses.replace(
+        params.gripper, grip_force=dataclasses.replace(params.gripper.grip_force, source='constant', force=force)))
+    worst = analyze_motion(motion, held, mode='direct').quality_contacts
+    return GripNeeded(True, gap, float(force), float(np.max(worst)), reason + ' over the plan', 2 * motion.t.size)
 
 
 def grip_from_gaps(motion, gaps, params, target, min_gap, evaluations=0):
