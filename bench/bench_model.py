@@ -173,13 +173,14 @@ def main():
 
 def online_reference_line(params):
     """OnlineGrasp in reference mode on the motion at RATE: per-sample add + answer, after the window fills."""
+    from slip_monitor.live.samples import Sample
     from slip_monitor.model.online import OnlineGrasp
     t, q, _, _ = motion()
     online = OnlineGrasp(params, mode='reference')
     latencies = []
     for k in range(SINGLE_SAMPLES):
         start = time.perf_counter()
-        step = online.push(round(t[k] * 1e9), q[k])
+        step = online.push(Sample(stamp_ns=round(t[k] * 1e9), q=q[k], grasp=''))
         if step.result is not None:
             latencies.append(time.perf_counter() - start)
     single = np.asarray(latencies[SINGLE_WARMUP:]) * 1e6

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from region_match import assert_regions_match
 
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.live.samples import Sample
 from slip_monitor.logs.replay_schedule import ReplaySchedule
 from slip_monitor.model import analyze, load_params
 from slip_monitor.model.online import OnlineGrasp, SlipEdgeTracker
@@ -18,6 +19,11 @@ from slip_monitor.model.smoothing import fit_joint_splines
 
 PARAMS = load_params(default_params_path())
 NS = 1_000_000_000
+
+
+def joint_sample(stamp_ns, q):
+    """A sample as the monitor's reader makes it: stamp [ns] and joints (n + 1,)."""
+    return Sample(stamp_ns=stamp_ns, q=q, grasp='')
 
 
 def test_tracker_regions_equal_offline_slip_regions():
@@ -47,7 +53,7 @@ def test_online_regions_match_offline_analysis():
     offline = [r for r in analyze(t, *splines(t), PARAMS).regions if r.contact == 1]
     online = OnlineGrasp(PARAMS)
     for k in range(t.size):
-        online.push(round(t[k] * NS), q[k])
+        online.push(joint_sample(round(t[k] * NS), q[k]))
     online.finish()
     live = [r for r in online.tracker.regions if r.contact == 1]
     assert len(offline) >= 3
@@ -59,7 +65,8 @@ def test_reference_mode_runs_online_and_agrees_with_direct():
     direct, reference = OnlineGrasp(PARAMS, mode='direct'), OnlineGrasp(PARAMS, mode='reference')
     pairs = []
     for k in range(0, 300):
-        a, b = direct.push(round(t[k] * NS), q[k]), reference.push(round(t[k] * NS), q[k])
+        sample = joint_sample(round(t[k] * NS), q[k])
+        a, b = direct.push(sample), reference.push(sample)
         if a.result is not None:
             pairs.append((a.result.quality_contacts[0], b.result.quality_contacts[0]))
     assert pairs
@@ -70,18 +77,19 @@ def test_bad_samples_rejected_and_stamps_reset_cleanly():
     t, q = short_chirp()
     online = OnlineGrasp(PARAMS)
     for k in range(50):
-        online.push(round(t[k] * NS), q[k])
+        online.push(joint_sample(round(t[k] * NS), q[k]))
     nan = q[50].copy()
     nan[2] = np.nan
-    assert online.push(round(t[50] * NS), nan).rejected
-    assert online.push(round(t[50] * NS), q[50, :6]).rejected
-    duplicate = online.push(round(t[49] * NS), q[49])
+    assert online.push(joint_sample(round(t[50] * NS), nan)).rejected
+    assert online.push(joint_sample(round(t[50] * NS), q[50, :6])).rejected
+    duplicate = online.push(joint_sample(round(t[49] * NS), q[49]))
     assert 'repeat' in duplicate.rejected and not duplicate.reset
     assert online.window.duplicates == 1
-    backwards = online.push(round(t[10] * NS), q[10])
+    backwards = online.push(joint_sample(round(t[10] * NS), q[10]))
     assert 'backwards' in backwards.reset and backwards.result is None
     # After a reset the window refills: no stale derivatives come out before it is full.
-    outputs = [online.push(round(t[k] * NS), q[k]).result for k in range(11, 11 + PARAMS.estimation.window)]
+    outputs = [online.push(joint_sample(round(t[k] * NS), q[k])).result
+               for k in range(11, 11 + PARAMS.estimation.window)]
     assert all(r is None for r in outputs[:PARAMS.estimation.window - 2])
     assert outputs[-1] is not None
     assert online.window.resets == 1 and online.window.rejected == 2
@@ -92,7 +100,7 @@ def test_gap_at_or_above_diameter_is_grasp_lost_not_a_crash():
     q = q.copy()
     q[:, 6] = PARAMS.object.diameter
     online = OnlineGrasp(PARAMS)
-    steps = [online.push(round(t[k] * NS), q[k]) for k in range(60)]
+    steps = [online.push(joint_sample(round(t[k] * NS), q[k])) for k in range(60)]
     results = [s.result for s in steps if s.result is not None]
     assert results and all(r.grasp_lost[0] and r.slip[0].all() for r in results)
     starts = [e for s in steps for e in s.events if e.kind == 'start']
@@ -142,7 +150,7 @@ def level_stream(n, gap, step_ns=10_000_000):
 @pytest.mark.parametrize('gap', [0.0, -0.0, 1e-12, 1e-300, PARAMS.object.diameter * 0.01])
 def test_closed_gripper_is_a_no_object_state(gap):
     online = OnlineGrasp(PARAMS, gap_min=PARAMS.object.diameter * 0.02)
-    steps = [online.push(*sample) for sample in level_stream(60, gap)]
+    steps = [online.push(joint_sample(*sample)) for sample in level_stream(60, gap)]
     answered = [s for s in steps if s.result is not None]
     assert answered and not any(s.error for s in steps)
     for step in answered:
@@ -157,14 +165,14 @@ def test_a_model_failure_is_one_lost_answer_and_the_stream_goes_on():
     online = OnlineGrasp(PARAMS)
     samples = level_stream(120, 0.0457)
     samples[40][1][1] = 1e155
-    steps = [online.push(*sample) for sample in samples]
+    steps = [online.push(joint_sample(*sample)) for sample in samples]
     errors = [k for k, s in enumerate(steps) if s.error]
     assert errors and errors[0] == 40 and all(s.result is None for s in steps if s.error)
     # Answers resume once the spike has left the window (32 samples), and are those of a clean stream.
     assert steps[-1].result is not None and not steps[-1].error
     clean = OnlineGrasp(PARAMS)
     for sample in level_stream(120, 0.0457)[80:]:
-        reference = clean.push(*sample)
+        reference = clean.push(joint_sample(*sample))
     np.testing.assert_allclose(steps[-1].result.quality_contacts, reference.result.quality_contacts, rtol=1e-9)
 
 
@@ -173,8 +181,8 @@ def test_time_window_answers_at_5_khz():
     counted = OnlineGrasp(PARAMS)
     timed = OnlineGrasp(PARAMS, span=0.128, capacity=2000)
     samples = level_stream(1000, 0.0457, step_ns=200_000)
-    assert all(counted.push(*s).result is None for s in samples)
-    answers = [timed.push(*s).result for s in samples]
+    assert all(counted.push(joint_sample(*s)).result is None for s in samples)
+    answers = [timed.push(joint_sample(*s)).result for s in samples]
     assert sum(r is not None for r in answers) == 1000 - 640
 
 
@@ -194,7 +202,7 @@ def test_online_grasp_never_raises(start_ns, samples):
     stamp_ns = start_ns
     for step_ns, q in samples:
         stamp_ns += step_ns
-        step = online.push(stamp_ns, np.array(q))
+        step = online.push(joint_sample(stamp_ns, np.array(q)))
         assert (step.result is None) == (step.stamp_ns is None)
         if step.result is not None:
             assert not np.isnan(step.result.quality_contacts).any()
@@ -203,18 +211,15 @@ def test_online_grasp_never_raises(start_ns, samples):
 
 def answer_in_batches(online, samples, size):
     """Steps of samples (stamp_ns, q) answered `size` at a time, as the monitor answers a backlog; None if not taken."""
+    records = [joint_sample(*sample) for sample in samples]
+    position = {id(record): k for k, record in enumerate(records)}
     steps = [None] * len(samples)
-    for first in range(0, len(samples), size):
-        queued = []
-        for k in range(first, min(first + size, len(samples))):
-            outcome = online.add(*samples[k])
-            if outcome == 'reset':
-                queued = []
-            if outcome not in ('rejected', 'duplicate'):
-                queued.append((k, online.estimate()))
-        if queued:
-            for (k, _), step in zip(queued, online.answer_estimates([e for _, e in queued])):
-                steps[k] = step
+    for first in range(0, len(records), size):
+        for record in records[first:first + size]:
+            if online.add(record) not in ('rejected', 'duplicate'):
+                online.estimate()
+        for step in online.answer():
+            steps[position[id(step.sample)]] = step
     return steps
 
 
@@ -237,7 +242,7 @@ def test_a_backlog_answered_in_one_model_run_equals_sample_by_sample(size):
     t, q = short_chirp()
     samples = [(round(t[k] * NS), q[k]) for k in range(600)]
     single_online, batch_online = OnlineGrasp(PARAMS), OnlineGrasp(PARAMS)
-    single = [single_online.push(*sample) for sample in samples]
+    single = [single_online.push(joint_sample(*sample)) for sample in samples]
     batched = answer_in_batches(batch_online, samples, size)
     assert sum(s.result is not None for s in single) > 500
     assert any(s is not None and s.index > 0 for s in batched), 'no answer came from a batch'
@@ -254,7 +259,7 @@ def test_a_backlog_with_a_failure_or_a_closed_gripper_loses_only_those_samples()
     for k in range(100, 110):
         samples[k][1][-1] = 0.0
     reference = OnlineGrasp(PARAMS, gap_min=0.001)
-    single = [reference.push(*sample) for sample in samples]
+    single = [reference.push(joint_sample(*sample)) for sample in samples]
     batched = answer_in_batches(OnlineGrasp(PARAMS, gap_min=0.001), samples, 8)
     errors = [k for k, s in enumerate(single) if s.error]
     assert errors and [k for k, s in enumerate(batched) if s and s.error] == errors

@@ -4,11 +4,14 @@
 (:class:`~slip_monitor.model.smoothing.JointStateWindow`, 3.8.1) and runs the
 grasp model on the estimate, in direct mode (all of a sample at once) or
 reference mode (the RK4 of 3.8.3 carried from one sample to the next).
-Adding a sample and answering are separate steps, so a caller that falls
-behind adds every pending sample, takes the window's estimate after each
-one it will answer, and answers them all in one run of the model
-(:meth:`OnlineGrasp.answer_estimates`): in direct mode its cost grows by
-about a tenth per extra sample, so a backlog costs little more than one.
+Adding a sample, taking the estimate and answering are separate steps
+(:meth:`OnlineGrasp.add`, :meth:`~OnlineGrasp.estimate`,
+:meth:`~OnlineGrasp.answer`), so a caller that falls behind adds every
+pending sample, takes the window's estimate after each one it will answer,
+and answers them all in one run of the model: in direct mode its cost grows
+by about a tenth per extra sample, so a backlog costs little more than one.
+An estimator reset drops the estimates taken before it: they describe the
+window the reset closed.
 :class:`SlipEdgeTracker` turns the per-sample slip flags into region start
 and end events, the online counterpart of
 :func:`~slip_monitor.model.slip.slip_regions`.
@@ -20,7 +23,9 @@ singular when the two contacts meet. Any exception the model raises on one
 sample is caught and returned as :attr:`OnlineStep.error`, so one bad
 estimate never ends a stream.
 
-Times: the caller passes integer nanoseconds (ROS stamps); the model sees
+Samples: anything with ``stamp_ns`` (integer nanoseconds, a ROS stamp) and
+``q`` (n,) (:class:`slip_monitor.live.samples.Sample`, whose other fields
+ride along to the step that answers it); the model sees
 seconds since the first sample of the current window, so a stamp near 1.7e9 s
 of wall time loses no precision in the spline fit.
 """
@@ -136,28 +141,35 @@ def no_object_result(t, params):
                        T_wc=np.broadcast_to(np.eye(4), (t.size, 2, 4, 4)).copy(), mode='no_object', **state)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class OnlineStep:
-    """What one sample produced.
+    """What one sample produced; :meth:`empty` is the step without an answer.
 
-    stamp_ns: the stamp the outputs describe (newest sample - delay), or
-    None while the estimator warms up, after a rejected sample or a model
-    error; result: GraspResult whose row ``index`` is that time (T = 1 for
-    one sample, the batch's for several), or None; events:
-    SlipEvents; reset: why the estimator restarted on this sample ('' if
-    it did not); rejected: why the sample was dropped ('' if it was not);
-    error: the model's exception on this sample as 'Type: message' ('' if
-    none); no_object: the gripper was closed (gap <= gap_min).
+    stamp_ns: the stamp the outputs describe (its sample - delay), or None
+    while the estimator warms up, after a rejected sample or a model error;
+    result: GraspResult whose row ``index`` is that time (T = 1 for one
+    sample, the batch's for several), or None; events: SlipEvents; reset:
+    why the estimator restarted since the last answer ('' if it did not);
+    rejected: why the sample was dropped ('' if it was not); error: the
+    model's exception on this sample as 'Type: message' ('' if none);
+    no_object: the gripper was closed (gap <= gap_min); sample: the sample
+    answered (None for a rejected one).
     """
 
     stamp_ns: int
     result: object
-    events: tuple
-    reset: str
-    rejected: str
+    events: tuple = ()
+    reset: str = ''
+    rejected: str = ''
     error: str = ''
     no_object: bool = False
     index: int = 0
+    sample: object = None
+
+    @classmethod
+    def empty(cls, sample=None, rejected='', error=''):
+        """The step of a sample that got no answer: warming up, rejected (why) or a model error (which)."""
+        return cls(stamp_ns=None, result=None, rejected=rejected, error=error, sample=sample)
 
 
 class OnlineGrasp:
@@ -192,53 +204,67 @@ class OnlineGrasp:
         self._resets_seen = 0
         self._pending_reset = ''
         self._pending_events = []
+        self._newest = None
+        self._queued = []
         self.processed = 0
 
-    def add(self, stamp_ns, q):
-        """Store one sample, stamp_ns [ns], q (n,) joints [rad, m]; returns the window's outcome.
+    def add(self, sample):
+        """Store one sample (stamp_ns [ns], q (n,) joints [rad, m]); returns the window's outcome.
 
         'added', 'duplicate', 'restamped', 'reset' or 'rejected' (see
-        :meth:`JointStateWindow.add`); a reset closes the open slip regions,
-        whose events the next :meth:`answer` returns.
+        :meth:`JointStateWindow.add`). A reset closes the open slip regions,
+        whose events the next :meth:`answer` returns, and drops the
+        estimates queued since the last answer: they describe the closed window.
         """
         if self._origin_ns is None:
-            self._origin_ns = int(stamp_ns)
-        outcome = self.window.add((int(stamp_ns) - self._origin_ns) / NS_PER_S, q)
+            self._origin_ns = int(sample.stamp_ns)
+        outcome = self.window.add((int(sample.stamp_ns) - self._origin_ns) / NS_PER_S, sample.q)
+        if outcome not in ('rejected', 'duplicate'):
+            self._newest = sample
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
             self._pending_reset = self.window.last_reset_reason
             self._pending_events += self.tracker.close()
             self._reference = None
+            self._queued = []
         return outcome
 
     def estimate(self):
-        """The window's estimate at the newest sample - delay (JointEstimate, seconds since the origin), or None.
+        """Queue the window's estimate at the newest sample - delay for the next :meth:`answer`; returns it.
 
-        Take it right after the :meth:`add` of each sample to be answered,
-        and answer a list of them with :meth:`answer_estimates`.
+        A JointEstimate (seconds since the origin), or None while the window
+        fills (its step then has no answer). Take it right after the
+        :meth:`add` of each sample to be answered.
         """
-        return self.window.estimate()
+        estimate = self.window.estimate()
+        self._queued.append((self._newest, estimate))
+        return estimate
 
-    def answer(self):
-        """The model at the newest sample - delay -> :class:`OnlineStep` (result None while warming up)."""
-        return self.answer_estimates([self.estimate()])[0]
+    @property
+    def queued(self):
+        """The samples whose estimates wait for :meth:`answer`, oldest first."""
+        return tuple(sample for sample, _ in self._queued)
 
-    def answer_estimates(self, estimates):
-        """One :class:`OnlineStep` per estimate (oldest first), the model run once over them all.
+    def answer(self, keep=None):
+        """One :class:`OnlineStep` per queued estimate kept (oldest first), the model run once over them all.
 
-        estimates: from :meth:`estimate`, None while warming up; the steps
-        come in the same order, and the first carries the reset and the
-        events of :meth:`add` since the last answer. Estimates taken before
-        an estimator reset belong to the closed regions: drop them.
+        keep: one bool per :attr:`queued` sample (None: all); the others are
+        dropped unanswered, and the queue empties. The first step carries the
+        reset and the slip events of :meth:`add` since the last answer; with
+        nothing kept there is no step, and they wait for the next answer.
         """
+        queued, self._queued = self._queued, []
+        if keep is not None:
+            queued = [entry for entry, kept in zip(queued, keep, strict=True) if kept]
+        if not queued:
+            return []
         events, reset = tuple(self._pending_events), self._pending_reset
         self._pending_events, self._pending_reset = [], ''
-        usable = [e for e in estimates if e is not None]
-        batch = self._batch(usable)
-        answered = iter([self._step(batch, k, False) for k in range(len(usable))] if batch is not None else
-                        [self._single(estimate) for estimate in usable])
-        steps = [OnlineStep(None, None, (), '', '') if estimate is None else next(answered)
-                 for estimate in estimates] or [OnlineStep(None, None, (), '', '')]
+        usable = [(sample, estimate) for sample, estimate in queued if estimate is not None]
+        batch = self._batch([estimate for _, estimate in usable])
+        answered = iter([self._step(batch, k, False, sample) for k, (sample, _) in enumerate(usable)]
+                        if batch is not None else [self._single(sample, estimate) for sample, estimate in usable])
+        steps = [OnlineStep.empty(sample) if estimate is None else next(answered) for sample, estimate in queued]
         steps[0] = replace(steps[0], events=events + steps[0].events, reset=reset)
         return steps
 
@@ -262,8 +288,8 @@ class OnlineGrasp:
             return None
         return result
 
-    def _single(self, estimate):
-        """The step of one estimate, the model's failure caught."""
+    def _single(self, sample, estimate):
+        """The step of one sample's estimate, the model's failure caught."""
         t = np.array([estimate.t])
         no_object = bool(estimate.q[-1] <= self.gap_min)
         try:
@@ -274,16 +300,17 @@ class OnlineGrasp:
         # Whatever the model raises costs this sample, never the stream.
         except Exception as err:
             self._reference = None
-            return OnlineStep(None, None, (), '', '', error=f'{type(err).__name__}: {err}')
-        return self._step(result, 0, no_object)
+            return OnlineStep.empty(sample, error=f'{type(err).__name__}: {err}')
+        return self._step(result, 0, no_object, sample)
 
-    def _step(self, result, k, no_object):
+    def _step(self, result, k, no_object, sample):
         """The step of row k of a result: its stamp and the slip events it raises."""
         self.processed += 1
         stamp_ns = self._origin_ns + round(float(result.t[k]) * NS_PER_S)
         events = tuple(self.tracker.update(stamp_ns / NS_PER_S, result.slip[k], result.quality_contacts[k],
                                            result.grasp_lost[k]))
-        return OnlineStep(stamp_ns, result, events, '', '', no_object=no_object, index=k)
+        return OnlineStep(stamp_ns=stamp_ns, result=result, events=events, no_object=no_object, index=k,
+                          sample=sample)
 
     def _model(self, t, estimate):
         if self.mode == 'direct':
@@ -296,13 +323,14 @@ class OnlineGrasp:
         return result_from_motion(t, q_e[:, -1], arm, motion, self.params, 'reference',
                                   self.params.simulation.wrench_solver)
 
-    def push(self, stamp_ns, q):
-        """:meth:`add` then :meth:`answer`: one sample, stamp_ns [ns], q (n,) -> :class:`OnlineStep`."""
-        outcome = self.add(stamp_ns, q)
+    def push(self, sample):
+        """:meth:`add`, :meth:`estimate` then :meth:`answer`: one sample -> its :class:`OnlineStep`."""
+        outcome = self.add(sample)
         if outcome in ('rejected', 'duplicate'):
             reason = self.window.last_reject_reason if outcome == 'rejected' else 'exact repeat of the last sample'
-            return OnlineStep(None, None, (), '', reason)
-        return self.answer()
+            return OnlineStep.empty(rejected=reason)
+        self.estimate()
+        return self.answer()[0]
 
     def finish(self):
         """Close the regions still open (end of input); returns their events."""

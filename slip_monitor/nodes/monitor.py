@@ -4,11 +4,12 @@ r"""The ``slip_monitor_node``: joint states in, slip prediction out, sample by s
         -p monitor.finger_gap:=0.0457 -r joint_states:=/robot/joint_states
 
 Subscribes ``joint_states`` (sensor_msgs/JointState). Every sample passes
-one guarded path: read and bounded (slip_monitor.live.samples), into the
-online estimator (3.8.1), and the grasp model (slip_monitor.model.online);
-when samples queue up, all of them enter the estimator and the newest
-``monitor.max_batch`` are answered in one run of the model, the rest
-counted as decimated, and no answer goes out later than
+one guarded path: read and bounded (slip_monitor.live.samples), then
+admitted, batched and held to its deadline by slip_monitor.live.pipeline
+(the online estimator of 3.8.1 and the grasp model of
+slip_monitor.model.online): when samples queue up, all of them enter the
+estimator and the newest ``monitor.max_batch`` are answered in one run of
+the model, the rest counted as decimated, and no answer goes out later than
 ``monitor.max_latency`` after its sample's stamp. Each output is stamped
 with the time it describes (its sample minus ``estimation.delay``).
 Topics, parameters and QoS: README "ROS interface".
@@ -37,6 +38,7 @@ from msg_bridge.parameters import declare_section, declare_tree
 from msg_bridge.robot_description import params_with_robot_description
 from slip_monitor.joints import JointStateError
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
+from slip_monitor.live.pipeline import Arrival, describe_event, SamplePipeline
 from slip_monitor.live.samples import SampleReader
 from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.advice import grip_advice
@@ -44,7 +46,6 @@ from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
-from slip_monitor.units import NS_PER_S
 
 NODE_NAME = 'slip_monitor'
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE, 'best_effort': ReliabilityPolicy.BEST_EFFORT}
@@ -53,9 +54,6 @@ OUTPUT_DEPTH = 50
 # No QoS event handlers on the outputs: the executor visits every handler on every wake-up, which at 1 kHz
 # costs more than the model; a reader asking for incompatible QoS is still warned on its own side.
 QUIET_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
-# What the window's outcome of an added sample counts as on /diagnostics.
-OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
-GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
 # Slip regions are logged as they close; the node keeps only the newest few, so memory stays flat.
 REGIONS_KEPT = 100
 
@@ -64,17 +62,6 @@ def model_defaults():
     """The model's sections of the package's parameter file, as declaration defaults."""
     path = default_params_path()
     return ros_parameters(yaml.safe_load(path.read_text()), path)
-
-
-def describe_event(event):
-    """One log line for a SlipEvent."""
-    if event.kind == 'start':
-        what = 'grasp lost: no squeeze or no object' if event.grasp_lost else f'friction use {event.quality:.3g}'
-        return f'slip START contact {event.contact} at t = {event.t:.3f} s ({what})'
-    region = event.region
-    return (f'slip END   contact {event.contact}: {region.start:.3f} -> {region.end:.3f} s '
-            f'({region.end - region.start:.3f} s, peak friction use {region.peak_quality:.3g} '
-            f'at {region.peak_time:.3f} s)')
 
 
 class SlipMonitorNode(Node):
@@ -106,10 +93,13 @@ class SlipMonitorNode(Node):
                                     settings.gap_min, settings.gap_bound, self._params.object.diameter,
                                     robot=self._robot)
         self._gap = settings.finger_gap
-        self._max_latency_ns = round(settings.max_latency * NS_PER_S)
-        self._backlog_age_ns = round(settings.backlog_age * NS_PER_S)
         expected = 1.0 / settings.expected_rate if settings.expected_rate > 0 else 0.0
         self._stats = InputStats(time.monotonic(), expected_period=expected)
+        logger = self.get_logger()
+        self._pipeline = SamplePipeline(
+            self._online, self._stats, self._now_ns, self._publish, max_batch=settings.max_batch,
+            max_latency=settings.max_latency, backlog_age=settings.backlog_age, info=logger.info,
+            warn=lambda text: logger.warning(text, throttle_duration_sec=settings.log_throttle))
         self._contacts = [ContactReport(i + 1, settings.warn_quality) for i in range(2)]
         self._contacts_due = SampleThrottle(settings.output_period)
         self._markers_due = SampleThrottle(settings.markers_period)
@@ -170,11 +160,6 @@ class SlipMonitorNode(Node):
                 self.get_logger().info(f'finger gap set to {self._gap:g} m')
         return SetParametersResult(successful=True)
 
-    def _skip(self, reason, detail):
-        self._stats.skip(reason, detail)
-        self.get_logger().warning(f'sample skipped ({reason}): {detail} [{self._stats.skipped_total} skipped so far]',
-                                  throttle_duration_sec=self._settings.log_throttle)
-
     def _pending(self):
         """Messages already queued behind the one the executor handed over, oldest first."""
         pending = []
@@ -188,93 +173,17 @@ class SlipMonitorNode(Node):
 
     def _on_joint_state(self, msg, info):
         messages = [(msg, info)] + (self._pending() if self._settings.decimate else [])
-        # Every sample enters the estimator; the newest max_batch are answered, in one run of the model.
-        answered_from = len(messages) - self._settings.max_batch
-        queued = []
-        for position, (message, message_info) in enumerate(messages):
-            taken = self._take(message, message_info)
-            if taken is None:
-                continue
-            stamp_ns, outcome = taken
-            if outcome == 'reset' and queued:
-                # Their estimates belong to the window the reset closed.
-                self._stats.decimated(len(queued))
-                queued = []
-            if position < answered_from:
-                self._stats.decimated()
-            else:
-                queued.append((stamp_ns, self._online.estimate()))
-        if queued:
-            self._answer(queued)
+        self._pipeline.run([self._arrival(message, message_info) for message, message_info in messages])
 
-    def _take(self, msg, info):
-        """One message into the estimator: (stamp [ns], the window's outcome) if it took it, else None (counted)."""
+    def _arrival(self, msg, info):
+        sequence = info.get('publication_sequence_number')
         try:
-            sample = self._reader.read(msg, self._gap)
+            return Arrival(sequence, sample=self._reader.read(msg, self._gap))
         except JointStateError as err:
-            self._stats.receive(info.get('publication_sequence_number'))
-            self._skip(err.reason, str(err))
-            return None
-        self._stats.receive(info.get('publication_sequence_number'), sample.stamp_ns)
-        outcome = self._online.add(sample.stamp_ns, sample.q)
-        if outcome in OUTCOME_SKIPS:
-            detail = self._online.window.last_reject_reason if outcome == 'rejected' else \
-                f'exact repeat of the sample stamped {sample.stamp_ns} ns'
-            self._skip(OUTCOME_SKIPS[outcome], detail)
-            return None
-        if outcome == 'restamped':
-            self._stats.state('restamped')
-        if sample.grasp:
-            self._stats.state(GRASP_STATES[sample.grasp])
-        return sample.stamp_ns, outcome
+            return Arrival(sequence, refused=err)
 
     def _now_ns(self):
         return self.get_clock().now().nanoseconds
-
-    def _answer(self, queued):
-        """Run the model on the queued (sample stamp [ns], estimate), oldest first, and publish what is in time.
-
-        Beyond max_latency a sample is late; beyond backlog_age (but the
-        newest) it is decimated, so a node that fell behind answers fresh
-        samples rather than a stale backlog.
-        """
-        now_ns = self._now_ns()
-        ages = [now_ns - sample_ns for sample_ns, _ in queued]
-        for (sample_ns, _), age in zip(queued, ages):
-            if age > self._max_latency_ns:
-                self._skip('late', f'sample stamped {sample_ns} ns is older than max_latency before the model ran')
-        newest = len(queued) - 1
-        fresh = [entry for k, (entry, age) in enumerate(zip(queued, ages))
-                 if age <= self._max_latency_ns and (k == newest or age <= self._backlog_age_ns)]
-        self._stats.decimated(sum(age <= self._max_latency_ns for age in ages) - len(fresh))
-        if not fresh:
-            return
-        steps = self._online.answer_estimates([estimate for _, estimate in fresh])
-        if steps[0].reset:
-            self._stats.reset(steps[0].reset)
-            self.get_logger().info(f'estimator reset: {steps[0].reset}')
-        for (sample_ns, _), step in zip(fresh, steps):
-            for event in step.events:
-                self.get_logger().info(describe_event(event))
-            if step.error:
-                self._skip('model_error', step.error)
-            elif step.result is None:
-                self._skip_unanswered()
-            else:
-                # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
-                latency_ns = self._now_ns() - sample_ns
-                if latency_ns > self._max_latency_ns:
-                    self._skip('late', f'answer for the sample stamped {sample_ns} ns would exceed max_latency')
-                    continue
-                self._publish(step)
-                self._stats.processed(latency_ns / NS_PER_S)
-
-    def _skip_unanswered(self):
-        if self._online.window.short:
-            self._skip('window_short', f'{self._settings.window_capacity} samples (window_capacity) span '
-                       f'{self._online.window.covered_span:g} s, less than estimation.delay')
-        else:
-            self._skip('warming_up', 'the estimator window is still filling')
 
     def _publish(self, step):
         stamp_ns, result, k = step.stamp_ns, step.result, step.index

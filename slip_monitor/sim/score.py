@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.live.samples import Sample
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses, simulate
@@ -156,7 +157,7 @@ def score_motion(name, t, q, params, settings, sample_period, tolerance):
     peak = 0.0
     index = {}
     for k, sample in enumerate(grid[:end]):
-        step = online.push(int(round(run.t[sample] * NS_PER_S)), q[sample + 1])
+        step = online.push(Sample(stamp_ns=int(round(run.t[sample] * NS_PER_S)), q=q[sample + 1], grasp=''))
         index[int(round(run.t[sample] * NS_PER_S))] = k
         if step.result is not None:
             # The prediction describes its stamp's sample (the newest minus estimation.delay).
