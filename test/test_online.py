@@ -216,7 +216,7 @@ def answer_in_batches(online, samples, size):
     steps = [None] * len(samples)
     for first in range(0, len(records), size):
         for record in records[first:first + size]:
-            if online.add(record) not in ('rejected', 'duplicate'):
+            if online.add(record).taken:
                 online.estimate()
         for step in online.answer():
             steps[position[id(step.sample)]] = step

@@ -299,9 +299,9 @@ def test_repeated_stamp_is_a_duplicate_or_a_correction_not_a_reset():
                                                                                                           delay=0.008)
     _run(estimator, t[:20], q[:20])
     _run(reference, t[:19], q[:19])
-    assert estimator.add(t[19], q[19]) == 'duplicate' and estimator.duplicates == 1
+    assert estimator.add(t[19], q[19]) is smoothing.SampleOutcome.DUPLICATE and estimator.duplicates == 1
     corrected = q[19] + 1e-3
-    assert estimator.add(t[19], corrected) == 'restamped' and estimator.restamped == 1
+    assert estimator.add(t[19], corrected) is smoothing.SampleOutcome.RESTAMPED and estimator.restamped == 1
     reference.add(t[19], corrected)
     assert estimator.resets == 0 and len(estimator) == len(reference) == 8
     # The window now holds the corrected sample in place of the first: the same estimates as a stream that had it.

@@ -22,13 +22,31 @@ of it runs under a test's fake clock.
 """
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 from slip_monitor.joints import JointStateError
 from slip_monitor.live.samples import Sample
+from slip_monitor.model.smoothing import SampleOutcome
 from slip_monitor.units import NS_PER_S
 
-# What the window's outcome of an added sample counts as on /diagnostics.
-OUTCOME_SKIPS = {'rejected': 'estimator', 'duplicate': 'duplicate'}
+
+class Skip(StrEnum):
+    """Why the pipeline did not answer a sample it read: the key it is counted under on /diagnostics.
+
+    Messages that are not samples at all are counted under their
+    JointStateError's reason (missing_joint, non_finite, ...).
+    """
+
+    ESTIMATOR = 'estimator'          # the estimator rejected it (SampleOutcome.REJECTED)
+    DUPLICATE = 'duplicate'          # an exact repeat (SampleOutcome.DUPLICATE)
+    LATE = 'late'                    # older than max_latency, before the model ran or at hand-over
+    MODEL_ERROR = 'model_error'      # the model raised on it
+    WARMING_UP = 'warming_up'        # the estimator's window is still filling
+    WINDOW_SHORT = 'window_short'    # the full window spans less than estimation.delay
+
+
+# The window's outcomes that drop a sample, and what they count as.
+OUTCOME_SKIPS = {SampleOutcome.REJECTED: Skip.ESTIMATOR, SampleOutcome.DUPLICATE: Skip.DUPLICATE}
 GRASP_STATES = {'closed': 'gripper_closed', 'open': 'no_squeeze'}
 
 
@@ -110,13 +128,13 @@ class SamplePipeline:
         queued = len(self.online.queued)
         outcome = self.online.add(sample)
         if outcome in OUTCOME_SKIPS:
-            detail = self.online.window.last_reject_reason if outcome == 'rejected' else \
+            detail = self.online.window.last_reject_reason if outcome is SampleOutcome.REJECTED else \
                 f'exact repeat of the sample stamped {sample.stamp_ns} ns'
             self.skip(OUTCOME_SKIPS[outcome], detail)
             return False
         # A reset dropped the estimates queued before it.
         self.stats.decimated(queued - len(self.online.queued))
-        if outcome == 'restamped':
+        if outcome is SampleOutcome.RESTAMPED:
             self.stats.state('restamped')
         if sample.grasp:
             self.stats.state(GRASP_STATES[sample.grasp])
@@ -129,7 +147,8 @@ class SamplePipeline:
         ages = [now_ns - sample.stamp_ns for sample in queued]
         for sample, age in zip(queued, ages):
             if age > self.max_latency_ns:
-                self.skip('late', f'sample stamped {sample.stamp_ns} ns is older than max_latency before the model ran')
+                self.skip(Skip.LATE, f'sample stamped {sample.stamp_ns} ns is older than max_latency before the '
+                          'model ran')
         newest = len(queued) - 1
         in_time = [age <= self.max_latency_ns for age in ages]
         keep = [ok and (k == newest or age <= self.backlog_age_ns) for k, (ok, age) in enumerate(zip(in_time, ages))]
@@ -142,14 +161,14 @@ class SamplePipeline:
             for event in step.events:
                 self._info(describe_event(event))
             if step.error:
-                self.skip('model_error', step.error)
+                self.skip(Skip.MODEL_ERROR, step.error)
             elif step.result is None:
                 self._skip_unanswered()
             else:
                 # Checked at the hand-over to the middleware: what is reported is what the deadline saw.
                 latency_ns = self._clock_ns() - step.sample.stamp_ns
                 if latency_ns > self.max_latency_ns:
-                    self.skip('late', f'answer for the sample stamped {step.sample.stamp_ns} ns would exceed '
+                    self.skip(Skip.LATE, f'answer for the sample stamped {step.sample.stamp_ns} ns would exceed '
                               'max_latency')
                     continue
                 self._publish(step)
@@ -158,7 +177,7 @@ class SamplePipeline:
     def _skip_unanswered(self):
         window = self.online.window
         if window.short:
-            self.skip('window_short', f'{window.capacity} samples (window_capacity) span {window.covered_span:g} s, '
+            self.skip(Skip.WINDOW_SHORT, f'{window.capacity} samples (window_capacity) span {window.covered_span:g} s, '
                       'less than estimation.delay')
         else:
-            self.skip('warming_up', 'the estimator window is still filling')
+            self.skip(Skip.WARMING_UP, 'the estimator window is still filling')

@@ -41,7 +41,7 @@ from slip_monitor.model.analysis import (MODES, GraspResult, analyze_sample, dir
 from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
-from slip_monitor.model.smoothing import JointStateWindow
+from slip_monitor.model.smoothing import JointStateWindow, SampleOutcome
 from slip_monitor.units import NS_PER_S
 
 
@@ -93,7 +93,8 @@ class SlipEdgeTracker:
                 region = self._open[i]
                 if region is None:
                     self._open[i] = [t, q_i, t]
-                    events.append(SlipEvent('start', i + 1, t, q_i, bool(grasp_lost)))
+                    events.append(SlipEvent(kind='start', contact=i + 1, t=t, quality=q_i,
+                                            grasp_lost=bool(grasp_lost)))
                 elif q_i > region[1]:
                     region[1], region[2] = q_i, t
             elif self._open[i] is not None:
@@ -107,7 +108,8 @@ class SlipEdgeTracker:
         region = SlipRegion(contact=i + 1, start=start, end=end, peak_quality=peak_quality, peak_time=peak_time)
         self._open[i] = None
         self.regions.append(region)
-        return SlipEvent('end', i + 1, end, quality, math.isinf(quality), region)
+        return SlipEvent(kind='end', contact=i + 1, t=end, quality=quality, grasp_lost=math.isinf(quality),
+                         region=region)
 
     def close(self):
         """End every open region at its last slipping sample; returns those events."""
@@ -209,17 +211,16 @@ class OnlineGrasp:
         self.processed = 0
 
     def add(self, sample):
-        """Store one sample (stamp_ns [ns], q (n,) joints [rad, m]); returns the window's outcome.
+        """Store one sample (stamp_ns [ns], q (n,) joints [rad, m]); returns the window's SampleOutcome.
 
-        'added', 'duplicate', 'restamped', 'reset' or 'rejected' (see
-        :meth:`JointStateWindow.add`). A reset closes the open slip regions,
+        A reset closes the open slip regions,
         whose events the next :meth:`answer` returns, and drops the
         estimates queued since the last answer: they describe the closed window.
         """
         if self._origin_ns is None:
             self._origin_ns = int(sample.stamp_ns)
         outcome = self.window.add((int(sample.stamp_ns) - self._origin_ns) / NS_PER_S, sample.q)
-        if outcome not in ('rejected', 'duplicate'):
+        if outcome.taken:
             self._newest = sample
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
@@ -326,8 +327,9 @@ class OnlineGrasp:
     def push(self, sample):
         """:meth:`add`, :meth:`estimate` then :meth:`answer`: one sample -> its :class:`OnlineStep`."""
         outcome = self.add(sample)
-        if outcome in ('rejected', 'duplicate'):
-            reason = self.window.last_reject_reason if outcome == 'rejected' else 'exact repeat of the last sample'
+        if not outcome.taken:
+            reason = self.window.last_reject_reason if outcome is SampleOutcome.REJECTED else \
+                'exact repeat of the last sample'
             return OnlineStep.empty(rejected=reason)
         self.estimate()
         return self.answer()[0]

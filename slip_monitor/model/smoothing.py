@@ -44,6 +44,7 @@ and gripper.
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 from typing import NamedTuple
 
 import numpy as np
@@ -471,6 +472,21 @@ class JointEstimate(NamedTuple):
     q_dd: np.ndarray
 
 
+class SampleOutcome(Enum):
+    """What :meth:`JointStateWindow.add` did with a sample; the value names it in logs."""
+
+    ADDED = 'added'
+    DUPLICATE = 'duplicate'      # an exact repeat of the newest sample, dropped
+    RESTAMPED = 'restamped'      # the newest sample's stamp with other values, which replace it
+    RESET = 'reset'              # backwards or gapped time: the window restarted with this sample
+    REJECTED = 'rejected'        # non-numeric, non-finite or wrongly shaped, dropped
+
+    @property
+    def taken(self):
+        """The window holds the sample now (added, restamped or starting a new window)."""
+        return self not in (SampleOutcome.DUPLICATE, SampleOutcome.REJECTED)
+
+
 class JointStateWindow:
     """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1; README "Joint derivatives").
 
@@ -577,15 +593,10 @@ class JointStateWindow:
     def _reject(self, reason):
         self.rejected += 1
         self.last_reject_reason = reason
-        return 'rejected'
+        return SampleOutcome.REJECTED
 
     def add(self, t, q):
-        """Store one sample; returns what became of it.
-
-        'added'; 'duplicate' (an exact repeat, dropped); 'restamped' (the
-        newest sample's stamp with other values, which replace it); 'reset'
-        (backwards or gapped time: the window restarted with this sample);
-        'rejected' (non-numeric, non-finite or wrongly shaped, dropped).
+        """Store one sample; returns what became of it, a :class:`SampleOutcome`.
 
         :param t: sample time [s].
         :param q: (J,) joint positions.
@@ -599,22 +610,22 @@ class JointStateWindow:
             return self._reject(f'q.shape={q.shape}; expected ({self.n_joints},)')
         if not (math.isfinite(t) and np.isfinite(q).all()):
             return self._reject(f'non-finite sample at t={t!r}')
-        outcome = 'added'
+        outcome = SampleOutcome.ADDED
         if self._t_last is not None:
             if abs(t - self._t_last) < MIN_STEP:
                 newest = (self._count - 1) % self.capacity
                 if np.array_equal(self._q[newest], q):
                     self.duplicates += 1
-                    return 'duplicate'
+                    return SampleOutcome.DUPLICATE
                 self._q[newest] = self._q[newest + self.capacity] = q
                 self.restamped += 1
-                return 'restamped'
+                return SampleOutcome.RESTAMPED
             if t < self._t_last:
                 self.reset(f'time went backwards: t={t!r} < previous {self._t_last!r}')
-                outcome = 'reset'
+                outcome = SampleOutcome.RESET
             elif t - self._t_last > self.max_gap:
                 self.reset(f'gap {t - self._t_last:g} s > max_gap={self.max_gap:g} s at t={t!r}')
-                outcome = 'reset'
+                outcome = SampleOutcome.RESET
         slot = self._count % self.capacity
         self._t[slot] = self._t[slot + self.capacity] = t
         self._q[slot] = self._q[slot + self.capacity] = q
@@ -675,6 +686,6 @@ class JointStateWindow:
         :param q: (J,) joint positions.
         :return: :class:`JointEstimate` or None.
         """
-        if self.add(t, q) in ('rejected', 'duplicate'):
+        if not self.add(t, q).taken:
             return None
         return self.estimate()
