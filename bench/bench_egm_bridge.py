@@ -44,8 +44,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
-from msg_bridge.egm import encode_egm_robot  # noqa: E402
 from slip_monitor.commands.processes import start_process, stop_process  # noqa: E402
+from slip_monitor.egm.wire import encode_egm_robot  # noqa: E402
 from slip_monitor.logs.joint_log import write_joint_log  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -95,7 +95,7 @@ class Listener:
 
     def _on_diagnostics(self, msg):
         for status in msg.status:
-            if status.name.startswith('irc5_egm_bridge'):
+            if status.name == '/irc5_egm_bridge: EGM input':
                 self.values = {kv.key: kv.value for kv in status.values}
 
     def close(self):

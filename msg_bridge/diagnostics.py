@@ -48,7 +48,7 @@ def _value_text(key, value):
 def diagnostic_status(name, level, message, values=None, hardware_id=''):
     """Build a DiagnosticStatus.
 
-    name: e.g. 'irc5_egm_bridge: EGM input'; level: 'OK', 'WARN', 'ERROR',
+    name: e.g. '/irc5_egm_bridge: EGM input'; level: 'OK', 'WARN', 'ERROR',
     'STALE' (any case), DiagnosticStatus.OK..STALE bytes, or 0..3;
     message: one human-readable line; values: {key: number or str}, in
     insertion order, written as KeyValue strings (floats via repr, so

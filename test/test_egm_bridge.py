@@ -17,7 +17,9 @@ import numpy as np
 import pytest
 from region_match import assert_regions_match
 
-from msg_bridge.egm import ClockOffsetTracker, EgmInput, SequenceTracker, decode_egm_robot, encode_egm_robot
+from slip_monitor.egm.clocks import ClockOffsetTracker, SequenceTracker
+from slip_monitor.egm.stream import EgmInput
+from slip_monitor.egm.wire import decode_egm_robot, encode_egm_robot
 from slip_monitor.commands.egm_simulator import EGM_PERIOD_S, egm_datagrams, egm_stream
 from slip_monitor.commands.processes import start_process, stop_process
 from slip_monitor.logs.bag import write_joint_bag
@@ -34,6 +36,8 @@ ROOT = Path(__file__).resolve().parents[1]
 ARM = [f'joint_{i}' for i in range(1, 7)]
 WAIT_S = 15.0
 UD7 = ROOT / 'data' / 'experiments' / 'UD-7.csv'
+# The bridge's status on /diagnostics: its fully qualified node name first.
+BRIDGE_STATUS = '/irc5_egm_bridge: EGM input'
 
 
 def bridge_settings(**overrides):
@@ -45,13 +49,13 @@ def bridge_settings(**overrides):
 
 def test_sequence_gap_reorder_wrap_restart():
     tracker = SequenceTracker(reorder_window=16)
-    kinds = [tracker.update(s) for s in (0, 1, 2, 5, 6, 4, 7, 7, 8)]
+    kinds = [tracker.update(s).value for s in (0, 1, 2, 5, 6, 4, 7, 7, 8)]
     assert kinds == ['first', 'next', 'next', 'gap', 'next', 'late', 'next', 'late', 'next']
     assert (tracker.gaps, tracker.missing, tracker.reorders, tracker.restarts) == (1, 2, 2, 0)
     wrap = SequenceTracker()
-    assert [wrap.update(s) for s in (2 ** 32 - 2, 2 ** 32 - 1, 0, 2)] == ['first', 'next', 'next', 'gap']
+    assert [wrap.update(s).value for s in (2 ** 32 - 2, 2 ** 32 - 1, 0, 2)] == ['first', 'next', 'next', 'gap']
     restart = SequenceTracker()
-    assert [restart.update(s) for s in (5000, 5001, 0, 1)] == ['first', 'next', 'restart', 'next']
+    assert [restart.update(s).value for s in (5000, 5001, 0, 1)] == ['first', 'next', 'restart', 'next']
 
 
 @pytest.mark.parametrize('drift', [20e-6, -20e-6, 0.0])
@@ -286,9 +290,29 @@ def bridge_values(node):
     """Key-values of the newest bridge diagnostics status, or {}."""
     for array in reversed(node.diagnostics):
         for status in array.status:
-            if status.name.startswith('irc5_egm_bridge'):
+            if status.name == BRIDGE_STATUS:
                 return {kv.key: kv.value for kv in status.values}
     return {}
+
+
+@pytest.mark.ros
+def test_the_bridge_names_its_status_after_its_fully_qualified_name(ros_node, tmp_path):
+    ros_node.diagnostics.clear()
+    names = set()
+
+    def named():
+        names.update(status.name for array in ros_node.diagnostics for status in array.status)
+        return bool(names)
+
+    with open(tmp_path / 'bridge.log', 'w') as log:
+        process = start_process(['irc5_egm_bridge', '--ros-args', '-r', '__ns:=/cell_2', '-p',
+                                 'egm_bridge.diagnostics_period:=0.2', '-p', f'egm_bridge.port:={free_udp_port()}'],
+                                output=log)
+        try:
+            assert ros_node.spin_until(named), (tmp_path / 'bridge.log').read_text()
+        finally:
+            stop_process(process)
+    assert names == {'/cell_2/irc5_egm_bridge: EGM input'}
 
 
 @contextlib.contextmanager

@@ -1,7 +1,7 @@
 """IRC5 EGM protocol: protobuf wire format and the kernel's count of lost datagrams.
 
 The wire-format checks encode bytes by hand from the field numbers of ABB's
-egm.proto, so they do not trust the descriptor built in msg_bridge.egm.
+egm.proto, so they do not trust the descriptor built in slip_monitor.egm.proto.
 This file needs only protobuf and numpy, so it runs as it is under the
 protobuf Ubuntu 24.04 ships (3.21, PyPI 4.21.12) as well as today's.
 """
@@ -14,15 +14,9 @@ import struct
 import numpy as np
 import pytest
 
-from msg_bridge.egm import (
-    SO_RXQ_OVFL,
-    EgmDecodeError,
-    EgmRobot,
-    decode_egm_robot,
-    encode_egm_robot,
-    proc_udp_drops,
-    receive_buffer_drops,
-)
+from slip_monitor.egm.kernel import SO_RXQ_OVFL, proc_udp_drops, receive_buffer_drops
+from slip_monitor.egm.proto import EgmRobot
+from slip_monitor.egm.wire import EgmDecodeError, decode_egm_robot, encode_egm_robot
 
 # ---------------------------------------------------------------- wire format by hand
 

@@ -18,8 +18,6 @@ pytestmark = pytest.mark.lint
 ROOT = Path(__file__).resolve().parents[1]
 # Layers that may use ROS: the nodes, the ROS-facing commands and msg_bridge.
 ROS_LAYERS = ('slip_monitor.nodes', 'slip_monitor.commands.demo', 'slip_monitor.commands.closed_loop', 'msg_bridge')
-# msg_bridge.egm is the EGM protocol (protobuf over UDP): no ROS, and the simulator command uses it.
-ROS_FREE_IN_BRIDGE = ('msg_bridge.egm',)
 BLOCKED = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py', 'rosidl_parser', 'sensor_msgs',
            'std_msgs', 'geometry_msgs', 'diagnostic_msgs', 'visualization_msgs', 'trajectory_msgs',
            'rosgraph_msgs', 'msg_bridge')
@@ -27,11 +25,8 @@ BLOCKED = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py',
 BLOCKER = '''
 import importlib.abc, sys
 BLOCKED = {blocked!r}
-ALLOWED = {allowed!r}
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
-        if name in ALLOWED or name == 'msg_bridge':
-            return None
         if name.split('.')[0] in BLOCKED:
             raise ImportError(f'{{name}} is blocked: this module must work without ROS')
         return None
@@ -51,11 +46,11 @@ def _in_ros_layer(name):
     return any(name == layer or name.startswith(layer + '.') for layer in ROS_LAYERS)
 
 
-ROS_FREE = [name for name in _modules('slip_monitor') if not _in_ros_layer(name)] + list(ROS_FREE_IN_BRIDGE)
+ROS_FREE = [name for name in _modules('slip_monitor') if not _in_ros_layer(name)]
 
 
 def _blocked_python(code):
-    blocker = BLOCKER.format(blocked=BLOCKED, allowed=ROS_FREE_IN_BRIDGE)
+    blocker = BLOCKER.format(blocked=BLOCKED)
     return subprocess.run([sys.executable, '-c', blocker + code], capture_output=True, text=True, cwd=ROOT)
 
 
@@ -94,6 +89,6 @@ def test_imports_only_go_down(package):
         for imported in _imports(path):
             if name.startswith('msg_bridge') and imported.startswith(('slip_monitor.nodes', 'slip_monitor.commands')):
                 upward.append(f'{name} imports {imported}')
-            if name in ROS_FREE and imported.split('.')[0] == 'msg_bridge' and imported not in ROS_FREE_IN_BRIDGE:
+            if name in ROS_FREE and imported.split('.')[0] == 'msg_bridge':
                 upward.append(f'{name} imports {imported}')
     assert upward == []

@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from msg_bridge.egm import encode_egm_robot
+from slip_monitor.egm.wire import encode_egm_robot
 from slip_monitor.logs.joint_log import N_ARM_JOINTS
 from slip_monitor.logs.replay_schedule import load_replay_source
 from slip_monitor.logs.resample import resample_source

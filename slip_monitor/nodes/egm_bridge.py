@@ -2,7 +2,7 @@
 
 Passive: it only listens. A thread of its own blocks on the UDP socket,
 stamps, decodes, counts and publishes each datagram (all bookkeeping is
-:class:`msg_bridge.egm.EgmInput`), so spinning never waits on the network.
+:class:`slip_monitor.egm.stream.EgmInput`), so spinning never waits on the network.
 The executor keeps the diagnostics timer and parameter services. Handing
 each datagram to the executor instead (a guard condition per datagram)
 cost about 0.2 ms of CPU per wake-up in rclpy's Python executor, nearly a
@@ -28,9 +28,10 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
-from msg_bridge.egm import ANCILLARY_BYTES, SO_RXQ_OVFL, EgmInput, proc_udp_drops, receive_buffer_drops
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section
+from slip_monitor.egm.kernel import ANCILLARY_BYTES, SO_RXQ_OVFL, proc_udp_drops, receive_buffer_drops
+from slip_monitor.egm.stream import EgmInput
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import EgmBridgeSettings, node_defaults
 
@@ -146,7 +147,8 @@ class EgmBridgeNode(Node):
             self._input.note_receive_buffer_drops(lost)
             level, message, values = self._input.report(now_ns)
         values = {'listen': self._where, 'receive_buffer_bytes': self._booked_buffer, **values}
-        status = diagnostic_status(f'{NODE_NAME}: EGM input', level, message, values, hardware_id=self._hardware_id)
+        status = diagnostic_status(f'{self.get_fully_qualified_name()}: EGM input', level, message, values,
+                                   hardware_id=self._hardware_id)
         self._diagnostics.publish(diagnostic_array(now_ns, [status]))
         if level != 'OK':
             self.get_logger().warn(f'{message} (last error: {values["last_error"] or "none"})',
