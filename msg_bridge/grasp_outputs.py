@@ -27,12 +27,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from geometry_msgs.msg import Point, WrenchStamped
-from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, ColorRGBA, Float64
 from visualization_msgs.msg import Marker, MarkerArray
 
-from msg_bridge.joint_state import ns_to_stamp
-from slip_monitor.joints import stamp_to_ns
+from msg_bridge.joint_state import joint_state_from_arrays, ns_to_stamp, read_record, record_message
 from slip_monitor.model.rotations import rot_to_quat
 
 CONTACT_FRAMES = ('contact_1', 'contact_2')
@@ -72,13 +70,10 @@ def _wrench(stamp, frame_id, force, torque):
 def sample_messages(stamp_ns, result, k=0):
     """(state JointState, slip Bool) for sample k of a GraspResult, stamped stamp_ns [ns]."""
     normal, f_t_max, slip = result.normal_force[k], result.f_t_max[k], result.slip[k]
-    state = JointState()
-    state.header.stamp = ns_to_stamp(stamp_ns)
-    state.name = list(STATE_FIELDS)
-    state.position = [float(v) for v in (
-        result.quality[k], result.quality_contacts[k, 0], result.quality_contacts[k, 1], bool(slip.any()), slip[0],
-        slip[1], result.grasp_lost[k], result.mode == 'no_object', result.grip_force[k], normal[0], normal[1],
-        result.tangential_force[k, 0], result.tangential_force[k, 1], f_t_max[0], f_t_max[1])]
+    numbers = (result.quality[k], result.quality_contacts[k, 0], result.quality_contacts[k, 1], bool(slip.any()),
+               slip[0], slip[1], result.grasp_lost[k], result.mode == 'no_object', result.grip_force[k], normal[0],
+               normal[1], result.tangential_force[k, 0], result.tangential_force[k, 1], f_t_max[0], f_t_max[1])
+    state = record_message(stamp_ns, STATE_FIELDS, dict(zip(STATE_FIELDS, numbers)))
     return state, Bool(data=bool(slip.any()))
 
 
@@ -111,11 +106,11 @@ def contact_messages(stamp_ns, result, k=0, robot=None, frame_prefix=''):
 
 def read_state(msg):
     """(stamp_ns, {field: value}) of a "state" JointState; flags come back as bool."""
-    values = dict(zip(msg.name, msg.position))
+    stamp_ns, values = read_record(msg)
     for name in FLAG_FIELDS:
         if name in values:
             values[name] = values[name] != 0.0
-    return stamp_to_ns(msg.header.stamp), values
+    return stamp_ns, values
 
 
 def _color(rgba):
@@ -168,9 +163,4 @@ def grip_advice_message(stamp_ns, joint_name, advice):
     """
     if not advice.feasible:
         return None
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.name = [joint_name]
-    msg.position = [float(advice.gap)]
-    msg.effort = [float(advice.grip_force)]
-    return msg
+    return joint_state_from_arrays(stamp_ns, [joint_name], [advice.gap], efforts=[advice.grip_force])

@@ -1,14 +1,23 @@
-"""``sensor_msgs/JointState`` and stamps from arrays; reading them back is :mod:`slip_monitor.joints`.
+"""``sensor_msgs/JointState``: the package's one place that builds them, and reads records back.
 
-:func:`joint_state_from_arrays` builds a message, :func:`ns_to_stamp` a
-``builtin_interfaces/Time``. Times: ``stamp_ns`` is integer nanoseconds of ROS time.
+Two uses of the message: joints (:func:`joint_state_from_arrays`, values
+checked) and stamped records, whose names label the numbers in
+``position`` because std_msgs scalars carry no stamp (:func:`record_message`,
+:func:`read_record`: the monitor's ``~/state``, the guard's verdicts and
+forecasts). Joint samples are read through a joint map by
+:mod:`slip_monitor.joints`, which takes any JointState-like message (a
+rosbags one too) and so stays free of ROS. :func:`ns_to_stamp` makes a
+``builtin_interfaces/Time``. Times: ``stamp_ns`` is integer nanoseconds of
+ROS time.
 """
+
+import math
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from sensor_msgs.msg import JointState
 
-from slip_monitor.joints import JointStateError, unique_names
+from slip_monitor.joints import JointStateError, stamp_to_ns, unique_names
 from slip_monitor.units import NS_PER_S
 
 
@@ -56,3 +65,18 @@ def joint_state_from_arrays(stamp_ns, names, positions, velocities=None, efforts
                                   f'{names[first]!r} is {values[first]}')
         setattr(msg, field, values.tolist())
     return msg
+
+
+def record_message(stamp_ns, fields, values, frame_id=''):
+    """A stamped record: name = fields, position = values[field] for each (None -> NaN; inf kept)."""
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.name = list(fields)
+    msg.position = [math.nan if values.get(f) is None else float(values[f]) for f in fields]
+    return msg
+
+
+def read_record(msg):
+    """(stamp_ns, {field: value}) of a record (any JointState: its names and positions)."""
+    return stamp_to_ns(msg.header.stamp), dict(zip(msg.name, msg.position))

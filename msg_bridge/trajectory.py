@@ -9,7 +9,8 @@ point and field.
 The guard's stamped records are ``sensor_msgs/JointState`` messages whose
 names label the numbers in ``position`` (std_msgs carry no stamp), as the
 monitor's ``~/state``: :data:`PLAN_FIELDS` for a plan's verdict and
-:data:`FORECAST_FIELDS` for a forecast. Unknown values are NaN.
+:data:`FORECAST_FIELDS` for a forecast (built and read by
+:mod:`msg_bridge.joint_state`). Unknown values are NaN.
 
 :func:`joint_trajectory_message` builds one from arrays (the closed loop's
 motion), :func:`gripper_command_message` a gripper command: one point for
@@ -23,10 +24,9 @@ import math
 
 from builtin_interfaces.msg import Duration
 import numpy as np
-from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from msg_bridge.joint_state import ns_to_stamp
+from msg_bridge.joint_state import ns_to_stamp, record_message
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.planning.plan import make_plan, PlanError
 from slip_monitor.units import NS_PER_S
@@ -69,21 +69,6 @@ def trajectory_from_plan(plan, stamp_ns=None):
     return msg
 
 
-def record(stamp_ns, fields, values, frame_id=''):
-    """A stamped JointState record: name = fields, position = values (None -> NaN)."""
-    msg = JointState()
-    msg.header.stamp = ns_to_stamp(stamp_ns)
-    msg.header.frame_id = frame_id
-    msg.name = list(fields)
-    msg.position = [math.nan if values.get(f) is None else float(values[f]) for f in fields]
-    return msg
-
-
-def read_record(msg):
-    """(stamp_ns, {field: value}) of a record."""
-    return stamp_to_ns(msg.header.stamp), dict(zip(msg.name, msg.position))
-
-
 def plan_record(stamp_ns, assessment, check_seconds):
     """The verdict of one plan (PlanAssessment) as a PLAN_FIELDS record stamped with the plan's start."""
     check, grip, retiming = assessment.check, assessment.grip, assessment.retiming
@@ -92,7 +77,7 @@ def plan_record(stamp_ns, assessment, check_seconds):
                   target=check.target, duration=float(check.t[-1]), grip_gap=grip.gap, grip_force=grip.grip_force,
                   retimed_duration=None if retiming is None or retiming.plan is None else retiming.duration,
                   check_seconds=check_seconds)
-    return record(stamp_ns, PLAN_FIELDS, values, frame_id='plan')
+    return record_message(stamp_ns, PLAN_FIELDS, values, frame_id='plan')
 
 
 def forecast_record(stamp_ns, forecast, horizon):
@@ -101,7 +86,7 @@ def forecast_record(stamp_ns, forecast, horizon):
                   on_plan=forecast.on_plan, tracking_error=forecast.tracking_error, plan_time=forecast.plan_time,
                   horizon=horizon, advice_gap=forecast.advice_gap, advice_force=forecast.advice_force,
                   advice_feasible=forecast.advice_feasible)
-    return record(stamp_ns, FORECAST_FIELDS, values, frame_id=forecast.source)
+    return record_message(stamp_ns, FORECAST_FIELDS, values, frame_id=forecast.source)
 
 
 def joint_trajectory_message(stamp_ns, names, times, positions, velocities=None, accelerations=None,

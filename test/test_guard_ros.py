@@ -13,8 +13,8 @@ from ros_harness import collect, log_text, PARAMS, PARAMS_FILE, spin_until, STAR
 from test_planning import swing_plan
 from trajectory_msgs.msg import JointTrajectory
 
-from msg_bridge.joint_state import joint_state_from_arrays
-from msg_bridge.trajectory import plan_from_trajectory, read_record, trajectory_from_plan, VERDICT_CODES
+from msg_bridge.joint_state import joint_state_from_arrays, read_record
+from msg_bridge.trajectory import plan_from_trajectory, trajectory_from_plan, VERDICT_CODES
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.planning.check import check_plan
 from slip_monitor.planning.plan import evaluate_plan

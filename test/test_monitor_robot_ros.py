@@ -15,9 +15,9 @@ from visualization_msgs.msg import MarkerArray
 from ros_harness import RELAXED_LATENCY, RELIABLE, STARTUP_S, collect, log_text, spin_until
 
 from msg_bridge.grasp_outputs import read_state
-from msg_bridge.joint_state import joint_state_from_arrays
+from msg_bridge.joint_state import joint_state_from_arrays, read_record
 from msg_bridge.robot_description import ROBOT_DESCRIPTION_QOS
-from msg_bridge.trajectory import read_record, trajectory_from_plan, VERDICT_CODES
+from msg_bridge.trajectory import trajectory_from_plan, VERDICT_CODES
 from slip_monitor.model.friction import object_force
 from slip_monitor.planning.plan import make_plan
 

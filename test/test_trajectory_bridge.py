@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from msg_bridge.joint_state import read_record
 from msg_bridge.trajectory import (FORECAST_FIELDS, forecast_record, gripper_command_message,
-                                   joint_trajectory_message, plan_from_trajectory, read_gripper_command, read_record,
+                                   joint_trajectory_message, plan_from_trajectory, read_gripper_command,
                                    trajectory_from_plan)
 from slip_monitor.planning.forecast import Forecast
 from slip_monitor.planning.plan import make_plan, PlanError
