@@ -22,12 +22,18 @@ def test_the_key_covers_every_model_source(tmp_path):
     assert vectors.source_key(copy) != key
 
 
-def test_the_cache_folder_is_named_for_the_sources_under_numba_cache_dir(tmp_path):
-    code = 'from numba import config; import slip_monitor.model.vectors as v; print(config.CACHE_DIR, v.source_key())'
+def test_the_cache_folder_is_named_for_the_sources_and_importing_the_model_leaves_numba_alone(tmp_path):
+    # numba's own setting is the same before and after the whole model is imported, and a compiled function's
+    # machine code lands in the model's folder.
+    code = ('from numba import config; before = config.CACHE_DIR; import slip_monitor.model; '
+            'import slip_monitor.model.vectors as v; after = config.CACHE_DIR; '
+            'v.add((1.0, 2.0, 3.0), (1.0, 1.0, 1.0)); print(before, after, v.cache_dir(), v.source_key())')
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
-    folder, key = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
-                                 check=True).stdout.split()
+    before, after, folder, key = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True, text=True,
+                                                check=True).stdout.split()
+    assert before == after == str(tmp_path)
     assert folder == str(tmp_path / f'numba-{key}')
+    assert any(path.name.startswith('vectors.add') for path in Path(folder).rglob('*.nbi'))
 
 
 def test_a_new_online_grasp_has_its_estimator_compiled_before_the_first_sample():

@@ -1,11 +1,16 @@
 """3-vectors as tuples of three floats, compiled with numba, for the per-sample model.
 
 The model's formulas are written once, for one sample, on these tuples;
-numba compiles them (cache=True keeps the machine code between runs, see
-:func:`source_key` for where), and a log is a compiled loop over its
-samples, so one sample and a whole log run the same code at compiled speed.
+numba compiles them (:func:`compiled`), and a log is a compiled loop over
+its samples, so one sample and a whole log run the same code at compiled
+speed. The machine code is kept between runs in :func:`cache_dir` (see
+:func:`source_key` for why a folder of its own). Importing the model
+changes nothing in numba's configuration: each of the model's functions is
+pointed at that folder as it is decorated, and numba's cache folder for
+everyone else's functions stays what it was.
 """
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -33,12 +38,31 @@ def source_key(folder=Path(__file__).parent):
     return digest.hexdigest()[:16]
 
 
-# Under NUMBA_CACHE_DIR if set, else the user's cache folder; set before any function below is decorated.
-_user_cache = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-config.CACHE_DIR = os.path.join(config.CACHE_DIR or os.path.join(_user_cache, 'slip_monitor'),
-                                f'numba-{source_key()}')
-# The first run compiles (about 25 s for the whole model), later ones load the machine code.
-compiled = njit(cache=True, fastmath=False)
+@functools.cache
+def cache_dir():
+    """The folder of the model's compiled machine code: ``numba-<source_key()>`` under NUMBA_CACHE_DIR if set.
+
+    Else under the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``)
+    in ``slip_monitor``. Fixed for the life of the process.
+    """
+    user_cache = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
+    return Path(config.CACHE_DIR or os.path.join(user_cache, 'slip_monitor'), f'numba-{source_key()}')
+
+
+def compiled(func):
+    """Decorator: func compiled by numba, its machine code cached in :func:`cache_dir`.
+
+    numba reads its cache folder once, as it decorates a function: it is
+    set to the model's for that moment only, so the process's other numba
+    functions keep theirs. The first run compiles (about 25 s for the whole
+    model), later ones load the machine code.
+    """
+    others = config.CACHE_DIR
+    config.CACHE_DIR = str(cache_dir())
+    try:
+        return njit(cache=True, fastmath=False)(func)
+    finally:
+        config.CACHE_DIR = others
 
 
 @compiled
