@@ -168,9 +168,16 @@ def direct_result(t, q, qd, qdd, params, solver='exact'):
 def direct_exact(chain, S, s0, q, qd, qdd, mass, gravity, diameter, force_poly, mu, c, gamma, kappa):
     """Direct mode with the exact solver, compiled end to end (3.9, 3.12, 3.11, 3.15, then contact_friction).
 
-    The same steps as arm_motion, direct_motion and result_from_motion,
-    without a return to Python between them. Returns T_wc, p_wo, R_wo, nu,
-    nu_dot, wrench w, lambda (T, 8) and contact_friction's answer.
+    The same compiled steps, in the same order, as arm_motion, direct_motion
+    and result_from_motion, without a return to Python between them. Why a
+    second composition: the live monitor answers one sample at a time, and
+    each of those six calls from Python pays numba's dispatch on its
+    arguments, which for one sample weighs against the little arithmetic it
+    does; the Python chain stays for what cannot be compiled (OSQP) or
+    carries state from sample to sample (reference mode's RK4).
+    test/test_direct_paths.py holds the two equal on every robot of the tests.
+    Returns T_wc, p_wo, R_wo, nu, nu_dot, wrench w, lambda (T, 8) and
+    contact_friction's answer.
     """
     T_wc, twist, rate = chain_motion(chain, *pinocchio_states(S, s0, q, qd, qdd))
     rows = pack_arm(T_wc, twist, rate)
