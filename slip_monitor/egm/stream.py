@@ -12,6 +12,15 @@ DROP_REASONS = ('malformed', 'truncated', 'foreign_sender', 'wrong_joint_count',
                 'out_of_range', 'stale_time')
 
 
+class EgmDrop(Exception):
+    """A datagram not published: ``reason`` (one of DROP_REASONS) and ``detail`` (one line, for last_error)."""
+
+    def __init__(self, reason, detail):
+        super().__init__(f'{reason}: {detail}')
+        self.reason = reason
+        self.detail = detail
+
+
 @dataclass
 class _Period:
     start_ns: int
@@ -56,31 +65,45 @@ class EgmInput:
         self.clock = ClockOffsetTracker(window_s=settings.clock_window)
         self._period = _Period(start_ns=start_ns, lost_before=0)
 
-    def _drop(self, reason, detail):
-        self.dropped[reason] += 1
-        self.last_error = detail
-        self._period.dropped += 1
-
     def note_receive_buffer_drops(self, total):
         """The kernel's running count of datagrams lost to a full receive buffer (None: not known)."""
         if total is not None:
             self.lost_receive_buffer = max(total, self.lost_receive_buffer or 0)
 
-    def _out_of_bounds(self, sample):
+    def _check_bounds(self, sample):
         beyond = np.flatnonzero(np.abs(sample.q) > self.settings.joint_bound)
-        if beyond.size == 0:
-            return None
-        j = int(beyond[0])
-        return (f'seqno {sample.seqno}: joint {j + 1} = {np.degrees(sample.q[j]):.6g} deg beyond the sanity bound '
-                f'+-{self.settings.joint_bound:g} rad (joint_bound)')
+        if beyond.size:
+            j = int(beyond[0])
+            raise EgmDrop('out_of_range', f'seqno {sample.seqno}: joint {j + 1} = {np.degrees(sample.q[j]):.6g} deg '
+                          f'beyond the sanity bound +-{self.settings.joint_bound:g} rad (joint_bound)')
 
-    def _stale(self, sample, stamp_ns):
+    def _check_advances(self, sample, stamp_ns):
         if self.last_stamp_ns is None or stamp_ns > self.last_stamp_ns:
-            return None
+            return
         if self.settings.stamping == 'robot_clock' and sample.robot_time_ns <= self._last_robot_ns:
-            return (f'seqno {sample.seqno}: feedBack.time {sample.robot_time_ns * 1e-9:.6f} s does not advance past '
-                    f'the last published datagram\'s {self._last_robot_ns * 1e-9:.6f} s')
-        return f'seqno {sample.seqno}: stamp {stamp_ns} ns not after the last published {self.last_stamp_ns} ns'
+            raise EgmDrop('stale_time', f'seqno {sample.seqno}: feedBack.time {sample.robot_time_ns * 1e-9:.6f} s '
+                          f'does not advance past the last published datagram\'s {self._last_robot_ns * 1e-9:.6f} s')
+        raise EgmDrop('stale_time', f'seqno {sample.seqno}: stamp {stamp_ns} ns not after the last published '
+                      f'{self.last_stamp_ns} ns')
+
+    def _admit(self, data, address, sender, receive_ns):
+        """(stamp_ns, EgmSample) of a datagram to publish; raises EgmDrop naming why not."""
+        allowed = self.settings.allowed_sender
+        if allowed and address != allowed:
+            raise EgmDrop('foreign_sender', f'datagram from {address}, allowed {allowed}')
+        try:
+            sample = decode_egm_robot(data, len(self.settings.joint_names), sender)
+        except EgmDecodeError as err:
+            raise EgmDrop(err.reason, f'from {address}: {err}') from None
+        gaps_before = self.sequence.gaps
+        if self.sequence.update(sample.seqno) is Seqno.LATE:
+            raise EgmDrop('out_of_order', f'seqno {sample.seqno} after {self.sequence.newest}')
+        self._period.gaps += self.sequence.gaps - gaps_before
+        self._check_bounds(sample)
+        self.clock.update(sample.robot_time_ns, receive_ns)
+        stamp_ns = self.clock.to_ros_ns(sample.robot_time_ns) if self.settings.stamping == 'robot_clock' else receive_ns
+        self._check_advances(sample, stamp_ns)
+        return stamp_ns, sample
 
     def feed(self, data, sender, receive_ns):
         """Handle one datagram received at ``receive_ns`` (ROS time) from ``sender`` (address, port).
@@ -92,29 +115,12 @@ class EgmInput:
         self.last_receive_ns = receive_ns
         self._period.received += 1
         address = sender[0] if sender else ''
-        allowed = self.settings.allowed_sender
-        if allowed and address != allowed:
-            self._drop('foreign_sender', f'datagram from {address}, allowed {allowed}')
-            return None
         try:
-            sample = decode_egm_robot(data, len(self.settings.joint_names), sender)
-        except EgmDecodeError as err:
-            self._drop(err.reason, f'from {address}: {err}')
-            return None
-        gaps_before = self.sequence.gaps
-        if self.sequence.update(sample.seqno) is Seqno.LATE:
-            self._drop('out_of_order', f'seqno {sample.seqno} after {self.sequence.newest}')
-            return None
-        self._period.gaps += self.sequence.gaps - gaps_before
-        beyond = self._out_of_bounds(sample)
-        if beyond:
-            self._drop('out_of_range', beyond)
-            return None
-        self.clock.update(sample.robot_time_ns, receive_ns)
-        stamp_ns = self.clock.to_ros_ns(sample.robot_time_ns) if self.settings.stamping == 'robot_clock' else receive_ns
-        stale = self._stale(sample, stamp_ns)
-        if stale:
-            self._drop('stale_time', stale)
+            stamp_ns, sample = self._admit(data, address, sender, receive_ns)
+        except EgmDrop as drop:
+            self.dropped[drop.reason] += 1
+            self.last_error = drop.detail
+            self._period.dropped += 1
             return None
         self.last_stamp_ns = stamp_ns
         self._last_robot_ns = sample.robot_time_ns
