@@ -17,7 +17,8 @@ pytestmark = pytest.mark.lint
 
 ROOT = Path(__file__).resolve().parents[1]
 # Layers that may use ROS: the nodes, the ROS-facing commands and msg_bridge.
-ROS_LAYERS = ('slip_monitor.nodes', 'slip_monitor.commands.demo', 'slip_monitor.commands.closed_loop', 'msg_bridge')
+ROS_LAYERS = ('slip_monitor.nodes', 'slip_monitor.commands.demo', 'slip_monitor.commands.closed_loop',
+              'slip_monitor.commands.ros_session', 'msg_bridge')
 # msg_bridge.egm is the EGM protocol (protobuf over UDP): no ROS, and the simulator command uses it.
 ROS_FREE_IN_BRIDGE = ('msg_bridge.egm',)
 BLOCKED = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'rosidl_runtime_py', 'rosidl_parser', 'sensor_msgs',
