@@ -26,18 +26,15 @@ from dataclasses import dataclass
 import json
 import math
 import os
-import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_bridge.grasp_outputs import read_state
 from msg_bridge.trajectory import joint_trajectory_message
-from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
+from slip_monitor.commands.ros_session import RosSession
 from slip_monitor.control.grip import GripSettings
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.joints import stamp_to_ns
@@ -48,25 +45,53 @@ from slip_monitor.settings import node_defaults
 from slip_monitor.sim.settings import CellSettings, SimCellSettings
 from slip_monitor.units import NS_PER_S
 
-RUNS = {'a': 'open loop: the nominal grip throughout',
-        'b': 'closed loop: slip_monitor_node + grip_controller_node on ~/grip_advice',
-        'c': "plan forecast: grip_controller_node on slip_guard_node's early ~/grip_advice",
-        'd': "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip"}
-# Where each run's grip controller takes its advice from (no controller in a and d).
-ADVICE = {'b': 'slip_monitor/grip_advice', 'c': 'slip_guard/grip_advice'}
+
+@dataclass(frozen=True)
+class Scenario:
+    """One run of closed-loop: the nodes it starts besides the cell and the monitor, and where the plan goes.
+
+    A new run is one more record in SCENARIOS (its letter is its name in --runs).
+    advice: the grip controller's advice topic in the run's namespace ('' for no grip controller);
+    guard: slip_guard_node taps the plan (its forecast, its early ~/grip_advice); retime: the plan goes to
+    the guard alone with guard.retime, and the cell runs its ~/plan_safe (remapped onto the cell's
+    joint_trajectory, as onto a controller); plan_lead: the plan starts this long after it is sent
+    [s, sim time], longer than its delivery takes, and, with the guard, than its check (and retiming) take
+    at the default rate.
+    """
+
+    name: str
+    description: str
+    plan_lead: float
+    advice: str = ''
+    guard: bool = False
+    retime: bool = False
+
+    def plan_publishers(self, recorder):
+        """Where this run's plan is published: the cell's joint_trajectory, the guard's ~/plan, or both."""
+        to_cell, to_guard = [recorder.plan], [recorder.guard_plan]
+        if self.retime:
+            return to_guard
+        return to_cell + to_guard if self.guard else to_cell
+
+
+SCENARIOS = {s.name: s for s in (
+    Scenario('a', 'open loop: the nominal grip throughout', plan_lead=0.5),
+    Scenario('b', 'closed loop: slip_monitor_node + grip_controller_node on ~/grip_advice', plan_lead=0.5,
+             advice='slip_monitor/grip_advice'),
+    Scenario('c', "plan forecast: grip_controller_node on slip_guard_node's early ~/grip_advice", plan_lead=2.0,
+             advice='slip_guard/grip_advice', guard=True),
+    Scenario('d', "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip",
+             plan_lead=5.0, guard=True, retime=True),
+)}
 # Slip bound of the closed loop [m]: a held ball moves < 1e-6 m against the pads (the cell's creep is
 # ~1e-9 m/s); any real slide under a Q_i > 1 peak of this motion moves it by millimetres within one peak.
 SLIP_BOUND = 1e-4
 # Spacing of the plan's points [s]: quintic between them, with the motion's own derivatives.
 PLAN_STEP = 0.01
-# Wall-time limits [s]: start-up and discovery; beyond the motion's own duration.
-STARTUP_TIMEOUT = 60.0
+# Wall-time limit [s] beyond the motion's own duration (the nodes' start-up waits for their readiness, READY_CAP).
 RUN_MARGIN = 60.0
 SPIN_STEP = 0.01
 DEPTH = 5000
-# The plan starts this long after it is sent, in sim time [s]: longer than its delivery takes, and, with the
-# guard, than its check (c) or its check and retiming (d) take at the default rate.
-PLAN_LEAD = {'a': 0.5, 'b': 0.5, 'c': 2.0, 'd': 5.0}
 # Sim time recorded after the motion's end [s].
 AFTER = 0.5
 
@@ -74,9 +99,9 @@ AFTER = 0.5
 def register(subparsers):
     parser = subparsers.add_parser('closed-loop', help='a ball-dropping motion in the physics cell, open and '
                                    'closed loop (ROS)', description=__doc__.split('\n\n')[0])
-    parser.add_argument('--runs', default='abcd', help='which runs: a (open loop), b (monitor + grip controller), '
-                                                       'c (forecast + grip controller), d (retimed plan); '
-                                                       'default abcd')
+    parser.add_argument('--runs', default=''.join(SCENARIOS),
+                        help='which runs: ' + '; '.join(f'{s.name} ({s.description})' for s in SCENARIOS.values())
+                             + f'; default {"".join(SCENARIOS)}')
     parser.add_argument('--gap', type=float, default=None, help='nominal finger gap [m] (default '
                                                                  'grip_controller.nominal_gap)')
     parser.add_argument('--frequency', type=float, default=2.5, help='up-down frequency [Hz] (default 2.5)')
@@ -109,11 +134,10 @@ class NoRetimedPlan(RuntimeError):
 
 
 class _Recorder:
-    """The closed-loop run's rclpy side: sends the plan, records what comes back."""
+    """The closed-loop run's rclpy side on the session's node: sends the plan, records what comes back."""
 
-    def __init__(self, namespace, joint_names, gap_joint):
-        self.node = Node('closed_loop_recorder', namespace=namespace)
-        self.namespace, self.joint_names, self.gap_joint = namespace, joint_names, gap_joint
+    def __init__(self, node, joint_names, gap_joint):
+        self.node, self.joint_names, self.gap_joint = node, joint_names, gap_joint
         self.states, self.truth, self.monitor, self.commands = [], [], [], []
         sub = self.node.create_subscription
         sub(JointState, 'joint_states', self.states.append, DEPTH)
@@ -144,16 +168,6 @@ class _Recorder:
     def now(self):
         """The cell's sim time [s]: the newest joint state's stamp."""
         return stamp_to_ns(self.states[-1].header.stamp) / NS_PER_S
-
-    def spin_until(self, predicate, timeout, what, processes):
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            for process in processes:
-                if process.poll() is not None:
-                    raise RuntimeError(f'a node exited while waiting for {what}:\n{stop_process(process)}')
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'timed out waiting for {what}')
-            rclpy.spin_once(self.node, timeout_sec=SPIN_STEP)
 
 
 @dataclass
@@ -199,68 +213,64 @@ class RunResult:
                 f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm')
 
 
-def _run_one(name, gap, plan_motion, rate, params_path, pad_half_size):
-    localhost_discovery()
+def _run_one(scenario, gap, plan_motion, rate, params_path, pad_half_size):
+    name = scenario.name
     namespace = f'/closed_loop_{name}_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
     cell_defaults = SimCellSettings(**{k: v for k, v in node_defaults('sim_cell').items()
                                        if k != 'initial_joints_deg'})
+    with RosSession('closed_loop_recorder', namespace=namespace, step=SPIN_STEP) as session:
+        try:
+            recorder = _Recorder(session.node, cell_defaults.joint_names, cell_defaults.gripper_joint)
+            start, duration = _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path,
+                                     cell_defaults.joint_names)
+            end = start + duration + AFTER
+            session.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + duration / rate, 'the motion to end')
+        except NoRetimedPlan:
+            raise
+        except RuntimeError as err:
+            logs = '\n'.join(f'--- {process.args[0]}\n{session.stop(process)}' for process in session.processes)
+            raise RuntimeError(f'run ({name}): {err}; the nodes said:\n{logs}') from None
+    return _result(name, recorder, start, plan_motion[1][0], pad_half_size)
+
+
+def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path, joint_names):
+    """Start the scenario's nodes, wait for them, send the plan: (its start [s, sim time], its duration [s])."""
+    session.start(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
+                   '-p', f'sim_cell.rate:={float(rate)!r}'])
+    session.start(['slip_monitor_node', *ros, '--params-file', str(params_path), '-p', 'use_sim_time:=true',
+                   '-p', f'monitor.finger_gap:={gap!r}'])
+    guard = None
+    if scenario.guard:
+        guard = session.start(['slip_guard_node', *ros, '--params-file', str(params_path),
+                               '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
+                               '-p', f'guard.retime:={"true" if scenario.retime else "false"}',
+                               *(['-r', '~/plan_safe:=joint_trajectory'] if scenario.retime else []),
+                               '-p', f'guard.reactive_topic:={session.namespace}/slip_monitor/state'])
+    if scenario.advice:
+        session.start(['grip_controller_node', *ros, '-r', f'grip_advice:={scenario.advice}',
+                       '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'])
+    plans = scenario.plan_publishers(recorder)
+    session.wait_ready(lambda: recorder.states and recorder.monitor and all(p.get_subscription_count() for p in plans)
+                       and (not scenario.advice or recorder.commands), 'the nodes')
+    # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
     t_plan, q_plan, qd_plan, qdd_plan = plan_motion
-    processes = []
-    rclpy.init(args=[])
+    start = recorder.now() + scenario.plan_lead
+    message = joint_trajectory_message(int(round(start * NS_PER_S)), joint_names, t_plan[1:], q_plan[1:],
+                                       qd_plan[1:], qdd_plan[1:])
+    for publisher in plans:
+        publisher.publish(message)
+    if not scenario.retime:
+        return start, t_plan[-1]
     try:
-        recorder = _Recorder(namespace, cell_defaults.joint_names, cell_defaults.gripper_joint)
-        processes.append(start_process(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
-                                        '-p', f'sim_cell.rate:={float(rate)!r}']))
-        processes.append(start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
-                                        '-p', 'use_sim_time:=true', '-p', f'monitor.finger_gap:={gap!r}']))
-        if name in ('c', 'd'):
-            processes.append(start_process(['slip_guard_node', *ros, '--params-file', str(params_path),
-                                            '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
-                                            '-p', f'guard.retime:={"true" if name == "d" else "false"}',
-                                            *(['-r', '~/plan_safe:=joint_trajectory'] if name == 'd' else []),
-                                            '-p', f'guard.reactive_topic:={namespace}/slip_monitor/state']))
-        if name in ADVICE:
-            processes.append(start_process(['grip_controller_node', *ros, '-r', f'grip_advice:={ADVICE[name]}',
-                                            '-p', 'use_sim_time:=true',
-                                            '-p', f'grip_controller.nominal_gap:={gap!r}']))
-        # (d): the cell runs what the guard passes on; otherwise the plan, which the guard (c) taps.
-        plans = {'a': [recorder.plan], 'b': [recorder.plan], 'c': [recorder.plan, recorder.guard_plan],
-                 'd': [recorder.guard_plan]}[name]
-        recorder.spin_until(lambda: recorder.states and recorder.monitor
-                            and all(p.get_subscription_count() for p in plans)
-                            and (name not in ADVICE or recorder.commands), STARTUP_TIMEOUT, 'the nodes', processes)
-        # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
-        start = recorder.now() + PLAN_LEAD[name]
-        message = joint_trajectory_message(int(round(start * NS_PER_S)), cell_defaults.joint_names, t_plan[1:],
-                                           q_plan[1:], qd_plan[1:], qdd_plan[1:])
-        for publisher in plans:
-            publisher.publish(message)
-        duration = t_plan[-1]
-        if name == 'd':
-            try:
-                recorder.spin_until(lambda: recorder.plan_safe, RUN_MARGIN, 'the retimed plan', processes)
-            except RuntimeError:
-                said = [line for line in stop_process(processes[-1]).splitlines() if 'retiming' in line]
-                raise NoRetimedPlan(said[-1] if said else f'none within {RUN_MARGIN:g} s') from None
-            safe = recorder.plan_safe[0].points[-1].time_from_start
-            duration = safe.sec + safe.nanosec / NS_PER_S
-            if recorder.now() > start:
-                raise RuntimeError(f'the retimed plan came {recorder.now() - start:.2f} s after its start')
-        end = start + duration + AFTER
-        recorder.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + duration / rate, 'the motion to end',
-                            processes)
-    except NoRetimedPlan:
-        raise
-    except RuntimeError as err:
-        logs = '\n'.join(f'--- {process.args[0]}\n{stop_process(process)}' for process in processes)
-        raise RuntimeError(f'run ({name}): {err}; the nodes said:\n{logs}') from None
-    finally:
-        for process in processes:
-            stop_process(process)
-        recorder.node.destroy_node()
-        rclpy.try_shutdown()
-    return _result(name, recorder, start, q_plan[0], pad_half_size)
+        session.spin_until(lambda: recorder.plan_safe, RUN_MARGIN, 'the retimed plan')
+    except RuntimeError:
+        said = [line for line in session.stop(guard).splitlines() if 'retiming' in line]
+        raise NoRetimedPlan(said[-1] if said else f'none within {RUN_MARGIN:g} s') from None
+    safe = recorder.plan_safe[0].points[-1].time_from_start
+    if recorder.now() > start:
+        raise RuntimeError(f'the retimed plan came {recorder.now() - start:.2f} s after its start')
+    return start, safe.sec + safe.nanosec / NS_PER_S
 
 
 def _result(name, recorder, start, q0, pad_half_size):
@@ -296,9 +306,9 @@ def _result(name, recorder, start, q0, pad_half_size):
 
 
 def run(args):
-    runs = [name for name in args.runs if name in RUNS]
+    runs = [SCENARIOS[name] for name in args.runs if name in SCENARIOS]
     if not runs or len(runs) != len(args.runs):
-        raise ValueError(f'--runs={args.runs!r}; expected letters of {"".join(RUNS)}')
+        raise ValueError(f'--runs={args.runs!r}; expected letters of {"".join(SCENARIOS)}')
     gap = GripSettings.defaults().nominal_gap if args.gap is None else args.gap
     params_path = default_params_path()
     diameter = load_params(params_path).object.diameter
@@ -309,10 +319,11 @@ def run(args):
     print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
           f'{plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm')
     results, not_run = [], {}
-    for name in runs:
-        print(f'run ({name}): {RUNS[name]} ...', flush=True)
+    for scenario in runs:
+        name = scenario.name
+        print(f'run ({name}): {scenario.description} ...', flush=True)
         try:
-            results.append(_run_one(name, gap, plan, args.rate, params_path, pad_half_size))
+            results.append(_run_one(scenario, gap, plan, args.rate, params_path, pad_half_size))
         except NoRetimedPlan as err:
             not_run[name] = f'slip_guard_node published no retimed plan: {err}'
             print(f'  ({name}) not run: {not_run[name]}', flush=True)
