@@ -78,55 +78,42 @@ def real_time_factor():
 
 
 def loop_latency():
-    import rclpy
-    from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from trajectory_msgs.msg import JointTrajectory
 
     from msg_bridge.trajectory import joint_trajectory_message
-    from slip_monitor.commands.closed_loop import motion, PLAN_LEAD
-    from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
+    from slip_monitor.commands.closed_loop import motion, SCENARIOS
+    from slip_monitor.commands.ros_session import READY_CAP, RosSession
     from slip_monitor.joints import stamp_to_ns
 
-    localhost_discovery()
     namespace = f'/bench_cell_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
     delay_ns = round(PARAMS.estimation.delay * 1e9)
     gap = 0.04765
-    processes = [
-        start_process(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}']),
-        start_process(['slip_monitor_node', *ros, '-p', 'use_sim_time:=true']),
-        start_process(['grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
-                       '-p', 'use_sim_time:=true'])]
-    rclpy.init(args=[])
-    node = Node('bench_cell', namespace=namespace)
     samples, advice, commands = {}, [], []
-    node.create_subscription(JointState, 'joint_states',
-                             lambda m: samples.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()), 5000)
-    node.create_subscription(JointState, 'slip_monitor/grip_advice',
-                             lambda m: advice.append((stamp_to_ns(m.header.stamp), time.perf_counter())), 5000)
-    node.create_subscription(JointTrajectory, 'gripper/joint_trajectory',
-                             lambda m: commands.append(time.perf_counter()), 5000)
-    plan = node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
-    try:
-        deadline = time.monotonic() + 60
-        while not (samples and advice and commands and plan.get_subscription_count()):
-            if time.monotonic() > deadline:
-                raise RuntimeError('the nodes did not come up')
-            rclpy.spin_once(node, timeout_sec=0.01)
+    with RosSession('bench_cell', namespace=namespace, step=0.01) as session:
+        for command in (['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}'],
+                        ['slip_monitor_node', *ros, '-p', 'use_sim_time:=true'],
+                        ['grip_controller_node', *ros, '-r', 'grip_advice:=slip_monitor/grip_advice',
+                         '-p', 'use_sim_time:=true']):
+            session.start(command)
+        node = session.node
+        node.create_subscription(JointState, 'joint_states',
+                                 lambda m: samples.setdefault(stamp_to_ns(m.header.stamp), time.perf_counter()), 5000)
+        node.create_subscription(JointState, 'slip_monitor/grip_advice',
+                                 lambda m: advice.append((stamp_to_ns(m.header.stamp), time.perf_counter())), 5000)
+        node.create_subscription(JointTrajectory, 'gripper/joint_trajectory',
+                                 lambda m: commands.append(time.perf_counter()), 5000)
+        plan = node.create_publisher(JointTrajectory, 'joint_trajectory', 10)
+        session.wait_ready(lambda: samples and advice and commands and plan.get_subscription_count(), 'the nodes')
         t_plan, q_plan, qd_plan, qdd_plan = motion(gap, 2.5, 0.1)
         # closed-loop's run (b) lead: the same three nodes, no guard to check the plan first.
-        start = max(samples) + round(PLAN_LEAD['b'] * 1e9)
+        start = max(samples) + round(SCENARIOS['b'].plan_lead * 1e9)
         sent = time.perf_counter()
         plan.publish(joint_trajectory_message(start, [f'joint_{i}' for i in range(1, 7)], t_plan[1:], q_plan[1:],
                                               qd_plan[1:], qdd_plan[1:]))
-        while max(samples) < start + round((t_plan[-1] + 0.5) * 1e9):
-            rclpy.spin_once(node, timeout_sec=0.01)
-    finally:
-        for process in processes:
-            stop_process(process)
-        node.destroy_node()
-        rclpy.try_shutdown()
+        end = start + round((t_plan[-1] + 0.5) * 1e9)
+        session.spin_until(lambda: max(samples) >= end, READY_CAP, 'the motion to end')
     commands = np.array(commands)
     leg1, leg2 = [], []
     for stamp_ns, arrival in advice:

@@ -46,6 +46,7 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from msg_bridge.egm import encode_egm_robot  # noqa: E402
 from slip_monitor.commands.processes import start_process, stop_process  # noqa: E402
+from slip_monitor.commands.ros_session import READY_CAP, wait_until, WaitFailed  # noqa: E402
 from slip_monitor.logs.joint_log import write_joint_log  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,24 +112,25 @@ def start_bridge(listener, port, receive_buffer):
                             '-p', 'egm_bridge.stamping:=receive_time', '-p', 'egm_bridge.diagnostics_period:=0.5',
                             '-p', 'egm_bridge.qos_depth:=10000', '-p', f'egm_bridge.receive_buffer:={receive_buffer}'],
                            output=subprocess.DEVNULL)
-    deadline = time.monotonic() + 30.0
-    while not (listener.values and listener.node.count_publishers('joint_states')):
-        if time.monotonic() > deadline or bridge.poll() is not None:
-            raise SystemExit('bench_egm_bridge: the bridge did not come up')
-        time.sleep(0.05)
+    try:
+        wait_until(lambda: listener.values and listener.node.count_publishers('joint_states'), READY_CAP,
+                   "the bridge's first report and publisher", watch=[bridge])
+    except WaitFailed as err:
+        raise SystemExit(f'bench_egm_bridge: {err}') from None
     time.sleep(0.5)
     return bridge
 
 
 def wait_for_final_counts(listener, sent, timeout=10.0):
     """Until the bridge's received + lost covers every datagram sent (or timeout): its last values."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+    def counted():
         values = listener.values
         lost = values.get('lost_receive_buffer', 'unknown')
-        if values and lost != 'unknown' and int(values['received']) + int(lost) >= sent:
-            break
-        time.sleep(0.1)
+        return values and lost != 'unknown' and int(values['received']) + int(lost) >= sent
+    try:
+        wait_until(counted, timeout, 'the final counts')
+    except WaitFailed:
+        pass    # what the counts are then is the answer
     time.sleep(0.6)  # one more report, so published is final too
     return listener.values
 

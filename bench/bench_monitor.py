@@ -32,7 +32,6 @@ import argparse
 import gc
 import multiprocessing
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -51,7 +50,7 @@ from msg_bridge.joint_state import joint_state_from_arrays  # noqa: E402
 from slip_monitor.joints import stamp_to_ns  # noqa: E402
 from slip_monitor.model import load_params  # noqa: E402
 from slip_monitor.model.params import default_params_path  # noqa: E402
-from slip_monitor.share import executable  # noqa: E402
+from slip_monitor.commands.ros_session import READY_CAP, RosSession, wait_until  # noqa: E402
 
 ARM = [f'joint_{i}' for i in range(1, 7)]
 PARAMS = load_params(default_params_path())
@@ -244,25 +243,25 @@ def main():
     if args.pin and len(cores) > 1:
         # Set before the publisher is spawned, which inherits it; the monitor gets its core below.
         os.sched_setaffinity(0, cores[:-1])
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
-               ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
-    os.environ.update(env)
+    # Set here, so the monitor started below and the publisher spawned later inherit them.
+    os.environ.update(ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
+                      ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', str(150 + os.getpid() % 80)))
     report_period = 1.0
     if args.floor:
         command = [sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)), 'relay_node.py')]
     else:
-        command = [executable('slip_monitor_node'), '--ros-args',
+        command = ['slip_monitor_node', '--ros-args',
                    '-p', 'monitor.qos_reliability:=reliable', '-p', 'monitor.qos_depth:=1000',
                    '-p', f'monitor.diagnostics_period:={report_period}', '-p', f'simulation.mode:={args.mode}',
                    *[word for param in args.param for word in ('-p', param)]]
-    monitor = subprocess.Popen(command, env=env,
-                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    if args.pin and len(cores) > 1:
-        os.sched_setaffinity(monitor.pid, cores[-1:])
-    rclpy.init()
-    node = Node('bench_monitor')
-    try:
-        listener = Listener(node)
+    with RosSession('bench_monitor') as session:
+        monitor = session.start(command, output=subprocess.DEVNULL)
+        if args.pin and len(cores) > 1:
+            os.sched_setaffinity(monitor.pid, cores[-1:])
+        listener = Listener(session.node)
+        wait_until(lambda: session.node.count_publishers('/slip_monitor/state'), READY_CAP,
+                   "the monitor's /slip_monitor/state", watch=[monitor],
+                   pause=lambda: listener.executor.spin_once(timeout_sec=0.05))
         # The reader's own start-up objects out of the collector, so its full collections do not add to what it
         # measures (as the nodes do, slip_monitor.nodes.run).
         gc.collect()
@@ -280,14 +279,6 @@ def main():
                 time.sleep(PARAMS.estimation.max_gap * 2)
                 report(run(rate, args.duration, listener, monitor.pid, report_period))
         print(f'load average {os.getloadavg()}', flush=True)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        monitor.send_signal(signal.SIGINT)
-        try:
-            monitor.wait(10)
-        except subprocess.TimeoutExpired:
-            monitor.kill()
     return 0
 
 

@@ -19,15 +19,9 @@ os.environ.setdefault('MPLBACKEND', 'Agg')
 def ros():
     """An rclpy node of the test's own, on the isolated domain."""
     # Imported here: the ROS-free tests never load rclpy.
-    import rclpy
-    from rclpy.node import Node
-    rclpy.init()
-    node = Node('slip_monitor_test')
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    from slip_monitor.commands.ros_session import RosSession
+    with RosSession('slip_monitor_test') as session:
+        yield session.node
 
 
 @pytest.fixture
