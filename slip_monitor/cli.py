@@ -21,6 +21,7 @@ COMMANDS = {
     'score': ('score', 'score the monitor against the physics cell over a set of motions'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
     'check-plan': ('check_plan', 'check a planned trajectory before it runs: slip, grip needed, slip-safe retiming'),
+    'warm-up': ('warm_up', 'compile the model into its cache (once after an install)'),
 }
 
 

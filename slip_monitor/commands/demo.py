@@ -19,18 +19,15 @@ when it exists, else the SYNTHETIC up-down log (slip_monitor.experiments.synthet
 import bisect
 import math
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from msg_bridge.diagnostics_reader import read_diagnostic_array
 from msg_bridge.grasp_outputs import read_state
-from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
+from slip_monitor.commands.ros_session import READY_CAP, RosSession, WaitFailed
 from slip_monitor.experiments.observations import EXPERIMENTS_DIR
 from slip_monitor.experiments.synthetic import DEFAULT_LOG as SYNTHETIC_LOG
 from slip_monitor.experiments.synthetic import write_updown_log
@@ -45,13 +42,13 @@ from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.report.plots import plot_live_run
 from slip_monitor.settings import DemoSettings, node_defaults, ReplaySettings
 from slip_monitor.units import NS_PER_S
+from slip_monitor.warm_up import cold_cache_note
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
 # predicts no slip, UD-7 (47.65 mm) predicts it inside its observed slide (Table 5.1).
 RECONSTRUCTED_LOG = EXPERIMENTS_DIR / 'UD-7.csv'
 NAMESPACE = '/slip_demo'
-# Wall-time limits [s]: node start-up and DDS discovery; the replay beyond the log's own duration.
-STARTUP_TIMEOUT = 20.0
+# Wall-time limit [s] of the replay beyond the log's own duration and its node's start-up (READY_CAP).
 REPLAY_MARGIN = 30.0
 # After the replay ends: how long to keep listening for the last outputs [s]; and at most how long for the
 # monitor's input report that counts every sample published (two of its 1 s diagnostics periods).
@@ -97,9 +94,9 @@ class _Listener:
     answers the sample stamped s + delay_ns.
     """
 
-    def __init__(self, log_origin_ns, delay_ns):
+    def __init__(self, node, log_origin_ns, delay_ns):
         self.log_origin_ns, self.delay_ns = log_origin_ns, delay_ns
-        self.node = Node('slip_demo_listener', namespace=NAMESPACE)
+        self.node = node
         self.node.create_subscription(JointState, 'joint_states', self._on_sample, STATE_DEPTH)
         self.node.create_subscription(JointState, 'slip_monitor/state', self._on_state, STATE_DEPTH)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, STATE_DEPTH)
@@ -134,9 +131,6 @@ class _Listener:
         for event in self.tracker.update(t, (values['slip_1'], values['slip_2']),
                                          (values['friction_use_1'], values['friction_use_2']), values['grasp_lost']):
             print(_describe(event), flush=True)
-
-    def spin(self, seconds):
-        rclpy.spin_once(self.node, timeout_sec=seconds)
 
     def latencies_ms(self):
         """Per answer, the wall time from the replay publishing its sample to the answer arriving here [ms].
@@ -198,6 +192,9 @@ def run(args):
     duration = float(log.t[-1] - log.t[0])
     print(f'slip-monitor demo: {log_path}{" (SYNTHETIC)" if synthetic else ""}, {log.t.size} samples, '
           f'{duration:.1f} s, {mode} mode, rate {args.rate:g}')
+    note = cold_cache_note()
+    if note:
+        print(f'slip-monitor demo: {note}; the monitor waits for it', flush=True)
     published, stream, estimation = _stream(log_path, args.resample_rate, params)
     print(f'replay: {stream}')
     print(f'monitor: estimator delay {estimation.delay:g} s, window {estimation.window} samples'
@@ -208,44 +205,33 @@ def run(args):
     replay_overrides = ['-p', f'replay.resample_rate:={float(args.resample_rate)!r}',
                         '-p', f'replay.ack_lag:={estimation.delay!r}', '-p', f'replay.clock_start:={clock_start!r}']
 
-    localhost_discovery()
-    rclpy.init(args=[])
-    monitor = replay = None
-    try:
-        # The replay stamps the log's first sample clock_start.
-        listener = _Listener(round(clock_start * NS_PER_S) - round(float(log.t[0]) * NS_PER_S),
+    # The replay stamps the log's first sample clock_start.
+    with RosSession('slip_demo_listener', namespace=NAMESPACE, step=SPIN_STEP) as session:
+        listener = _Listener(session.node, round(clock_start * NS_PER_S) - round(float(log.t[0]) * NS_PER_S),
                              round(estimation.delay * NS_PER_S))
         ros = ['--ros-args', '-r', f'__ns:={NAMESPACE}']
-        monitor = start_process(['slip_monitor_node', *ros, '--params-file', str(params_path),
+        monitor = session.start(['slip_monitor_node', *ros, '--params-file', str(params_path),
                                  '-p', 'use_sim_time:=true', '-p', f'simulation.mode:={mode}',
                                  '-p', 'monitor.qos_reliability:=reliable', *monitor_overrides])
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while listener.publishers() == 0:
-            if monitor.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f'slip_monitor_node did not come up:\n{stop_process(monitor)}')
-            listener.spin(SPIN_STEP)
+        session.wait_ready(lambda: listener.publishers() > 0, f'slip_monitor_node\'s {NAMESPACE}/slip_monitor/state')
         print(f'monitor up (namespace {NAMESPACE}); replaying; slip regions as the monitor reports them:')
-        replay = start_process(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}',
+        replay = session.start(['slip_replay_node', *ros, '-p', f'replay.log:={log_path}',
                                 '-p', f'replay.rate:={args.rate}', '-p', 'replay.publish_clock:=true',
                                 '-p', f'replay.wait_for_subscribers:={JOINT_STATE_READERS}', *replay_overrides])
-        deadline = time.monotonic() + STARTUP_TIMEOUT + REPLAY_MARGIN + duration / max(args.rate, 1.0)
-        while replay.poll() is None:
-            if time.monotonic() > deadline:
-                raise RuntimeError(f'replay did not finish in time:\n{stop_process(replay)}')
-            listener.spin(SPIN_STEP)
+        replay_cap = READY_CAP + REPLAY_MARGIN + duration / max(args.rate, 1.0)
+        session.spin_until(lambda: replay.poll() is not None, replay_cap, 'the replay to finish', watch=[monitor])
         if replay.returncode != 0:
-            raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{stop_process(replay)}')
-        drained, reported = time.monotonic() + DRAIN_TIME, time.monotonic() + REPORT_WAIT
-        while time.monotonic() < drained or (listener.received() < published and time.monotonic() < reported):
-            listener.spin(SPIN_STEP)
+            raise RuntimeError(f'slip_replay_node exited {replay.returncode}:\n{session.stop(replay)}')
+        session.spin_for(DRAIN_TIME)
+        # At most REPORT_WAIT more for the monitor's input report that counts every sample published.
+        try:
+            session.spin_until(lambda: listener.received() >= published, REPORT_WAIT - DRAIN_TIME,
+                               'the input report', watch=())
+        except WaitFailed:
+            pass
         for event in listener.tracker.close():
             print(_describe(event) + '  (open at the end)')
-        monitor_output = stop_process(monitor)
-    finally:
-        for process in (replay, monitor):
-            if process is not None:
-                stop_process(process)
-        rclpy.try_shutdown()
+        monitor_output = session.stop(monitor)
 
     regions = listener.tracker.regions
     if not listener.rows:

@@ -257,7 +257,7 @@ def main(args=None):
     """Console script ``slip_guard_node``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
     return run_node('slip_guard_node', __doc__.split('\n\n')[0],
                     'Everything else is a ROS parameter: --ros-args -p NAME:=VALUE or --params-file FILE '
-                    '(README "Before the motion: the guard").', SlipGuardNode, args=args)
+                    '(README "Before the motion: the guard").', SlipGuardNode, args=args, compiles_model=True)
 
 
 if __name__ == '__main__':

@@ -334,7 +334,7 @@ def main(args=None):
     """Console script ``slip_monitor_node``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
     return run_node('slip_monitor_node', __doc__.split('\n\n')[0],
                     'Everything else is a ROS parameter: --ros-args -p NAME:=VALUE or --params-file FILE '
-                    '(README "ROS interface").', SlipMonitorNode, args=args)
+                    '(README "ROS interface").', SlipMonitorNode, args=args, compiles_model=True)
 
 
 if __name__ == '__main__':

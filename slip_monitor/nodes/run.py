@@ -14,15 +14,18 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.utilities import remove_ros_args
 
 from msg_bridge.parameters import check_unknown_parameters
+from slip_monitor.warm_up import cold_cache_note
 
 
-def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
+def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None, compiles_model=False):
     """Parse the non-ROS arguments (only --help), build the node and spin it.
 
     make_node: () -> Node, raising ValueError for bad settings (printed,
     exit 2); parameters given to the node that it never declared are named
     in a warning (exit 2 with a true ``*.strict_parameters``); spin:
-    (node) -> None, rclpy.spin unless the node ends itself.
+    (node) -> None, rclpy.spin unless the node ends itself; compiles_model:
+    the node runs the compiled model at start-up, so it says at once when
+    that will compile it first (slip_monitor.warm_up.cold_cache_note).
     Returns the exit code.
     """
     args = sys.argv if args is None else args
@@ -33,6 +36,9 @@ def run_node(prog, description, epilog, make_node, spin=rclpy.spin, args=None):
         return 2
     argparse.ArgumentParser(prog=prog, description=description, epilog=epilog).parse_args(non_ros)
     rclpy.init(args=args)
+    note = cold_cache_note() if compiles_model else ''
+    if note:
+        rclpy.logging.get_logger(prog).info(note)
     node = None
     try:
         node = make_node()

@@ -123,7 +123,7 @@ def main(args=None):
     """Console script ``sim_cell_node``; 2 if a parameter is refused."""
     return run_node('sim_cell_node', __doc__.split('\n\n')[0],
                     'Everything else is a ROS parameter (README "Physics cell and closed loop").',
-                    SimCellNode, args=args)
+                    SimCellNode, args=args, compiles_model=True)
 
 
 if __name__ == '__main__':
