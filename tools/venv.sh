@@ -8,7 +8,10 @@
 #
 # A venv is rebuilt when its requirements file changes, and the package is
 # reinstalled (editable, for new console scripts) when setup.py changes.
-# Hashes are kept in the venv.
+# Hashes are kept in the venv. With the package installed, the model is then
+# compiled into its cache unless that was done for these sources already
+# (slip-monitor warm-up --if-cold: about 30 s once, a second when warm), so
+# that no node compiles at its first start.
 set -euo pipefail
 project_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 venv_dir="$project_dir/$1"
@@ -51,6 +54,9 @@ if [ "$install_package" = package ] \
     && { [ ! -f "$setup_stamp" ] || [ "$(cat "$setup_stamp")" != "$setup_want" ]; }; then
     quiet_pip --no-deps -e "$project_dir"
     echo "$setup_want" > "$setup_stamp"
+fi
+if [ "$install_package" = package ]; then
+    "$venv_dir/bin/slip-monitor" warm-up --if-cold >&2
 fi
 export PATH="$venv_dir/bin:$PATH"
 export MPLBACKEND=Agg
