@@ -7,6 +7,7 @@ statements of every file are read (AST) for upward imports.
 """
 
 import ast
+import json
 from pathlib import Path
 import subprocess
 import sys
@@ -65,10 +66,27 @@ def test_the_blocker_really_blocks():
     assert result.returncode != 0 and 'is blocked' in result.stderr
 
 
+@pytest.fixture(scope='module')
+def blocked_imports():
+    """{module: '' or its import error's last line} for every ROS-free module, all in one blocked interpreter.
+
+    One interpreter, not one per module: a module that failed is not left in
+    sys.modules, so a later one importing it fails the same way; each check
+    is the one a fresh interpreter would make, without its start-up (seconds a module).
+    """
+    code = ('import importlib, json, traceback\nerrors = {}\n'
+            f'for name in {ROS_FREE!r}:\n'
+            '    try:\n        importlib.import_module(name)\n        errors[name] = ""\n'
+            '    except Exception:\n        errors[name] = traceback.format_exc().strip().splitlines()[-1]\n'
+            'print(json.dumps(errors))')
+    result = _blocked_python(code)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
 @pytest.mark.parametrize('module', ROS_FREE)
-def test_ros_free_module_imports_without_ros(module):
-    result = _blocked_python(f'import {module}')
-    assert result.returncode == 0, result.stderr.strip().splitlines()[-1]
+def test_ros_free_module_imports_without_ros(module, blocked_imports):
+    assert not blocked_imports[module], blocked_imports[module]
 
 
 def test_offline_analyze_runs_without_ros(tmp_path):
