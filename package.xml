@@ -44,6 +44,7 @@
   <exec_depend>python3-mujoco-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-ruff-pip</test_depend>
   <test_depend>python3-hypothesis</test_depend>
 

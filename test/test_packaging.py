@@ -35,7 +35,7 @@ ROS_PACKAGES = {'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interf
 ROSDEP_KEYS = {'python3-numpy', 'python3-numba', 'python3-scipy', 'python3-yaml', 'python3-ruamel.yaml',
                'python3-matplotlib', 'python3-pil', 'python3-protobuf', 'python3-tqdm', 'python3-pytest',
                'python3-hypothesis', 'python3-rosbags-pip', 'python3-ruff-pip', 'python3-toppra-pip',
-               'python3-mujoco-pip'}
+               'python3-mujoco-pip', 'python3-pytest-xdist'}
 # Top-level import name -> its rosdep key.
 IMPORT_KEYS = {name: name for name in ROS_PACKAGES} | {
     'numpy': 'python3-numpy', 'numba': 'python3-numba', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
