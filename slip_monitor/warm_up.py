@@ -49,6 +49,13 @@ def cold_cache_note():
     return f'compiling the model (first start after an install, about {COMPILE_S} s)'
 
 
+def say_if_cold(prog, more=''):
+    """Print "<prog>: compiling the model (...)<more>" when the cache is cold, before a command compiles."""
+    note = cold_cache_note()
+    if note:
+        print(f'{prog}: {note}{more}', flush=True)
+
+
 def warm_up(params=None):
     """Compile what the nodes and commands run at their start into the cache, then record that it is there.
 

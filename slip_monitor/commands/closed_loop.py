@@ -44,6 +44,7 @@ from slip_monitor.report.plots import plot_closed_loop
 from slip_monitor.settings import node_defaults
 from slip_monitor.sim.settings import CellSettings, SimCellSettings
 from slip_monitor.units import NS_PER_S
+from slip_monitor.warm_up import say_if_cold
 
 
 @dataclass(frozen=True)
@@ -318,6 +319,7 @@ def run(args):
     pad_half_size = CellSettings.defaults().pad_half_size
     print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
           f'{plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm')
+    say_if_cold('slip-monitor closed-loop', '; each run waits for its nodes to be ready')
     results, not_run = [], {}
     for scenario in runs:
         name = scenario.name

@@ -42,7 +42,7 @@ from slip_monitor.report.log_analysis import analyze_log
 from slip_monitor.report.plots import plot_live_run
 from slip_monitor.settings import DemoSettings, node_defaults, ReplaySettings
 from slip_monitor.units import NS_PER_S
-from slip_monitor.warm_up import cold_cache_note
+from slip_monitor.warm_up import say_if_cold
 
 # UD-7 rather than the thesis's Figure 6.1 experiment UD-5: in the reconstruction UD-5 (q7 = 45.70 mm)
 # predicts no slip, UD-7 (47.65 mm) predicts it inside its observed slide (Table 5.1).
@@ -192,9 +192,7 @@ def run(args):
     duration = float(log.t[-1] - log.t[0])
     print(f'slip-monitor demo: {log_path}{" (SYNTHETIC)" if synthetic else ""}, {log.t.size} samples, '
           f'{duration:.1f} s, {mode} mode, rate {args.rate:g}')
-    note = cold_cache_note()
-    if note:
-        print(f'slip-monitor demo: {note}; the monitor waits for it', flush=True)
+    say_if_cold('slip-monitor demo', '; the demo waits for the monitor to be ready')
     published, stream, estimation = _stream(log_path, args.resample_rate, params)
     print(f'replay: {stream}')
     print(f'monitor: estimator delay {estimation.delay:g} s, window {estimation.window} samples'

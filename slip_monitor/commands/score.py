@@ -17,6 +17,7 @@ from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
 from slip_monitor.sim.score import motions, overall, score_motion
 from slip_monitor.sim.settings import CellSettings
+from slip_monitor.warm_up import say_if_cold
 
 
 def register(subparsers):
@@ -43,6 +44,7 @@ def run(args):
     chosen = {name: motion for name, motion in motions(settings.timestep).items() if args.only in name}
     if not chosen:
         raise ValueError(f'--only={args.only!r} matches no motion')
+    say_if_cold('slip-monitor score')
     print(f'{"motion":28s} {"slide":>8s} {"predicted":>9s} {"onset err":>9s} {"precision":>9s} {"recall":>6s} '
           f'{"false al.":>9s} {"peak Q":>7s}')
     scores = []
