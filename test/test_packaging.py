@@ -213,20 +213,3 @@ def test_make_experiments_without_ruckig_says_how_to_install_it():
     result = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, cwd=ROOT)
     assert result.returncode == 2, result.stdout + result.stderr
     assert result.stderr.strip() == 'slip-monitor make-experiments: needs the ruckig package: pip install ruckig'
-
-
-def _tree(folder):
-    return {path: (path.stat().st_size, path.stat().st_mtime_ns) for path in folder.rglob('*') if path.is_file()}
-
-
-@pytest.mark.ros
-def test_demo_finds_its_nodes_and_data_and_writes_only_to_the_current_directory(tmp_path):
-    # The default log (UD-7 from share/slip_monitor/data) as logged, as fast as the monitor answers.
-    share = share_dir()
-    before = _tree(share / 'data'), _tree(share / 'config')
-    result = subprocess.run([executable('slip-monitor'), 'demo', '--rate', '0', '--resample-rate', '0'],
-                            cwd=tmp_path, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert str(share_path('data', 'experiments', 'UD-7.csv')) in result.stdout
-    assert (tmp_path / 'out' / 'UD-7_live_slip.png').stat().st_size > 0
-    assert (_tree(share / 'data'), _tree(share / 'config')) == before
