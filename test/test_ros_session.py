@@ -1,11 +1,13 @@
 """The ROS session helper that the commands, benches and tests share: its waits end, its teardown runs on every path."""
 
+import os
 import subprocess
+import sys
 
 import pytest
 
 from slip_monitor.commands import closed_loop
-from slip_monitor.commands.ros_session import RosSession, WaitFailed
+from slip_monitor.commands.ros_session import READY_CAP, RosSession, wait_until, WaitFailed
 
 pytestmark = pytest.mark.ros
 # A node that refuses its settings at once: exit 2 (run_node), before it would spin.
@@ -46,3 +48,22 @@ def test_a_closed_loop_run_whose_recorder_fails_raises_the_recorders_error(monke
     with pytest.raises(OSError, match='the recorder could not start'):
         closed_loop._run_one(closed_loop.SCENARIOS['a'], 0.04765, None, 0.5, None, 0.01)
     assert not rclpy.ok()
+
+
+def test_a_node_started_by_a_killed_parent_stops_too(tmp_path):
+    # The parent (a command, a test's subprocess) SIGKILLed, as subprocess.run's timeout does: no teardown of its own.
+    parent = subprocess.Popen([sys.executable, '-c', 'import time; from slip_monitor.commands.processes import '
+                               'start_process; print(start_process(["grip_controller_node"]).pid, flush=True); '
+                               'time.sleep(600)'], stdout=subprocess.PIPE, text=True)
+    child = int(parent.stdout.readline())
+    parent.kill()
+    parent.wait()
+    wait_until(lambda: not _running(child), READY_CAP, 'the orphaned node to end')
+
+
+def _running(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True

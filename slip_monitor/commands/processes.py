@@ -4,14 +4,18 @@
 (:func:`slip_monitor.share.executable`: lib/slip_monitor when installed,
 else PATH) in its own session, so that a Ctrl-C at the terminal reaches the
 parent alone, which then stops each child with :func:`stop_process`: SIGINT, the
-nodes' clean shutdown, then SIGKILL if it has not ended in time. Free of
+nodes' clean shutdown, then SIGKILL if it has not ended in time. A parent
+that is killed (SIGKILL, a test's timeout) cannot stop them: on Linux each
+child then gets the SIGINT from the kernel, when the parent dies. Free of
 ROS; :func:`localhost_discovery` sets how the children and the parent's own
 rclpy find each other.
 """
 
+import ctypes
 import os
 import signal
 import subprocess
+import sys
 
 from slip_monitor.share import executable
 
@@ -19,6 +23,14 @@ DISCOVERY_RANGE = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
 # [s] A node's clean shutdown (its last publishes, rclpy's shutdown) takes well under a second; this leaves
 # room for a loaded machine before the kill.
 STOP_TIMEOUT = 10.0
+# prctl(2)'s option: the signal a child gets when the thread that started it ends.
+PR_SET_PDEATHSIG = 1
+# Looked up once here: the child may only make the call, between fork and exec.
+_prctl = ctypes.CDLL(None, use_errno=True).prctl if sys.platform.startswith('linux') else None
+
+
+def _interrupt_when_the_parent_dies():
+    _prctl(PR_SET_PDEATHSIG, signal.SIGINT)
 
 
 def localhost_discovery():
@@ -40,7 +52,8 @@ def start_process(command, output=subprocess.PIPE):
     :return: the subprocess.Popen.
     """
     return subprocess.Popen([executable(command[0]), *command[1:]], stdout=output, stderr=subprocess.STDOUT,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True,
+                            preexec_fn=_interrupt_when_the_parent_dies if _prctl is not None else None)
 
 
 def stop_process(process, timeout=STOP_TIMEOUT):
