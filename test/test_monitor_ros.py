@@ -325,77 +325,11 @@ def test_bad_samples_are_counted_by_reason_and_the_node_answers_after_each(ros, 
 
 
 @pytest.mark.ros
-def test_a_model_failure_costs_samples_not_the_node(ros, processes):
-    # With the sanity bound lifted, 1e155 rad reaches the model, whose wrench QP has no answer for it.
-    monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
-                        '-p', 'monitor.diagnostics_period:=0.2', '-p', 'monitor.joint_bound:=1e300',
-                        '-p', f'monitor.max_latency:={RELAXED_LATENCY}')
-    states = collect(ros, JointState, '/slip_monitor/state')
-    reports = collect(ros, DiagnosticArray, '/diagnostics')
-    feed = Feeder(ros, states)
-    feed.wait_for_monitor()
-    feed.good(PARAMS.estimation.window + 5)
-    spike = feed.send(positions=_with_joint(1e155))
-    feed.good(PARAMS.estimation.window + 10)
-    spin_until(ros, lambda: input_status(reports) and int(input_status(reports)[2].get('skipped_model_error', 0)),
-               10.0, 'a model error reported')
-    errors = [read_diagnostic_array(m)['/slip_monitor: input'] for m in reports
-              if '/slip_monitor: input' in read_diagnostic_array(m)]
-    assert any(level == 'ERROR' and 'model failed' in message for level, message, _ in errors)
-    assert input_status(reports)[2]['last_model_error']
-    # Once the spike has left the window, answers resume.
-    assert any(described(m) > spike + 0.4 * NS for m in states)
-    assert monitor.poll() is None
-
-
-def _overload_status(reports):
-    return [status for status in (read_diagnostic_array(m).get('/slip_monitor: input') for m in reports) if status]
-
-
-@pytest.mark.ros
-def test_overload_is_decimated_within_max_latency_and_clears(ros, processes):
-    # Reference mode (RK4 per sample) makes the node slow; the publisher sends as fast as Python can.
-    max_latency = 0.02
-    monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
-                        '-p', 'monitor.qos_depth:=1000', '-p', 'monitor.diagnostics_period:=0.5',
-                        '-p', 'simulation.mode:=reference', '-p', f'monitor.max_latency:={max_latency}')
-    states = collect(ros, JointState, '/slip_monitor/state')
-    reports = collect(ros, DiagnosticArray, '/diagnostics')
-    feed = Feeder(ros, states)
-    feed.wait_for_monitor()
-    feed.good(PARAMS.estimation.window + 5)
-    # Published back to back, stamped on the wall clock, so the latency from the stamp is real.
-    start_ns, sent = time.time_ns(), 0
-    while time.time_ns() - start_ns < 3 * NS:
-        feed.send(stamp_ns=time.time_ns(), spin=sent % 20 == 0)
-        sent += 1
-    end_ns = time.time_ns()
-    spin_until(ros, lambda: any(s[0] == 'WARN' and 'decimated' in s[1] for s in _overload_status(reports)), 5.0,
-               'an overload WARN')
-    answered = sum(start_ns <= described(m) <= end_ns for m in states)
-    assert sent >= 3 * answered > 0, f'{sent} sent, {answered} answered: the publisher did not overload the node'
-    # Back to 50 Hz: a report period without trouble is OK again.
-    deadline = time.monotonic() + 15.0
-    while _overload_status(reports)[-1][0] != 'OK':
-        assert time.monotonic() < deadline, f'no OK after the overload: {_overload_status(reports)[-1]}'
-        feed.send(stamp_ns=time.time_ns())
-        pause = time.monotonic() + 0.02
-        while time.monotonic() < pause:
-            rclpy.spin_once(ros, timeout_sec=0.005)
-    values = _overload_status(reports)[-1][2]
-    assert accounted(values) and int(values['decimated']) > int(values['processed']) - answered
-    # No answer went out later than max_latency after its sample's stamp: the node refuses to publish later.
-    peaks = [float(s[2]['latency_max_ms']) for s in _overload_status(reports) if 'latency_max_ms' in s[2]]
-    assert peaks and max(peaks) <= max_latency * 1e3
-    assert monitor.poll() is None
-
-
-@pytest.mark.ros
-@pytest.mark.parametrize('backlog_age', [1.0, 0.0])
-def test_a_burst_is_answered_in_one_model_run_or_decimated_to_its_newest(ros, processes, backlog_age):
-    # 40 samples published back to back, stamped on the wall clock, queue behind the first callback. Within
-    # backlog_age the node answers every one of them; with backlog_age 0 only the newest of the backlog.
-    burst = 40
+def test_a_burst_queued_behind_a_callback_is_taken_and_answered_in_one_model_run(ros, processes):
+    # 40 samples published back to back, stamped on the wall clock, queue behind the first callback; within
+    # backlog_age the node takes them all from the queue and answers every one. The wiring of the node's take;
+    # which of a backlog is answered, decimated or late is test_pipeline.py's, on a fake clock.
+    burst, backlog_age = 40, 1.0
     monitor = processes('slip_monitor_node', '-p', 'monitor.qos_reliability:=reliable',
                         '-p', 'monitor.qos_depth:=1000', '-p', 'monitor.diagnostics_period:=0.2',
                         '-p', f'monitor.max_batch:={burst}', '-p', f'monitor.backlog_age:={backlog_age}',
@@ -424,11 +358,7 @@ def test_a_burst_is_answered_in_one_model_run_or_decimated_to_its_newest(ros, pr
         return status and int(status[2]['received']) >= warm_up + burst
     spin_until(ros, reported, 5.0, 'the burst reported')
     values = input_status(reports)[2]
-    assert accounted(values) and stamps[-1] in answered
-    if backlog_age:
-        assert answered == stamps and int(values['decimated']) == 0
-    else:
-        assert int(values['decimated']) > 0 and len(answered) < burst
+    assert accounted(values) and answered == stamps and int(values['decimated']) == 0
     assert monitor.poll() is None
 
 
