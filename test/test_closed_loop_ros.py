@@ -12,6 +12,7 @@ from slip_monitor.share import executable
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_the_grip_controller_keeps_the_ball_that_the_open_loop_drops(tmp_path):
     """Runs a, b, c and d."""
     out = tmp_path / 'runs.json'

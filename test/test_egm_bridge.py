@@ -525,6 +525,7 @@ class Settled:
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_ud7_through_simulator_bridge_and_monitor_gives_the_regions_of_analyze(ros_node, tmp_path):
     """Real UDP and DDS, the monitor a subprocess: the live regions are analyze's, starts within 4 ms + delay."""
     from msg_bridge.grasp_outputs import read_state

@@ -148,6 +148,7 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_forecasts_go_on_while_the_plan_is_retimed(ros, processes, tmp_path):
     """A retiming that takes seconds (a fine toppra grid) runs beside the forecasts, not before them."""
     forecasts = collect(ros, JointState, '/slip_guard/forecast')

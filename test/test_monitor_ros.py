@@ -99,6 +99,7 @@ def live_regions(states):
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_resampled_ud_replay_gives_the_regions_of_analyze(ros, processes, tmp_path):
     # As tools/demo runs it, but paced by the monitor's answers (rate 0), so a loaded machine cannot drop samples.
     demo = DemoSettings(**node_defaults('demo'))
@@ -130,6 +131,7 @@ def test_resampled_ud_replay_gives_the_regions_of_analyze(ros, processes, tmp_pa
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_csv_and_bags_replay_the_same_joint_states(ros, processes, tmp_path):
     t = np.arange(60) * 0.01
     q = np.column_stack([np.sin(3 * t + i) for i in range(6)] + [np.full(t.size, 0.0457)])
