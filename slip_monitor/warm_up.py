@@ -25,8 +25,9 @@ PLAN = ('data', 'plans', 'pick_and_place_SYNTHETIC.yaml')
 def cache_folder():
     """The folder numba keeps the compiled model in (for these sources and versions)."""
     from numba import config
-    import slip_monitor.model.vectors  # noqa: F401  (names numba's cache folder before anything is compiled)
-    return Path(config.CACHE_DIR)
+    from slip_monitor.model import vectors
+    # vectors.cache_dir() where the model names its folder without setting numba's; before, importing it set it.
+    return Path(vectors.cache_dir()) if hasattr(vectors, 'cache_dir') else Path(config.CACHE_DIR)
 
 
 def _marker():
