@@ -25,6 +25,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
+        ('share/' + package_name + '/layouts', glob('layouts/*')),   # RViz, PlotJuggler, Foxglove
         *share_tree('data'),
     ],
     # The run-time dependencies are package.xml's (rosdep); pip users get them from requirements.txt.

@@ -78,7 +78,7 @@
       # tolerance in % of each joint's range (3.8.1): 0.002 for the linear
       # motions, 5e-4 for the throws (Ch. 6). Read as an RMS deviation of
       # tolerance_pct / 100 * range, i.e. spaps's error bound
-      # E <= (tolerance_pct / 100 * range)^2 * duration (README "Joint derivatives").
+      # E <= (tolerance_pct / 100 * range)^2 * duration (doc/estimation.md).
       tolerance_pct: 0.002
       # Online: the same spline over a sliding window, with a fixed smoothing
       # that halves a sinusoid at online_cutoff. The spline's zero-curvature ends bias

@@ -2,7 +2,7 @@
 
 Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
-declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
+declares (:mod:`msg_bridge.parameters`) and the manual's parameter tables (doc/).
 The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
 ``replay``, ``guard``, and ``demo`` for ``slip-monitor demo``), installed beside the
 model's parameter file; a user's parameter file may override any of the
@@ -220,7 +220,7 @@ class DemoSettings:
     resample_rate: float = setting('[Hz] replay.resample_rate of the demo: kept low enough that the monitor has '
                                    'CPU to spare on a shared machine; 0 = the logged samples', 0.0, 1000.0)
     delay_intervals: float = setting('estimation.delay at least this many resampled intervals (the online '
-                                     'spline\'s end effect, README "Joint derivatives")', 0.0, 100.0, lo_open=True)
+                                     'spline\'s end effect, doc/estimation.md)', 0.0, 100.0, lo_open=True)
     window_span: float = setting('[s] estimation.window at least this much time of resampled samples',
                                  0.0, 10.0, lo_open=True)
 

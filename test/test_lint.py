@@ -1,4 +1,4 @@
-"""Static checks: ruff over the package, tests and benchmarks."""
+"""Static checks: ruff over the package, tests, benchmarks and the manual's extension and scripts."""
 
 import subprocess
 import sys
@@ -12,7 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.lint
 def test_ruff_clean():
     result = subprocess.run(
-        [sys.executable, '-m', 'ruff', 'check', '--no-cache', 'slip_monitor', 'msg_bridge', 'test', 'bench', 'launch'],
+        [sys.executable, '-m', 'ruff', 'check', '--no-cache', 'slip_monitor', 'msg_bridge', 'test', 'bench', 'launch',
+         'doc'],
         cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr
 

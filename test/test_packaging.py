@@ -48,10 +48,11 @@ OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments'}
 # Where the package's code is (exec_depend) and where only tests and benchmarks are (test_depend suffices).
 PACKAGE_CODE = ('slip_monitor', 'msg_bridge', 'launch')
 TEST_CODE = ('test', 'bench', 'data')
-# The test and bench scripts import each other's modules by name (their folder is on sys.path when they run).
-FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for folder in ('test', 'bench')
+# The test and bench scripts import each other's modules by name (their folder is on sys.path when they run),
+# and test_docs.py the manual's table generator (doc/_ext).
+FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for folder in ('test', 'bench', 'doc/_ext')
                                                 for path in (ROOT / folder).glob('*.py')}
-INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf')
+INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf', 'layouts')
 
 
 def _dependencies(*tags):
