@@ -14,8 +14,8 @@
   <!-- Every key below resolves with rosdep on Jazzy / Ubuntu 24.04 (ROS packages of the
        Jazzy distribution, or keys of rosdep's base.yaml / python.yaml). Keys ending in
        -pip install with pip. Libraries without a key are optional and imported only by
-       the feature that needs them (README, "Optional packages"): osqp (simulation.wrench_solver:
-       osqp), ruckig (slip-monitor make-experiments). -->
+       the feature that needs them (doc/development.md, "Optional packages"): osqp
+       (simulation.wrench_solver: osqp), ruckig (slip-monitor make-experiments). -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>

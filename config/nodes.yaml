@@ -2,7 +2,7 @@
 # slip_guard_node and slip-monitor check-plan (guard), and slip-monitor demo
 # (demo); the model's parameters are in irb140_pg70_ball.yaml. Each node reads these first, then the files given
 # with --ros-args --params-file, then -p overrides. Descriptions and allowed
-# ranges: slip_monitor/settings.py and the README's "ROS interface".
+# ranges: slip_monitor/settings.py (the manual's tables in doc/ are generated from it).
 /**:
   ros__parameters:
     monitor:

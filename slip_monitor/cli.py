@@ -51,7 +51,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         parser = build_parser(argv)
-    except ModuleNotFoundError as err:  # an optional package (README, "Optional packages")
+    except ModuleNotFoundError as err:  # an optional package (doc/development.md, "Optional packages")
         print(f'slip-monitor {_chosen(argv)}: needs the {err.name} package: pip install {err.name}', file=sys.stderr)
         return 2
     args = parser.parse_args(argv)

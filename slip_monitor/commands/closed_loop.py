@@ -84,7 +84,7 @@ def register(subparsers):
                         help='peak-to-peak height [m] at full amplitude (default 0.1: 12 m/s^2 peaks at 2.5 Hz)')
     parser.add_argument('--rate', type=float, default=0.5,
                         help='cell speed: 1 real time; default 0.5, so that the monitor answers most samples at '
-                             '250 Hz on a shared 2-core machine (README "Physics cell and closed loop")')
+                             '250 Hz on a shared 2-core machine (doc/cell.md)')
     parser.add_argument('--json', type=Path, help='write every run (motion, gaps, slip, predictions) here')
     parser.add_argument('--plot', type=Path, help='PNG to write (default ./out/closed_loop.png)')
     parser.set_defaults(func=run)

@@ -88,7 +88,7 @@ def estimation_for_rate(estimation, rate, delay_intervals, window_span):
     """The online estimator's settings for a stream at ``rate``: the parameter file's, raised where too small.
 
     delay >= delay_intervals sample intervals, window >= window_span seconds
-    of samples (README "Joint derivatives"); the file's delay also keeps the
+    of samples (doc/estimation.md); the file's delay also keeps the
     estimator clear of the spline's end effect (0.7 / online_cutoff).
 
     :param estimation: EstimationParams; :param rate: [Hz], > 0;

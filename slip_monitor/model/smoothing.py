@@ -472,7 +472,7 @@ class JointEstimate(NamedTuple):
 
 
 class JointStateWindow:
-    """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1; README "Joint derivatives").
+    """Online q, q_d, q_dd from a sliding smoothing spline (3.8.1; doc/estimation.md).
 
     The window is the newest samples covering ``span`` seconds, and never
     fewer than ``window`` samples: at a low rate the sample count rules, at

@@ -166,7 +166,7 @@ def main(args=None):
     """Console script ``irc5_egm_bridge``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
     return run_node(NODE_NAME, __doc__.split('\n\n')[0],
                     'Settings are ROS parameters egm_bridge.*: --ros-args -p egm_bridge.port:=6510 '
-                    '(README "IRC5 EGM bridge").',
+                    '(doc/egm_bridge.md).',
                     EgmBridgeNode, args=args)
 
 

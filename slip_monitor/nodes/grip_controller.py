@@ -84,7 +84,7 @@ class GripControllerNode(Node):
 def main(args=None):
     """Console script ``grip_controller_node``; 2 if a parameter is refused."""
     return run_node('grip_controller_node', __doc__.split('\n\n')[0],
-                    'Everything else is a ROS parameter (README "Physics cell and closed loop").',
+                    'Everything else is a ROS parameter (doc/cell.md).',
                     GripControllerNode, args=args)
 
 

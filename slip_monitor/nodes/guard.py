@@ -9,8 +9,7 @@ controller's input to tap what is sent), ``joint_states`` and the monitor's
 the grip it needs on ``~/grip_advice`` (frame_id ``plan``), and with
 ``guard.retime`` the slip-safe retiming on ``~/plan_safe``. While the plan
 runs (header stamp = start, 0 = on receipt), per joint state: ``~/forecast``
-and an early ``~/grip_advice`` (frame_id ``forecast``). README "Before the
-motion: the guard".
+and an early ``~/grip_advice`` (frame_id ``forecast``). doc/guard.md.
 """
 
 from dataclasses import replace
@@ -257,7 +256,7 @@ def main(args=None):
     """Console script ``slip_guard_node``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
     return run_node('slip_guard_node', __doc__.split('\n\n')[0],
                     'Everything else is a ROS parameter: --ros-args -p NAME:=VALUE or --params-file FILE '
-                    '(README "Before the motion: the guard").', SlipGuardNode, args=args)
+                    '(doc/guard.md).', SlipGuardNode, args=args)
 
 
 if __name__ == '__main__':

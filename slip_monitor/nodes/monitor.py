@@ -11,7 +11,7 @@ when samples queue up, all of them enter the estimator and the newest
 counted as decimated, and no answer goes out later than
 ``monitor.max_latency`` after its sample's stamp. Each output is stamped
 with the time it describes (its sample minus ``estimation.delay``).
-Topics, parameters and QoS: README "ROS interface".
+Topics, parameters and QoS: doc/ros_interface.md.
 """
 
 import sys
@@ -334,7 +334,7 @@ def main(args=None):
     """Console script ``slip_monitor_node``: run until Ctrl-C or shutdown; 2 if a parameter is refused."""
     return run_node('slip_monitor_node', __doc__.split('\n\n')[0],
                     'Everything else is a ROS parameter: --ros-args -p NAME:=VALUE or --params-file FILE '
-                    '(README "ROS interface").', SlipMonitorNode, args=args)
+                    '(doc/ros_interface.md).', SlipMonitorNode, args=args)
 
 
 if __name__ == '__main__':

@@ -121,7 +121,7 @@ def spin_until_done(node):
 def main(args=None):
     """Console script ``slip_replay_node``: play the log, exit 0 at its end; 2 for bad settings or log."""
     return run_node('slip_replay_node', __doc__.split('\n\n')[0],
-                    'Settings are ROS parameters replay.*: --ros-args -p replay.log:=FILE (README "ROS interface").',
+                    'Settings are ROS parameters replay.*: --ros-args -p replay.log:=FILE (doc/ros_interface.md).',
                     ReplayNode, spin=spin_until_done, args=args)
 
 

@@ -122,7 +122,7 @@ class SimCellNode(Node):
 def main(args=None):
     """Console script ``sim_cell_node``; 2 if a parameter is refused."""
     return run_node('sim_cell_node', __doc__.split('\n\n')[0],
-                    'Everything else is a ROS parameter (README "Physics cell and closed loop").',
+                    'Everything else is a ROS parameter (doc/cell.md).',
                     SimCellNode, args=args)
 
 
