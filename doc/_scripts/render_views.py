@@ -232,7 +232,7 @@ def draw_scene(ax, messages, t, half_width=None, shown=None):
                     root = tip + (root - tip) * min(1.0, half_width / np.linalg.norm(root - tip))
                 ax.plot(*np.array([root, tip]).T, color='0.45', linewidth=3)
         elif kind == 'TF':
-            size = float(display.get('Marker Scale', 1.0)) * (0.05 if half_width is None else 0.01)
+            size = float(display.get('Marker Scale', 1.0)) * (0.05 if half_width is None else 0.03)
             names = ('base_link', 'link_6', 'finger_1', 'finger_2') if half_width is None else ('finger_1', 'finger_2')
             for name in names:
                 R, p = frames[name]
