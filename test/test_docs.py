@@ -149,7 +149,12 @@ def test_every_parameter_the_pages_name_is_in_a_table():
     sections = set(parameter_tables.node_sections()) | set(parameter_tables.model_sections())
     unknown = []
     for page in PAGES:
-        for name, line in _named_parameters(page.read_text(), sections):
+        # Python blocks name attributes and modules (params.object.mass), not ROS parameters: blanked, lines kept.
+        lines = page.read_text().splitlines()
+        for start, language, text in code_blocks(page):
+            if language == 'python':
+                lines[start:start + text.count('\n')] = [''] * text.count('\n')
+        for name, line in _named_parameters('\n'.join(lines), sections):
             known = name in documented or any(row.startswith(name + '.') for row in documented)
             if not known and name not in NOT_PARAMETERS:
                 unknown.append(f'{page.relative_to(ROOT)}:{line}: {name}')
