@@ -19,7 +19,7 @@ import ast
 import functools
 import importlib
 import math
-from dataclasses import MISSING, fields
+from dataclasses import MISSING, fields, is_dataclass
 from pathlib import Path
 
 from ruamel.yaml import YAML
@@ -152,8 +152,34 @@ def _model_fields(section):
     return {f.name: f for f in fields(next(f.type for f in fields(Params) if f.name == section))}
 
 
+def _preset_rows(section, path):
+    """{name: [(file name, value, comment)]} of the section's keys in the other model parameter files (presets)."""
+    found = {}
+    thesis = Path(path or default_params_path()).resolve()
+    for other in sorted(thesis.parent.glob('*.yaml')):
+        if other.resolve() in (thesis, nodes_config_path().resolve()):
+            continue
+        mapping = model_document(other).get(section)
+        if mapping is None:
+            continue
+        for name, value, comment in _walk(mapping, section, _block_comment(mapping)):
+            found.setdefault(name, []).append((other.name, value, comment))
+    return found
+
+
+def _defaults(prefix, value):
+    """[(name, default)]: a nested settings dataclass (gripper.grip_force) as its leaves."""
+    if is_dataclass(value):
+        return [leaf for f in fields(value) for leaf in _defaults(f'{prefix}.{f.name}', getattr(value, f.name))]
+    return [(prefix, value)]
+
+
 def model_rows(section, path=None):
-    """One row per key of a section of the model's parameter file, then the section's keys the file leaves out."""
+    """One row per key of a section of the model's parameter file, then the section's keys the file leaves out.
+
+    A key the file leaves out shows its default, and where a preset
+    (another config/*.yaml) sets it, the preset's value and comment.
+    """
     tree = model_document(path)
     mapping = tree.get(section) if section in tree else None
     rows = []
@@ -161,12 +187,18 @@ def model_rows(section, path=None):
         rows = _walk(mapping, section, _block_comment(mapping))
     # A file key in degrees stands for the model's field in radians (params.py converts at that edge).
     file_keys = {field: key for (name, key), field in _DEGREE_KEYS.items() if name == section}
-    in_file = {name.split('.', 1)[1] for name, _, _ in rows}
+    in_file = {name.split('.')[1] for name, _, _ in rows}
+    presets = _preset_rows(section, path)
     for name, f in _model_fields(section).items():
         key = file_keys.get(name, name)
-        if key not in in_file:
-            default = f.default if f.default is not MISSING else f.default_factory()
-            rows.append((f'{section}.{key}', f'not in the file (default {show(default)})', ''))
+        if key in in_file:
+            continue
+        default = f.default if f.default is not MISSING else f.default_factory()
+        for leaf, value in _defaults(f'{section}.{key}', default):
+            seen = presets.get(leaf, [])
+            meaning = '; '.join(f'{file}: {value}' + (f' ({comment})' if comment else '')
+                                for file, value, comment in seen)
+            rows.append((leaf, f'not in the file (default {show(value)})', meaning))
     return rows
 
 
