@@ -31,7 +31,9 @@ from slip_monitor.model.params import default_params_path, ros_parameters  # noq
 from slip_monitor.settings import node_defaults  # noqa: E402
 
 INSTALLED = os.environ.get('SLIP_MONITOR_INSTALL_PREFIX')
-RUN_LANGUAGES = ('bash', 'sh', 'shell', 'python')
+RUN_LANGUAGES = ('bash', 'sh', 'shell', 'console', 'python')
+# A block that installs packages or changes the machine is never run: it must say so with a not-run mark.
+INSTALLS = re.compile(r'^\s*(sudo\s|pip3?\s|python3?\s+-m\s+pip\s|apt(-get)?\s|rosdep\s)', re.M)
 NOT_RUN = re.compile(r'#\s*not run:\s*(\S.*)')
 BLOCK_TIMEOUT = 300     # s; a block should take seconds
 # Folders a block may read (copied, so a block that writes cannot touch the source tree).
@@ -194,6 +196,11 @@ def test_the_block_parser_reads_fences_and_their_indentation(tmp_path):
                                  (13, '', '```{settings-table} monitor\n```\n')]
 
 
+def test_a_block_that_installs_is_recognised():
+    assert INSTALLS.search('cd ws\npip install dask\n') and INSTALLS.search('sudo apt-get install -y rviz\n')
+    assert not INSTALLS.search('slip-monitor demo --help\necho pip install\n')
+
+
 @pytest.fixture(scope='module')
 def scratch(tmp_path_factory):
     """A folder holding copies of the source tree's folders the blocks read, as their working directory."""
@@ -212,6 +219,7 @@ def test_block_runs_or_says_why_not(page, line, language, text, scratch):
     if reason:
         pytest.skip(f'not run: {reason[1]}')
     assert '# not run' not in text, 'a "# not run: REASON" mark goes on the block\'s first line'
+    assert not INSTALLS.search(text), 'the block installs packages or changes the machine: mark it "# not run: ..."'
     env = {**os.environ, 'PATH': f'{Path(sys.executable).parent}{os.pathsep}{os.environ["PATH"]}',
            'MPLBACKEND': 'Agg'}
     command = ['bash', '-e', '-o', 'pipefail', '-c', text] if language != 'python' else [sys.executable, '-c', text]
