@@ -3,19 +3,19 @@
 import json
 from pathlib import Path
 
-from slip_monitor.experiments.observations import default_observations_path, load_observations
+from slip_monitor.experiments.observations import observations_or_default
 from slip_monitor.logs.motion_log import (
     BAG_GRIPPER_JOINT,
     BAG_JOINT_NAMES,
     BAG_TOPIC,
     THESIS_TOLERANCE_PCT,
-    read_motion_log,
+    parse_joint_names,
 )
 from slip_monitor.model import load_params
 from slip_monitor.model.analysis import MODES
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.json_result import result_json
-from slip_monitor.report.log_analysis import analyze_log, comparison_for
+from slip_monitor.report.log_analysis import LogOptions, analyze_file
 from slip_monitor.report.plots import plot_analysis
 from slip_monitor.report.text import report_lines
 
@@ -23,6 +23,11 @@ from slip_monitor.report.text import report_lines
 def add_log_arguments(parser):
     """Options shared by the commands that read one log and run the model over it."""
     parser.add_argument('log', type=Path, help='CSV joint log (data/README.md) or rosbag2 bag (folder, .mcap, .db3)')
+    add_analysis_arguments(parser)
+
+
+def add_analysis_arguments(parser):
+    """How a log is read and analysed: every option of :func:`add_log_arguments` but the log itself."""
     parser.add_argument('--params', type=Path, default=None,
                         help='parameter file (default config/irb140_pg70_ball.yaml)')
     parser.add_argument('--angle-unit', choices=('deg', 'rad'),
@@ -53,24 +58,20 @@ def add_log_arguments(parser):
                         help='observed slip (default data/observations.yaml)')
 
 
+def log_options(args):
+    """LogOptions of the parsed log arguments (all but the log, the parameter file and the observations)."""
+    return LogOptions(angle_unit=args.angle_unit, length_unit=args.length_unit, topic=args.topic,
+                      joint_names=parse_joint_names(args.joint_names, '--joint-names'),
+                      gripper_joint=args.gripper_joint, finger_gap_mm=args.finger_gap_mm,
+                      tolerance_pct=args.tolerance_pct, step=args.step, mode=args.mode, motion=args.motion,
+                      motion_start=args.motion_start, experiment=args.experiment)
+
+
 def load_analysis(args):
     """(LogAnalysis, Params, Comparison or None) for the parsed log arguments."""
     params = load_params(args.params or default_params_path())
-    names = tuple(n.strip() for n in args.joint_names.split(','))
-    if len(names) != 6 or not all(names):
-        raise ValueError(f'--joint-names={args.joint_names!r}; expected six comma-separated names')
-    log = read_motion_log(args.log, angle_unit=args.angle_unit, length_unit=args.length_unit, topic=args.topic,
-                          joint_names=names, gripper_joint=args.gripper_joint, finger_gap_mm=args.finger_gap_mm)
-    path = args.observations or default_observations_path()
-    # Outside the source tree there is no data/observations.yaml: then no comparison, unless one is asked for.
-    observations = load_observations(path) if args.observations or path.exists() else {}
-    experiment = args.experiment or log.meta.get('experiment')
-    motion = args.motion or log.meta.get('motion')
-    if motion is None and experiment in observations:
-        motion = observations[experiment].motion
-    analysis = analyze_log(log, params, tolerance_pct=args.tolerance_pct, step=args.step, mode=args.mode,
-                           experiment=experiment, motion=motion, motion_start=args.motion_start)
-    return analysis, params, comparison_for(analysis, observations)
+    analysis, comparison = analyze_file(args.log, params, log_options(args), observations_or_default(args.observations))
+    return analysis, params, comparison
 
 
 def register(subparsers):

@@ -108,6 +108,12 @@ def load_observations(path=None):
     return observations
 
 
+def observations_or_default(path=None):
+    """The observations in path; without one, data/observations.yaml if there is one (none outside the source tree)."""
+    default = default_observations_path()
+    return load_observations(path) if path else load_observations(default) if default.exists() else {}
+
+
 def merge_intervals(intervals):
     """Union of (start, end) intervals, sorted; touching or overlapping ones become one."""
     merged = []

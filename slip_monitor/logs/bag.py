@@ -102,11 +102,14 @@ def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', st
     return path
 
 
-def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
-    """Read the JointState messages of ``topic`` into arrays.
+def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_messages=None):
+    """Read the JointState messages of ``topic`` into arrays, one message at a time.
 
     joint_names: joints every message must have; optional: joints taken
-    when the first message has them (then every message must). Returns
+    when the first message has them (then every message must);
+    max_messages: a bag whose metadata counts more messages on the topic,
+    or that yields more, is refused with BagFormatError (None: no limit), so
+    memory stays bounded whatever the bag's size. Returns
     :class:`JointBag` with names = joint_names + the optional ones found
     and meta = the bag's custom_data ({} when it has none).
     Raises BagFormatError naming the bag and the record (1-based) for an
@@ -125,7 +128,13 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=()):
             for connection in connections:
                 if connection.msgtype != JOINT_STATE:
                     raise BagFormatError(f'{path}: topic {topic!r} holds {connection.msgtype}; expected {JOINT_STATE}')
+            counted = sum(c.msgcount for c in connections)
+            if max_messages is not None and counted > max_messages:
+                raise BagFormatError(f'{path}: {counted} messages on {topic}; more than the limit of {max_messages}')
             for record, (connection, _, data) in enumerate(reader.messages(connections), start=1):
+                if max_messages is not None and record > max_messages:
+                    raise BagFormatError(f'{path}: record {record} on {topic}: more messages than the limit of '
+                                         f'{max_messages}')
                 try:
                     msg = _TYPESTORE.deserialize_cdr(data, connection.msgtype)
                 except Exception as err:  # rosbags raises assorted errors for corrupt CDR

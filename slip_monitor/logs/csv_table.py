@@ -86,9 +86,8 @@ def read_table(path, error=TableFormatError, header_hint='', expected='a CSV dat
     meta, header, rows = {}, None, []
     for lineno, line in enumerate(lines, start=1):
         if line.startswith('#'):
-            key, sep, value = line[1:].partition(':')
-            if sep and header is None:
-                meta[key.strip()] = value.strip()
+            if header is None:
+                meta.update(_meta_entry(line))
         elif not line.strip():
             continue
         elif header is None:
@@ -99,6 +98,27 @@ def read_table(path, error=TableFormatError, header_hint='', expected='a CSV dat
         raise error(f'{path}:{len(lines)}: no header row ({header_hint})')
     return Table(path=str(path), meta=meta, columns=header[1], header_line=header[0], rows=tuple(rows),
                  n_lines=len(lines), error=error)
+
+
+def _meta_entry(line):
+    """{key: value} of a ``# key: value`` line, {} for another ``#`` line."""
+    key, sep, value = line[1:].partition(':')
+    return {key.strip(): value.strip()} if sep else {}
+
+
+def read_table_meta(path):
+    """The ``# key: value`` metadata before the header of the data file at path, reading no further: {str: str}.
+
+    Undecodable bytes are replaced: what the file holds is :func:`read_table`'s to judge.
+    """
+    meta = {}
+    with open(path, encoding='utf-8', errors='replace') as file:
+        for line in file:
+            if line.startswith('#'):
+                meta.update(_meta_entry(line.rstrip('\n')))
+            elif line.strip():
+                break
+    return meta
 
 
 def write_table(path, title, comments, columns, values, decimals):

@@ -20,10 +20,13 @@ BAG_TOPIC = '/joint_states'
 GRID_SLACK = 1e-9
 
 
-
 def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, joint_names=BAG_JOINT_NAMES,
-                    gripper_joint=BAG_GRIPPER_JOINT, finger_gap_mm=None):
+                    gripper_joint=BAG_GRIPPER_JOINT, finger_gap_mm=None, max_samples=None):
     """A CSV joint log or a rosbag2 bag as a JointLog in SI.
+
+    max_samples: a bag with more messages on the topic, or a CSV file of
+    more lines, is refused (ValueError) before its samples are held in
+    memory; None reads any.
 
     CSV: units from the column suffixes, else angle_unit / length_unit.
     Bag (a folder with metadata.yaml, or a .mcap / .db3 file): JointState on
@@ -33,7 +36,9 @@ def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, jo
     """
     path = Path(path)
     if path.is_dir() or path.suffix in ('.mcap', '.db3'):
-        return _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm)
+        return _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples)
+    if max_samples is not None:
+        _check_line_count(path, max_samples)
     log = read_joint_log(path, angle_unit=angle_unit, length_unit=length_unit)
     if finger_gap_mm is not None:
         q = log.q.copy()
@@ -42,10 +47,28 @@ def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, jo
     return log
 
 
-def _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm):
+def parse_joint_names(text, key):
+    """The six comma-separated arm joint names in text: (6,) str; ValueError naming key otherwise."""
+    names = tuple(n.strip() for n in text.split(','))
+    if len(names) != len(BAG_JOINT_NAMES) or not all(names):
+        raise ValueError(f'{key}={text!r}; expected {len(BAG_JOINT_NAMES)} comma-separated names')
+    return names
+
+
+def _check_line_count(path, max_lines):
+    """ValueError when the file at path has more than max_lines lines; read a block at a time."""
+    lines = 0
+    with open(path, 'rb') as file:
+        for block in iter(lambda: file.read(1 << 20), b''):
+            lines += block.count(b'\n')
+            if lines > max_lines:
+                raise ValueError(f'{path}: more than {max_lines} lines; more samples than the limit of {max_lines}')
+
+
+def _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples=None):
     # rosbags is only needed for bags.
     from slip_monitor.logs.bag import read_joint_bag
-    bag = read_joint_bag(path, joint_names, topic=topic, optional=(gripper_joint,))
+    bag = read_joint_bag(path, joint_names, topic=topic, optional=(gripper_joint,), max_messages=max_samples)
     q = np.empty((bag.positions.shape[0], len(joint_names) + 1))
     q[:, :len(joint_names)] = bag.positions[:, :len(joint_names)]
     if gripper_joint in bag.names and finger_gap_mm is None:
@@ -86,7 +109,11 @@ def fit_motion_log(t, q, motion, params, tolerance_pct=None, path=''):
         raise ValueError(f'{path}: {err}') from None
 
 
+def uniform_grid_size(t_start, t_end, step):
+    """Number N of the times t_start + k step [s] up to t_end (inclusive, to rounding)."""
+    return int(math.floor((t_end - t_start) / step + GRID_SLACK)) + 1
+
+
 def uniform_grid(t_start, t_end, step):
     """Times t_start + k step [s] up to t_end (inclusive, to rounding): (N,)."""
-    n = int(math.floor((t_end - t_start) / step + GRID_SLACK)) + 1
-    return t_start + step * np.arange(n)
+    return t_start + step * np.arange(uniform_grid_size(t_start, t_end, step))

@@ -13,8 +13,43 @@ import numpy as np
 
 from slip_monitor.experiments.observations import compare
 from slip_monitor.logs.joint_log import JointLog
-from slip_monitor.logs.motion_log import fit_motion_log, uniform_grid
+from slip_monitor.logs.motion_log import (
+    BAG_GRIPPER_JOINT,
+    BAG_JOINT_NAMES,
+    BAG_TOPIC,
+    fit_motion_log,
+    read_motion_log,
+    uniform_grid,
+    uniform_grid_size,
+)
 from slip_monitor.model import analyze
+
+
+@dataclass(frozen=True)
+class LogOptions:
+    """How one log is read and analysed: ``slip-monitor analyze``'s options (None: the log's or the parameters').
+
+    angle_unit, length_unit: units of CSV columns without a suffix; topic,
+    joint_names (6,), gripper_joint: where a bag's JointState samples are;
+    finger_gap_mm: a constant gap replacing the log's; tolerance_pct, step
+    [s], mode, motion, motion_start [s], experiment: as :func:`analyze_log`;
+    max_samples: most log samples and model grid points taken (None: no
+    limit), so one enormous log cannot take a worker's memory.
+    """
+
+    angle_unit: str = None
+    length_unit: str = None
+    topic: str = BAG_TOPIC
+    joint_names: tuple = BAG_JOINT_NAMES
+    gripper_joint: str = BAG_GRIPPER_JOINT
+    finger_gap_mm: float = None
+    tolerance_pct: float = None
+    step: float = None
+    mode: str = None
+    motion: str = None
+    motion_start: float = None
+    experiment: str = None
+    max_samples: int = None
 
 
 @dataclass(frozen=True)
@@ -45,12 +80,34 @@ class LogAnalysis:
         return float(np.max(self.result.quality_contacts))
 
 
+def analyze_file(path, params, options=LogOptions(), observations=None):
+    """``slip-monitor analyze`` on one log file or bag: (LogAnalysis, Comparison or None).
+
+    options: LogOptions; observations: {experiment: Observation} (default
+    none), which give the motion kind of a log whose metadata and options
+    name none, and the comparison.
+    """
+    observations = observations or {}
+    log = read_motion_log(path, angle_unit=options.angle_unit, length_unit=options.length_unit, topic=options.topic,
+                          joint_names=options.joint_names, gripper_joint=options.gripper_joint,
+                          finger_gap_mm=options.finger_gap_mm, max_samples=options.max_samples)
+    experiment = options.experiment or log.meta.get('experiment')
+    motion = options.motion or log.meta.get('motion')
+    if motion is None and experiment in observations:
+        motion = observations[experiment].motion
+    analysis = analyze_log(log, params, tolerance_pct=options.tolerance_pct, step=options.step, mode=options.mode,
+                           experiment=experiment, motion=motion, motion_start=options.motion_start,
+                           max_points=options.max_samples)
+    return analysis, comparison_for(analysis, observations)
+
+
 def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experiment=None, motion=None,
-                motion_start=None):
+                motion_start=None, max_points=None):
     """Fit the splines, run the model on a grid of ``step`` [s] (default simulation.step), return LogAnalysis.
 
     experiment, motion ('linear' / 'throw'), motion_start [s]: override the
-    log's ``experiment``, ``motion`` and ``motion_start_s`` metadata.
+    log's ``experiment``, ``motion`` and ``motion_start_s`` metadata;
+    max_points: a longer grid is refused (ValueError), None takes any.
     """
     motion = motion or log.meta.get('motion')
     step = params.simulation.step if step is None else float(step)
@@ -61,6 +118,10 @@ def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experimen
             motion_start = float(log.meta.get('motion_start_s', 0.0))
         except ValueError:
             raise ValueError(f'{log.path}:1: motion_start_s={log.meta["motion_start_s"]!r} is not a number') from None
+    points = uniform_grid_size(log.t[0], log.t[-1], step)
+    if max_points is not None and points > max_points:
+        raise ValueError(f'{log.path}: {log.t[-1] - log.t[0]:g} s at a step of {step:g} s is {points} model points; '
+                         f'more than the limit of {max_points}')
     fit, tolerance = fit_motion_log(log.t, log.q, motion, params, tolerance_pct, log.path)
     t = uniform_grid(fit.t_start, fit.t_end, step)
     q, qd, qdd = fit(t)
