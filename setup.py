@@ -34,6 +34,7 @@ setup(
         # Optional, without a rosdep key; each is imported only by the feature that needs it.
         'osqp': ['osqp'],                # simulation.wrench_solver: osqp
         'experiments': ['ruckig'],       # slip-monitor make-experiments
+        'fleet': ['dask', 'distributed', 'pyarrow', 'duckdb'],   # slip-monitor fleet, fleet-report
     },
     zip_safe=True,
     maintainer='slip_monitor developers',

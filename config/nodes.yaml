@@ -146,3 +146,11 @@
       publish_clock: true
       clock_start: 1.0                  # [s]
       tick: 0.002                       # [s] wall
+    fleet:
+      # slip-monitor fleet / fleet-report (slip_monitor/fleet/settings.py).
+      warn_quality: 0.8                 # as monitor.warn_quality
+      max_samples: 2000000              # 2.2 h at 250 Hz: a worker's model arrays stay near 2 GB at 0.01 s steps
+      logs_per_task: 4                  # short logs take ~50 ms each: a task of several keeps Dask's cost small
+      top_logs: 10
+      histogram_step: 0.1
+      histogram_top: 2.0

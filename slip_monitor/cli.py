@@ -21,6 +21,9 @@ COMMANDS = {
     'score': ('score', 'score the monitor against the physics cell over a set of motions'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
     'check-plan': ('check_plan', 'check a planned trajectory before it runs: slip, grip needed, slip-safe retiming'),
+    'fleet': ('fleet', 'analyse every log under the paths on Dask, into Parquet tables'),
+    'fleet-report': ('fleet_report', "answer the common questions from a fleet run's tables"),
+    'make-fleet': ('make_fleet', 'write a SYNTHETIC fleet of bags (some slip, a few broken)'),
 }
 
 

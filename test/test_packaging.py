@@ -44,7 +44,8 @@ IMPORT_KEYS = {name: name for name in ROS_PACKAGES} | {
     'pytest': 'python3-pytest', 'hypothesis': 'python3-hypothesis', 'rosbags': 'python3-rosbags-pip',
     'toppra': 'python3-toppra-pip', 'mujoco': 'python3-mujoco-pip'}
 # No rosdep key: optional, imported only where used, installable as setup.py extras.
-OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments'}
+OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments', 'dask': 'fleet', 'distributed': 'fleet', 'pyarrow': 'fleet',
+            'duckdb': 'fleet'}
 # Where the package's code is (exec_depend) and where only tests and benchmarks are (test_depend suffices).
 PACKAGE_CODE = ('slip_monitor', 'msg_bridge', 'launch')
 TEST_CODE = ('test', 'bench', 'data')

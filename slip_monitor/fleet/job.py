@@ -1,0 +1,176 @@
+"""The fleet run on Dask distributed: logs cut into tasks, each log analysed and stored on a worker as it finishes.
+
+A worker needs the logs and DIR at the same paths as the client (one
+machine, or a shared file system). Each worker loads the compiled model
+once, when it joins (:class:`WarmUp`), not per task. A task that dies with
+its worker is run again by Dask; one that keeps killing workers, or fails
+outside the per-log analysis, is stored by the client as an error row of
+each of its logs, so every log ends as one row.
+"""
+
+import asyncio
+import os
+import socket
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+from distributed import Client, LocalCluster, WorkerPlugin, as_completed
+from tqdm import tqdm
+
+from slip_monitor.experiments.observations import observations_or_default
+from slip_monitor.fleet.discover import discover_logs
+from slip_monitor.fleet.overrides import log_metadata, log_options, params_file
+from slip_monitor.fleet.parts import compact, done_ids, part_folder, prepare, store_log
+from slip_monitor.fleet.tables import EVENTS_SCHEMA, LOGS_SCHEMA, error_row, event_rows, log_row, table
+from slip_monitor.model import load_params
+from slip_monitor.model.analysis import warm_up
+from slip_monitor.report.log_analysis import LogOptions, analyze_file
+
+WARM_UP_PLUGIN = 'slip-monitor-warm-up'
+
+
+@dataclass(frozen=True)
+class FleetJob:
+    """What every log of a run is analysed with.
+
+    out: DIR; params: the default parameter file; options: LogOptions (the
+    command line's, before each log's metadata); observations: file or None
+    (data/observations.yaml where there is one); settings: FleetSettings.
+    """
+
+    out: str
+    params: str
+    options: LogOptions
+    observations: str
+    settings: object
+
+
+@lru_cache(maxsize=16)
+def _params(path):
+    return load_params(path)
+
+
+@lru_cache(maxsize=4)
+def _observations(path):
+    return observations_or_default(path)
+
+
+def _worker_name():
+    return f'{socket.gethostname()}:{os.getpid()}'
+
+
+def analyze_one(found, job):
+    """One FoundLog through ``analyze``'s function: (logs row, [events rows]); an error is a row with its text."""
+    begin = time.perf_counter()
+    meta, params_path = {}, None
+    try:
+        meta = log_metadata(found)
+        params_path = params_file(meta, found, job.params)
+        options = log_options(meta, found, job.options)
+        analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations))
+        row = log_row(found, analysis, params_path, job.settings.warn_quality, time.perf_counter() - begin,
+                      _worker_name())
+        return row, event_rows(found, analysis, row['start_time'])
+    except Exception as err:  # any failure of one log is that log's row; the run goes on
+        return error_row(found, meta, params_path, err, time.perf_counter() - begin, _worker_name()), []
+
+
+def store(out, row, events):
+    """Store one log's row and events as its part files."""
+    store_log(out, row['log_id'], table([row], LOGS_SCHEMA), table(events, EVENTS_SCHEMA))
+
+
+def analyze_and_store(logs, job):
+    """A task: analyse and store each FoundLog in turn; returns [(log_id, status)]."""
+    done = []
+    for found in logs:
+        row, events = analyze_one(found, job)
+        store(job.out, row, events)
+        done.append((found.log_id, row['status']))
+    return done
+
+
+class WarmUp(WorkerPlugin):
+    """Loads the compiled model on each worker once, as it joins, so no task pays for it."""
+
+    def __init__(self, params, mode):
+        self.params, self.mode = params, mode
+
+    async def setup(self, worker):
+        params = _params(self.params)
+        modes = (self.mode or params.simulation.mode,)
+        # Off the worker's event loop: loading (or compiling) takes seconds, and heartbeats must go on.
+        await asyncio.to_thread(warm_up, params, modes)
+
+
+def _batches(logs, size):
+    return [logs[i:i + size] for i in range(0, len(logs), size)]
+
+
+def _store_failed_task(job, batch, err):
+    """Error rows for the logs of a task that failed as a whole (e.g. it killed its workers), unless stored."""
+    stored = {path.stem for path in part_folder(job.out, 'logs').glob('*.parquet')}
+    failed = []
+    for found in batch:
+        if found.log_id not in stored:
+            store(job.out, error_row(found, {}, None, err, 0.0, 'client'), [])
+            failed.append((found.log_id, 'error'))
+    return failed
+
+
+@dataclass(frozen=True)
+class FleetSummary:
+    """A finished run: logs found, skipped as already done (resume), analysed now, failed now; rows written."""
+
+    found: int
+    skipped: int
+    analysed: int
+    failed: int
+    log_rows: int
+    event_rows: int
+    seconds: float
+
+
+def _cluster(workers, scheduler):
+    """(Client, LocalCluster or None): the cluster at scheduler, else a LocalCluster of workers processes."""
+    if scheduler:
+        return Client(scheduler), None
+    cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
+                           host='127.0.0.1', dashboard_address=None)
+    return Client(cluster), cluster
+
+
+def run_fleet(paths, job, workers=None, scheduler=None, resume=False, progress=True):
+    """Analyse every log under paths into job.out's tables; returns FleetSummary."""
+    begin = time.perf_counter()
+    found = discover_logs(paths)
+    prepare(job.out, resume)
+    done = done_ids(job.out) if resume else set()
+    todo = [log for log in found if log.log_id not in done]
+    analysed = failed = 0
+    if todo:
+        client, cluster = _cluster(workers, scheduler)
+        try:
+            client.register_plugin(WarmUp(job.params, job.options.mode), name=WARM_UP_PLUGIN)
+            batches = _batches(todo, job.settings.logs_per_task)
+            futures = client.map(analyze_and_store, batches, job=job, pure=False)
+            batch_of = {future.key: batch for future, batch in zip(futures, batches)}
+            with tqdm(total=len(todo), unit='log', desc='fleet', disable=not progress, dynamic_ncols=True) as bar:
+                for future in as_completed(futures):
+                    try:
+                        results = future.result()
+                    except Exception as err:  # the task, not one log, failed: its logs become error rows
+                        results = _store_failed_task(job, batch_of[future.key], err)
+                    analysed += len(results)
+                    failed += sum(status != 'ok' for _, status in results)
+                    bar.update(len(results))
+                    bar.set_postfix(done=analysed - failed, failed=failed)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    log_rows, events = compact(job.out)
+    return FleetSummary(found=len(found), skipped=len(found) - len(todo), analysed=analysed, failed=failed,
+                        log_rows=log_rows, event_rows=events, seconds=time.perf_counter() - begin)
+

@@ -1,0 +1,165 @@
+"""A SYNTHETIC fleet to test and benchmark on: varied JointState bags of up-down motions, and a few broken files.
+
+Every bag is a level up-down motion of slip_monitor.experiments.synthetic
+(a chirp of rising frequency, a steady oscillation, or a hold), with its
+amplitude, frequencies, sample rate, finger gap and storage (mcap, sqlite3)
+drawn from a seeded generator, stamped on one of several days, and
+labelled: SYNTHETIC in its name and its custom_data (``source``), with
+``robot``, ``cell`` and ``params`` (doc/fleet.md, "Per-log metadata"). The
+fast ones slip near their end. A few files are broken on purpose:
+truncated, emptied, corrupted, or holding no JointState topic.
+"""
+
+import math
+from dataclasses import asdict, dataclass
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+from rosbags.rosbag2 import Writer
+from rosbags.typesys import Stores, get_typestore
+
+from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.logs.bag import BAG_VERSION, STORAGES, write_joint_bag
+from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, BAG_TOPIC
+from slip_monitor.model import load_params
+from slip_monitor.share import share_path
+from slip_monitor.units import NS_PER_S
+
+# (robot, cell, parameter file in config/) of the made fleet: one line per robot. The motions are the
+# synthetic up-down's, made with each preset's DH table.
+ROBOTS = (
+    ('irb140-1', 'cell-a', 'irb140_pg70_ball.yaml'),
+    ('irb140-2', 'cell-a', 'irb140_pg70_ball.yaml'),
+    ('irb140-3', 'cell-b', 'irb140_pg70_ball.yaml'),
+)
+MOTION_KINDS = ('chirp', 'steady', 'hold')
+BROKEN_KINDS = ('truncated', 'empty', 'corrupt', 'no-jointstate')
+SAMPLE_PERIODS = (0.004, 0.01)        # [s]: EGM's 250 Hz, the IRC5 log's 100 Hz
+FINGER_GAPS = (0.04765, 0.0457)       # [m]: Table 5.1's gaps
+AMPLITUDE = (0.02, 0.08)              # [m] peak-to-peak, uniform
+CHIRP_END = (2.5, 5.0)                # [Hz] final frequency of a chirp: the faster ones slip
+STEADY = (1.0, 4.0)                   # [Hz] frequency of a steady oscillation
+# Share of a bag's duration still before and after the oscillation, and of its ramps.
+REST_BEFORE, REST_AFTER, RAMP = 0.15, 0.1, 0.1
+FIRST_DAY = '2026-12-01T06:00:00+00:00'
+SECONDS_PER_DAY = 86400
+# One broken file per this many bags (at least one of each kind when there is room for it).
+BROKEN_EVERY = 50
+STRING = 'std_msgs/msg/String'
+
+
+@dataclass(frozen=True)
+class MadeLog:
+    """One file of the made fleet: path, kind (a motion kind or a broken kind), robot, whether it is broken."""
+
+    path: Path
+    kind: str
+    robot: str
+    broken: bool
+
+
+def _motion(rng, kind, duration):
+    rest_before, rest_after = REST_BEFORE * duration, REST_AFTER * duration
+    oscillation = duration - rest_before - rest_after
+    common = dict(rest_before=rest_before, oscillation=oscillation, rest_after=rest_after,
+                  ramp=min(UpDownMotion.ramp, RAMP * duration), sample_period=float(rng.choice(SAMPLE_PERIODS)),
+                  finger_gap=float(rng.choice(FINGER_GAPS)), amplitude=float(rng.uniform(*AMPLITUDE)))
+    if kind == 'chirp':
+        return UpDownMotion(f_start=UpDownMotion.f_start, f_end=float(rng.uniform(*CHIRP_END)), **common)
+    if kind == 'steady':
+        f = float(rng.uniform(*STEADY))
+        return UpDownMotion(f_start=f, f_end=f, **common)
+    return UpDownMotion(**dict(common, amplitude=0.0))
+
+
+def _start_ns(index, n, days):
+    """Stamp [ns] of bag index's first message: the bags spread evenly over the days."""
+    first = int(datetime.fromisoformat(FIRST_DAY).timestamp())
+    return (first + int(index * days * SECONDS_PER_DAY / max(n, 1))) * NS_PER_S
+
+
+def _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind):
+    name, cell, preset = robot
+    motion = _motion(rng, kind, duration)
+    params = load_params(share_path('config', preset))
+    t, q = updown_chirp(motion, params.robot)
+    stamps = _start_ns(index, n, days) + np.round(t * NS_PER_S).astype(np.int64)
+    meta = {'experiment': f'fleet-{index:05d} (SYNTHETIC)',
+            'source': 'SYNTHETIC: made by slip-monitor make-fleet, not a measurement',
+            'robot': name, 'cell': cell, 'params': preset, 'motion': 'linear', 'motion_kind': kind,
+            'settings': ', '.join(f'{key}={value:g}' for key, value in asdict(motion).items())}
+    write_joint_bag(path, stamps, list(BAG_JOINT_NAMES) + [BAG_GRIPPER_JOINT], q, topic=BAG_TOPIC, storage=storage,
+                    meta=meta)
+
+
+def _storage_file(folder):
+    return next(p for p in Path(folder).iterdir() if p.suffix in ('.mcap', '.db3'))
+
+
+def _write_string_bag(path, storage):
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    writer = Writer(path, version=BAG_VERSION, storage_plugin=STORAGES[storage])
+    writer.set_custom_data('source', 'SYNTHETIC: made by slip-monitor make-fleet, a bag without JointState')
+    with writer:
+        connection = writer.add_connection('/chatter', STRING, typestore=typestore)
+        for k in range(10):
+            message = typestore.types[STRING](data=f'SYNTHETIC message {k}')
+            writer.write(connection, k * NS_PER_S // 10, typestore.serialize_cdr(message, STRING))
+
+
+def _break(path, how, rng):
+    """Make the good bag at path broken in the way ``how``: 'truncated', 'empty' or 'corrupt'."""
+    data_file = _storage_file(path)
+    data = bytearray(data_file.read_bytes())
+    if how == 'truncated':
+        data = data[:len(data) // 2]
+    elif how == 'empty':
+        data = bytearray()
+    else:
+        third = len(data) // 3
+        data[third:2 * third] = rng.integers(0, 256, third, dtype=np.uint8).tobytes()
+    data_file.write_bytes(bytes(data))
+
+
+def make_fleet(out, n, duration=4.0, days=7, seed=0, broken=None):
+    """Write n SYNTHETIC bags into the folder out (created; must not hold bags of these names): [MadeLog].
+
+    duration [s] of each motion; days over which their stamps spread;
+    broken: how many of the n are broken files (default one in
+    BROKEN_EVERY, at least one of each kind when n allows).
+    """
+    if n < 1:
+        raise ValueError(f'--logs={n}; expected at least 1')
+    if not (math.isfinite(duration) and duration > 0):
+        raise ValueError(f'--duration={duration!r}; expected a finite duration > 0 [s]')
+    if broken is None:
+        broken = min(max(len(BROKEN_KINDS), n // BROKEN_EVERY), n // 2)
+    if not 0 <= broken <= n:
+        raise ValueError(f'--broken={broken}; expected 0 <= broken <= --logs ({n})')
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    # The broken files are spread through the fleet, not bunched at its end.
+    broken_at = set(np.linspace(0, n - 1, broken, dtype=int).tolist()) if broken else set()
+    storages = sorted(STORAGES)
+    made = []
+    for index in range(n):
+        robot = ROBOTS[index % len(ROBOTS)]
+        storage = storages[index % len(storages)]
+        if index in broken_at:
+            how = BROKEN_KINDS[len([i for i in broken_at if i < index]) % len(BROKEN_KINDS)]
+            path = out / f'{index:05d}_broken-{how}_{storage}_SYNTHETIC'
+            if how == 'no-jointstate':
+                _write_string_bag(path, storage)
+            else:
+                _write_motion_bag(path, rng, index, n, days, duration, storage, robot, MOTION_KINDS[0])
+                _break(path, how, rng)
+            made.append(MadeLog(path=path, kind=how, robot=robot[0], broken=True))
+            continue
+        # Robot and motion kind cycle at different paces, so every robot gets every kind.
+        kind = MOTION_KINDS[(index + index // len(ROBOTS)) % len(MOTION_KINDS)]
+        path = out / f'{index:05d}_{robot[0]}_{kind}_{storage}_SYNTHETIC'
+        _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind)
+        made.append(MadeLog(path=path, kind=kind, robot=robot[0], broken=False))
+    return made
