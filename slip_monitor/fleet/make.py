@@ -13,6 +13,7 @@ truncated, emptied, corrupted, or holding no JointState topic.
 import math
 from dataclasses import asdict, dataclass
 from datetime import datetime
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -73,6 +74,11 @@ def _motion(rng, kind, duration):
     return UpDownMotion(**dict(common, amplitude=0.0))
 
 
+@lru_cache(maxsize=None)
+def _robot(preset):
+    return load_params(share_path('config', preset)).robot
+
+
 def _start_ns(index, n, days):
     """Stamp [ns] of bag index's first message: the bags spread evenly over the days."""
     first = int(datetime.fromisoformat(FIRST_DAY).timestamp())
@@ -82,8 +88,7 @@ def _start_ns(index, n, days):
 def _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind):
     name, cell, preset = robot
     motion = _motion(rng, kind, duration)
-    params = load_params(share_path('config', preset))
-    t, q = updown_chirp(motion, params.robot)
+    t, q = updown_chirp(motion, _robot(preset))
     stamps = _start_ns(index, n, days) + np.round(t * NS_PER_S).astype(np.int64)
     meta = {'experiment': f'fleet-{index:05d} (SYNTHETIC)',
             'source': 'SYNTHETIC: made by slip-monitor make-fleet, not a measurement',

@@ -1,0 +1,217 @@
+"""``slip-monitor fleet``: a made SYNTHETIC fleet on Dask equals ``analyze`` per log, survives kills, runs on a cluster.
+
+The fleet is small (made here with make-fleet, plus a CSV log and a bag over
+the sample limit) so the three Dask runs stay within seconds each. Each run's
+tables are checked against ``slip-monitor analyze --json`` of every log, and
+the held bags against the static load worked by hand; broken files must be
+rows with their errors. Processes started here (the killed run, the Dask
+scheduler and worker) listen on 127.0.0.1 only, are waited for with deadlines,
+and are killed by their process group on every path.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pyarrow.parquet as pq
+import pytest
+import yaml
+
+from slip_monitor.cli import main as cli_main
+from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.fleet.discover import discover_logs
+from slip_monitor.fleet.job import FleetJob, run_fleet
+from slip_monitor.fleet.make import make_fleet
+from slip_monitor.fleet.parts import EVENTS, LOGS, part_folder, table_path
+from slip_monitor.fleet.settings import FleetSettings
+from slip_monitor.logs.bag import write_joint_bag
+from slip_monitor.logs.joint_log import write_joint_log
+from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
+from slip_monitor.model.params import default_params_path
+from slip_monitor.report.log_analysis import LogOptions
+
+BIN = Path(sys.executable).parent
+# Above the made bags' 500 messages and 2001 model points (2 s at 250 Hz, 1 ms steps), below the big bag's.
+MAX_SAMPLES = 5000
+BIG_MESSAGES = 6000
+# A still, level grasp at q7 = 45.70 mm (test_offline_analysis.py): each finger carries m g / 2 =
+# 0.0802 * 9.81 / 2 = 0.39338 N tangentially against mu F_ob = 0.373 * 3.5587 = 1.32740 N, so
+# Q_i = (0.39338 / 1.32740)^2 = 0.08783 (3.22) at both contacts.
+HOLD_GAP = 0.0457
+HOLD_Q = 0.08783
+# The broken files and what their rows must say.
+EXPECTED_ERRORS = {'truncated': 'not a readable rosbag2 bag', 'empty': 'not a readable rosbag2 bag',
+                   'corrupt': '', 'no-jointstate': "no topic '/joint_states'", 'big': 'more than the limit'}
+# Bounded waits [s] for the processes started here.
+START_TIMEOUT = 60
+RUN_TIMEOUT = 120
+
+
+@pytest.fixture(scope='module')
+def fleet(tmp_path_factory):
+    """{path: kind} of a made fleet of 9 bags (4 broken) plus a CSV log and a bag over MAX_SAMPLES."""
+    root = tmp_path_factory.mktemp('fleet')
+    kinds = {str(m.path.resolve()): m.kind for m in make_fleet(root / 'bags', 9, duration=2.0, broken=4, seed=0)}
+    t, q = updown_chirp(UpDownMotion(rest_before=0.3, oscillation=1.4, rest_after=0.3, ramp=0.2, f_end=3.0))
+    (root / 'csv').mkdir()
+    write_joint_log(root / 'csv' / 'updown_SYNTHETIC.csv', t, q,
+                    meta={'source': 'SYNTHETIC', 'robot': 'csv-robot', 'cell': 'cell-c',
+                          'start_time': '2026-12-03T10:00:00+00:00'})
+    kinds[str((root / 'csv' / 'updown_SYNTHETIC.csv').resolve())] = 'csv'
+    big = root / 'bags' / 'big_SYNTHETIC'
+    write_joint_bag(big, np.arange(BIG_MESSAGES) * 4_000_000, list(BAG_JOINT_NAMES) + [BAG_GRIPPER_JOINT],
+                    np.zeros((BIG_MESSAGES, 7)) + HOLD_GAP, meta={'source': 'SYNTHETIC', 'robot': 'big'})
+    kinds[str(big.resolve())] = 'big'
+    return root, kinds
+
+
+@pytest.fixture(scope='module')
+def analyzed(fleet, tmp_path_factory):
+    """{path: slip-monitor analyze --json document} of every good log, through the command line's own main."""
+    root, kinds = fleet
+    folder = tmp_path_factory.mktemp('analyze')
+    documents = {}
+    for k, (path, kind) in enumerate(kinds.items()):
+        if kind in EXPECTED_ERRORS:
+            continue
+        out = folder / f'{k}.json'
+        assert cli_main(['analyze', path, '--json', str(out)]) == 0
+        documents[path] = json.loads(out.read_text())
+    return documents
+
+
+def _job(out):
+    return FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(max_samples=MAX_SAMPLES),
+                    observations=None, settings=FleetSettings(**{**FleetSettings.defaults().__dict__,
+                                                                 'max_samples': MAX_SAMPLES, 'logs_per_task': 1}))
+
+
+def _check_tables(out, fleet, analyzed):
+    """The tables in out hold one row per log of the fleet, equal to analyze's, and the errors named."""
+    root, kinds = fleet
+    logs = pq.read_table(table_path(out, LOGS)).to_pylist()
+    events = pq.read_table(table_path(out, EVENTS)).to_pylist()
+    assert sorted(row['path'] for row in logs) == sorted(kinds)
+    assert len({row['log_id'] for row in logs}) == len(kinds)
+    for row in logs:
+        kind = kinds[row['path']]
+        if kind in EXPECTED_ERRORS:
+            assert row['status'] == 'error' and EXPECTED_ERRORS[kind] in row['error'], row
+            continue
+        assert row['status'] == 'ok', row
+        document = analyzed[row['path']]
+        quality = np.array(document['result']['quality_contacts'], dtype=float)
+        assert (row['peak_q1'], row['peak_q2']) == tuple(np.max(quality, axis=0))
+        assert row['model_points'] == len(quality)
+        regions = [(r['contact'], r['start'], r['end'], r['peak_quality']) for r in document['result']['regions']]
+        mine = sorted((e['contact'], e['start_s'], e['end_s'], e['peak_quality']) for e in events
+                      if e['log_id'] == row['log_id'])
+        assert mine == sorted(regions)
+        assert row['slip_regions'] == len(regions) and row['first_slip_s'] == document['first_slip_s']
+        if kind != 'csv':
+            info = yaml.safe_load((Path(row['path']) / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+            assert row['robot'] == info['custom_data']['robot'] and row['samples'] == info['message_count']
+        if kind == 'hold' and f'finger_gap={HOLD_GAP:g}' in document['meta']['settings']:
+            assert (row['peak_q1'], row['peak_q2']) == pytest.approx((HOLD_Q, HOLD_Q), abs=2e-5)
+    assert {kinds[row['path']] for row in logs if row['slip_regions']}, 'the made fleet should hold a slipping log'
+    assert [row for row in logs if kinds[row['path']] == 'csv'][0]['robot'] == 'csv-robot'
+    return logs
+
+
+@contextmanager
+def _started(*argv, **kwargs):
+    """A process of ours in its own process group, killed with the group when the block ends."""
+    process = subprocess.Popen(argv, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               **kwargs)
+    try:
+        yield process
+    finally:
+        try:
+            os.killpg(process.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        process.wait(timeout=START_TIMEOUT)
+
+
+def _wait_for(condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+        time.sleep(0.01)
+
+
+def _parts(out):
+    return sorted(part_folder(out, LOGS).glob('*.parquet'))
+
+
+def _fleet_argv(root, out, *extra):
+    return [str(BIN / 'slip-monitor'), 'fleet', str(root), '--out', str(out), '--max-samples', str(MAX_SAMPLES),
+            '--logs-per-task', '1', '--no-progress', *extra]
+
+
+def test_killed_run_resumes_to_one_row_per_log(fleet, analyzed, tmp_path):
+    root, kinds = fleet
+    out = tmp_path / 'out'
+    # One worker: killed mid-run, then the client before the worker's nanny has brought it back.
+    with _started(*_fleet_argv(root, out, '--workers', '1')) as client:
+        _wait_for(lambda: len(_parts(out)) >= 2, RUN_TIMEOUT, 'two finished logs')
+        workers = [p for p in psutil.Process(client.pid).children(recursive=True)
+                   if 'spawn_main' in ' '.join(p.cmdline())]
+        assert len(workers) == 1, 'the LocalCluster should run its worker as a process'
+        workers[0].send_signal(signal.SIGKILL)
+        client.send_signal(signal.SIGKILL)
+        client.wait(timeout=START_TIMEOUT)
+    done = {path.stem: path.stat().st_mtime_ns for path in _parts(out)}
+    assert 0 < len(done) < len(kinds), 'the run should have been killed part-way'
+    for path in _parts(out) + sorted(part_folder(out, EVENTS).glob('*.parquet')):
+        pq.read_table(path)  # every part file is a whole Parquet file
+    assert not table_path(out, LOGS).exists()
+
+    result = subprocess.run(_fleet_argv(root, out, '--workers', '1', '--resume'), capture_output=True, text=True,
+                            timeout=RUN_TIMEOUT)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert f'{len(done)} already done, {len(kinds) - len(done)} analysed now' in result.stdout
+    assert {path.stem: path.stat().st_mtime_ns for path in _parts(out) if path.stem in done} == done
+    _check_tables(out, fleet, analyzed)
+    assert not list(part_folder(out, LOGS).glob('.*'))
+
+
+def test_fleet_on_a_dask_scheduler_and_worker_equals_analyze(fleet, analyzed, tmp_path):
+    root, kinds = fleet
+    scheduler_file = tmp_path / 'scheduler.json'
+    with _started(str(BIN / 'dask'), 'scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
+                  '--scheduler-file', str(scheduler_file)):
+        _wait_for(scheduler_file.exists, START_TIMEOUT, 'the dask scheduler')
+        _wait_for(lambda: json.loads(scheduler_file.read_text() or '{}').get('address'), START_TIMEOUT,
+                  'the scheduler address')
+        address = json.loads(scheduler_file.read_text())['address']
+        assert address.startswith('tcp://127.0.0.1:')
+        with _started(str(BIN / 'dask'), 'worker', address, '--nworkers', '1', '--nthreads', '1', '--host',
+                      '127.0.0.1', '--no-dashboard', '--local-directory', str(tmp_path / 'worker')):
+            summary = run_fleet([root], _job(tmp_path / 'out'), scheduler=address, progress=False)
+    assert (summary.found, summary.analysed, summary.log_rows) == (len(kinds),) * 3
+    logs = _check_tables(tmp_path / 'out', fleet, analyzed)
+    assert summary.failed == sum(row['status'] == 'error' for row in logs) == 5
+
+
+def test_discovery_takes_bag_folders_whole_and_each_log_once(fleet):
+    root, kinds = fleet
+    found = discover_logs([root, root / 'bags', root / 'csv' / 'updown_SYNTHETIC.csv'])
+    assert sorted(log.path for log in found) == sorted(kinds)
+    assert {log.kind for log in found} == {'bag', 'csv'}
+
+
+def test_a_second_run_into_the_same_folder_needs_resume(fleet, tmp_path):
+    root, _ = fleet
+    (part_folder(tmp_path, LOGS)).mkdir(parents=True)
+    (part_folder(tmp_path, LOGS) / 'x.parquet').write_bytes(b'')
+    with pytest.raises(ValueError, match='--resume'):
+        run_fleet([root], _job(tmp_path), workers=1, progress=False)
