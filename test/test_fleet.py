@@ -215,3 +215,45 @@ def test_a_second_run_into_the_same_folder_needs_resume(fleet, tmp_path):
     (part_folder(tmp_path, LOGS) / 'x.parquet').write_bytes(b'')
     with pytest.raises(ValueError, match='--resume'):
         run_fleet([root], _job(tmp_path), workers=1, progress=False)
+
+
+def _joint_state_bag(path, names_of, positions_of, velocity=True):
+    """A bag of 20 JointState messages; names_of(k), positions_of(k) give message k's names and positions."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+    typestore = get_typestore(Stores.ROS2_JAZZY)
+    types = typestore.types
+    with Writer(path, version=9) as writer:
+        connection = writer.add_connection('/joint_states', 'sensor_msgs/msg/JointState', typestore=typestore)
+        for k in range(20):
+            names, position = names_of(k), np.asarray(positions_of(k), dtype=float)
+            stamp = types['builtin_interfaces/msg/Time'](sec=100 + k, nanosec=7 * k)
+            msg = types['sensor_msgs/msg/JointState'](
+                header=types['std_msgs/msg/Header'](stamp=stamp, frame_id='base'), name=names, position=position,
+                velocity=position * 2 if velocity else np.empty(0), effort=np.empty(0))
+            writer.write(connection, k, typestore.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+    return path
+
+
+@pytest.mark.parametrize('case', ['reordered with extras', 'names change', 'nan in record 5'])
+def test_bag_positions_are_read_as_written_whatever_the_layout(tmp_path, case):
+    # Names in another order plus an extra joint, every message alike: read in one numpy pass; a name
+    # that grows from message 10 on: read message by message; a NaN: the error names record 5.
+    from slip_monitor.logs.bag import BagFormatError, read_joint_bag
+    wanted = [f'joint_{i}' for i in range(1, 7)]
+    order = ['joint_3', 'extra', 'joint_1', 'joint_2', 'joint_6', 'joint_5', 'joint_4']
+    longer = ['joint_3', 'extra_with_a_longer_name'] + order[2:]
+    names_of = (lambda k: longer if k >= 10 else order) if case == 'names change' else (lambda k: order)
+    # Message k holds 0.5 k + j at index j; joint_3's NaN in message 5 (record 5 is k = 4).
+    nan_at = 4 if case == 'nan in record 5' else None
+    path = _joint_state_bag(tmp_path / 'bag', names_of,
+                            lambda k: [np.nan if (k == nan_at and j == 0) else 0.5 * k + j for j in range(7)])
+    if nan_at is not None:
+        with pytest.raises(BagFormatError, match="record 5 on /joint_states: .*'joint_3'"):
+            read_joint_bag(path, wanted)
+        return
+    bag = read_joint_bag(path, wanted)
+    k = np.arange(20)
+    expected = np.column_stack([0.5 * k + order.index(name) for name in wanted])
+    assert np.array_equal(bag.positions, expected)
+    assert np.array_equal(bag.stamps_ns, (100 + k) * 1_000_000_000 + 7 * k)

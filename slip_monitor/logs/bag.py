@@ -31,6 +31,10 @@ JOINT_STATE = 'sensor_msgs/msg/JointState'
 BAG_VERSION = 9
 METADATA_FILE = 'metadata.yaml'
 _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+# CDR: a 4-byte encapsulation header (0x00 0x01 = little-endian CDR), then header.stamp (sec, nanosec).
+CDR_HEADER, CDR_LE, STAMP_BYTES = 4, b'\x00\x01', 8
+# libyaml's safe loader where PyYAML has it: a fleet reads thousands of metadata files.
+SAFE_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
 
 
 class BagFormatError(ValueError):
@@ -118,7 +122,7 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_me
     """
     path = Path(path)
     _check_bag_folder(path)
-    stamps, rows, names = [], [], None
+    records = []
     try:
         with Reader(path) as reader:
             connections = [c for c in reader.connections if c.topic == topic]
@@ -131,31 +135,104 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_me
             counted = sum(c.msgcount for c in connections)
             if max_messages is not None and counted > max_messages:
                 raise BagFormatError(f'{path}: {counted} messages on {topic}; more than the limit of {max_messages}')
-            for record, (connection, _, data) in enumerate(reader.messages(connections), start=1):
+            for record, (_, _, data) in enumerate(reader.messages(connections), start=1):
                 if max_messages is not None and record > max_messages:
                     raise BagFormatError(f'{path}: record {record} on {topic}: more messages than the limit of '
                                          f'{max_messages}')
-                try:
-                    msg = _TYPESTORE.deserialize_cdr(data, connection.msgtype)
-                except Exception as err:  # rosbags raises assorted errors for corrupt CDR
-                    raise BagFormatError(f'{path}: record {record} on {topic}: cannot decode ({err})') from None
-                if names is None:
-                    names = tuple(joint_names) + tuple(n for n in optional if n in msg.name)
-                    joint_map = JointNameMap(names)
-                try:
-                    _, q = read_joint_state(msg, joint_map)
-                except JointStateError as err:
-                    raise BagFormatError(f'{path}: record {record} on {topic}: {err}') from None
-                stamps.append(msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec)
-                rows.append(q)
+                records.append(data)
     except BagFormatError:
         raise
     except Exception as err:  # rosbags' ReaderError and friends, or a missing file
         raise BagFormatError(f'{path}: not a readable rosbag2 bag ({err})') from None
-    if not rows:
+    if not records:
         raise BagFormatError(f'{path}: topic {topic!r} has no messages')
-    return JointBag(stamps_ns=np.array(stamps, dtype=np.int64), names=names, positions=np.array(rows),
-                    path=str(path), meta=read_custom_data(path))
+    first = _decode(path, topic, 1, records[0])
+    names = tuple(joint_names) + tuple(n for n in optional if n in first.name)
+    stamps, positions = _uniform_positions(first, records, names) or _each_position(path, topic, records, names)
+    return JointBag(stamps_ns=stamps, names=names, positions=positions, path=str(path), meta=read_custom_data(path))
+
+
+def _decode(path, topic, record, data):
+    try:
+        return _TYPESTORE.deserialize_cdr(data, JOINT_STATE)
+    except Exception as err:  # rosbags raises assorted errors for corrupt CDR
+        raise BagFormatError(f'{path}: record {record} on {topic}: cannot decode ({err})') from None
+
+
+def _each_position(path, topic, records, names):
+    """(stamps_ns (T,), positions (T, n)) decoding each message; BagFormatError naming the first bad record."""
+    joint_map = JointNameMap(names)
+    stamps, rows = [], []
+    for record, data in enumerate(records, start=1):
+        msg = _decode(path, topic, record, data)
+        try:
+            _, q = read_joint_state(msg, joint_map)
+        except JointStateError as err:
+            raise BagFormatError(f'{path}: record {record} on {topic}: {err}') from None
+        stamps.append(msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec)
+        rows.append(q)
+    return np.array(stamps, dtype=np.int64), np.array(rows)
+
+
+def _cdr_layout(data):
+    """Byte offsets in a little-endian JointState CDR message: (positions start, [sequence count offsets])."""
+    def aligned(offset, size):  # CDR aligns to the field size, counted after the 4-byte encapsulation header
+        return CDR_HEADER + -(-(offset - CDR_HEADER) // size) * size
+
+    def count(offset):
+        return int.from_bytes(data[offset:offset + 4], 'little')
+
+    offset = aligned(CDR_HEADER + STAMP_BYTES, 4)
+    offset += 4 + count(offset)                         # header.frame_id
+    offset = aligned(offset, 4)
+    n, counts = count(offset), [offset]
+    offset += 4
+    for _ in range(n):                                  # name[]
+        offset = aligned(offset, 4)
+        offset += 4 + count(offset)
+    offsets = []
+    for _ in range(3):                                  # position[], velocity[], effort[]
+        offset = aligned(offset, 4)
+        counts.append(offset)
+        values = count(offset)
+        offset = aligned(offset + 4, 8) if values else offset + 4
+        offsets.append(offset)
+        offset += 8 * values
+    return offsets[0], counts
+
+
+def _uniform_positions(first, records, names):
+    """(stamps_ns (T,), positions (T, n)) read as arrays when every message has the first's layout, else None.
+
+    The usual bag (one driver, the same names every message) is read in one
+    numpy pass; the bytes before the positions (names, frame_id) and every
+    sequence count must equal the first message's, whose decoding by
+    rosbags they are checked against. Anything else, and any missing joint
+    or non-finite value, goes the message-by-message way, which names the record.
+    """
+    size = len(records[0])
+    if records[0][:2] != CDR_LE or any(len(data) != size for data in records):
+        return None
+    try:
+        index = [list(first.name).index(name) for name in names]
+        start, counts = _cdr_layout(records[0])
+    except ValueError:
+        return None
+    raw = np.frombuffer(b''.join(records), dtype=np.uint8).reshape(len(records), size)
+    fixed = np.concatenate([raw[:, :CDR_HEADER], raw[:, CDR_HEADER + STAMP_BYTES:start]] +
+                           [raw[:, c:c + 4] for c in counts], axis=1)
+    width = len(first.name)
+    if start + 8 * width > size or not np.array_equal(fixed, np.broadcast_to(fixed[0], fixed.shape)):
+        return None
+    values = np.ascontiguousarray(raw[:, start:start + 8 * width]).view('<f8')
+    if not np.array_equal(values[0], np.asarray(first.position, dtype=np.float64), equal_nan=True):
+        return None
+    positions = values[:, index].astype(np.float64)
+    if not np.all(np.isfinite(positions)):
+        return None
+    stamp = np.ascontiguousarray(raw[:, CDR_HEADER:CDR_HEADER + STAMP_BYTES])
+    seconds, nanoseconds = stamp[:, :4].copy().view('<i4')[:, 0], stamp[:, 4:].copy().view('<u4')[:, 0]
+    return seconds.astype(np.int64) * NS_PER_S + nanoseconds.astype(np.int64), positions
 
 
 def read_custom_data(path):
@@ -171,7 +248,7 @@ def read_custom_data(path):
     if not metadata_path.exists():
         return {}
     try:
-        info = yaml.safe_load(metadata_path.read_text())['rosbag2_bagfile_information']
+        info = yaml.load(metadata_path.read_text(), Loader=SAFE_LOADER)['rosbag2_bagfile_information']
         files = {Path(name).name for name in info.get('relative_file_paths') or ()}
         custom = info.get('custom_data') or {}
         if path.is_file() and path.name not in files:
