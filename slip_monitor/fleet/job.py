@@ -121,7 +121,11 @@ def _store_failed_task(job, batch, err):
 
 @dataclass(frozen=True)
 class FleetSummary:
-    """A finished run: logs found, skipped as already done (resume), analysed now, failed now; rows written."""
+    """A finished run: logs found, skipped as already done (resume), analysed now, failed now; rows written.
+
+    seconds: the whole run's wall time; analysis_seconds: from the first
+    task submitted to the last one done (the cluster up and warmed).
+    """
 
     found: int
     skipped: int
@@ -130,6 +134,7 @@ class FleetSummary:
     log_rows: int
     event_rows: int
     seconds: float
+    analysis_seconds: float
 
 
 def _cluster(workers, scheduler):
@@ -149,11 +154,13 @@ def run_fleet(paths, job, workers=None, scheduler=None, resume=False, progress=T
     done = done_ids(job.out) if resume else set()
     todo = [log for log in found if log.log_id not in done]
     analysed = failed = 0
+    analysis_seconds = 0.0
     if todo:
         client, cluster = _cluster(workers, scheduler)
         try:
             client.register_plugin(WarmUp(job.params, job.options.mode), name=WARM_UP_PLUGIN)
             batches = _batches(todo, job.settings.logs_per_task)
+            submitted = time.perf_counter()
             futures = client.map(analyze_and_store, batches, job=job, pure=False)
             batch_of = {future.key: batch for future, batch in zip(futures, batches)}
             with tqdm(total=len(todo), unit='log', desc='fleet', disable=not progress, dynamic_ncols=True) as bar:
@@ -166,11 +173,13 @@ def run_fleet(paths, job, workers=None, scheduler=None, resume=False, progress=T
                     failed += sum(status != 'ok' for _, status in results)
                     bar.update(len(results))
                     bar.set_postfix(done=analysed - failed, failed=failed)
+            analysis_seconds = time.perf_counter() - submitted
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     log_rows, events = compact(job.out)
     return FleetSummary(found=len(found), skipped=len(found) - len(todo), analysed=analysed, failed=failed,
-                        log_rows=log_rows, event_rows=events, seconds=time.perf_counter() - begin)
+                        log_rows=log_rows, event_rows=events, seconds=time.perf_counter() - begin,
+                        analysis_seconds=analysis_seconds)
 

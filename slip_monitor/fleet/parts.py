@@ -10,8 +10,11 @@ A part is written to a temporary name in the same folder, flushed to disk
 (fsync) and renamed over its final name, so at any moment a part is either
 complete or absent, whenever the writer is killed. A log is done when its
 logs part exists; one killed between its two parts is done again, its
-events part replaced. Parts are named by log id, so the union holds one
-row per log; the final tables are written the same way.
+events part replaced (a log without slip has none: a stale one is removed
+before its logs part is written). Parts are named by log id, so the union
+holds one row per log; the final tables are written the same way. The
+folder is not fsynced after a rename: a rename lost to a power cut only
+means that log is analysed again by --resume.
 """
 
 import os
@@ -40,16 +43,8 @@ def table_path(out, name):
     return Path(out) / f'{name}{SUFFIX}'
 
 
-def _fsync_folder(folder):
-    descriptor = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(descriptor)
-    finally:
-        os.close(descriptor)
-
-
 def write_atomic(table, path):
-    """Write a pyarrow Table as Parquet to path: temporary file, fsync, rename, fsync of the folder."""
+    """Write a pyarrow Table as Parquet to path: temporary file, fsync, rename."""
     path = Path(path)
     temporary = path.with_name(f'.{path.name}.{uuid.uuid4().hex}{TEMPORARY}')
     try:
@@ -60,12 +55,15 @@ def write_atomic(table, path):
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)
-    _fsync_folder(path.parent)
 
 
 def store_log(out, log_id, logs, events):
     """Store one log's tables (pyarrow Tables of its row and its events) as its parts, events first."""
-    write_atomic(events, part_folder(out, EVENTS) / f'{log_id}{SUFFIX}')
+    events_part = part_folder(out, EVENTS) / f'{log_id}{SUFFIX}'
+    if events.num_rows:
+        write_atomic(events, events_part)
+    else:
+        events_part.unlink(missing_ok=True)
     write_atomic(logs, part_folder(out, LOGS) / f'{log_id}{SUFFIX}')
 
 

@@ -1,0 +1,115 @@
+"""Benchmark of ``slip-monitor fleet``: a made fleet on a LocalCluster of 1 and 2 workers against a plain loop.
+
+    .venv/bin/python bench/bench_fleet.py [--logs 1000] [--duration 1.0]
+
+Makes a SYNTHETIC fleet (make-fleet: short bags, both storages, a few
+broken), then times (a) a sequential loop of analyze's function
+(report.log_analysis.analyze_file) over it in this process, (b) the fleet
+on 1 worker, (c) on 2 workers. Rates count the analysis phase (tasks
+submitted to the last one done, the cluster up and warmed); the whole
+run's wall time, cluster start and compaction included, is printed too.
+Scheduling overhead per log = (1-worker analysis phase per log - the
+mean analysis_s per log measured inside the tasks) / that mean: Dask and the
+part files' cost. Targets: 2 workers >= 1.8x the loop; overhead <= 5 %.
+Then the per-log rate against real time, on the short bags and on 20 s
+bags, direct mode (bench_model.py: 418x real time for the model alone on a
+20 s log).
+"""
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from slip_monitor.fleet.discover import discover_logs
+from slip_monitor.fleet.job import FleetJob, _params, run_fleet
+from slip_monitor.fleet.make import make_fleet
+from slip_monitor.fleet.parts import LOGS, table_path
+from slip_monitor.fleet.settings import FleetSettings
+from slip_monitor.logs.bag import BagFormatError
+from slip_monitor.model.analysis import warm_up
+from slip_monitor.model.params import default_params_path
+from slip_monitor.report.log_analysis import LogOptions, analyze_file
+
+LONG_DURATION, LONG_LOGS = 20.0, 4
+
+
+def sequential(logs, params):
+    """Seconds of analyze_file over logs in this process (a failed log counts as analyze's error exit)."""
+    begin = time.perf_counter()
+    for log in logs:
+        try:
+            analyze_file(log.path, params, LogOptions())
+        except (ValueError, OSError, BagFormatError):
+            pass
+    return time.perf_counter() - begin
+
+
+def fleet(root, out, workers, settings):
+    job = FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(), observations=None,
+                   settings=settings)
+    summary = run_fleet([root], job, workers=workers, progress=False)
+    rows = pq.read_table(table_path(out, LOGS)).to_pylist()
+    return summary, rows
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--logs', type=int, default=1000)
+    parser.add_argument('--duration', type=float, default=1.0, help='seconds of each bag (default 1)')
+    parser.add_argument('--logs-per-task', type=int, default=FleetSettings.defaults().logs_per_task)
+    args = parser.parse_args(argv)
+    settings = replace(FleetSettings.defaults(), logs_per_task=args.logs_per_task)
+    params = _params(str(default_params_path()))
+    warm_up(params, ('direct',))
+    with tempfile.TemporaryDirectory() as folder:
+        folder = Path(folder)
+        begin = time.perf_counter()
+        made = make_fleet(folder / 'bags', args.logs, duration=args.duration)
+        print(f'made {len(made)} SYNTHETIC bags of {args.duration:g} s ({sum(m.broken for m in made)} broken) '
+              f'in {time.perf_counter() - begin:.1f} s; {os.cpu_count()} cores; load average '
+              f'{" ".join(f"{x:.1f}" for x in os.getloadavg())}')
+        logs = discover_logs([folder / 'bags'])
+        megabytes = sum(f.stat().st_size for f in (folder / 'bags').rglob('*') if f.is_file()) / 1e6
+        loop = sequential(logs, params)
+        print(f'sequential analyze loop, 1 process: {loop:.1f} s, {len(logs) / loop:.1f} logs/s, '
+              f'{megabytes / loop:.2f} MB/s ({megabytes:.1f} MB)')
+        rates = {}
+        for workers in (1, 2):
+            summary, rows = fleet(folder / 'bags', folder / f'out{workers}', workers, settings)
+            rates[workers] = len(logs) / summary.analysis_seconds
+            print(f'fleet, {workers} worker(s): analysis phase {summary.analysis_seconds:.1f} s, '
+                  f'{rates[workers]:.1f} logs/s, {megabytes / summary.analysis_seconds:.2f} MB/s, '
+                  f'{rates[workers] * loop / len(logs):.2f}x the loop; whole run {summary.seconds:.1f} s; '
+                  f'{summary.log_rows} rows, {summary.failed} failed, {summary.event_rows} slip events')
+            if workers == 1:
+                inside = statistics.mean(row['analysis_s'] for row in rows)
+                per_log = summary.analysis_seconds / len(logs)
+                ok = [row for row in rows if row['status'] == 'ok']
+                realtime = statistics.mean(row['duration_s'] / row['analysis_s'] for row in ok)
+                print(f'  per log: {1e3 * per_log:.1f} ms in the phase, {1e3 * inside:.1f} ms analysing '
+                      f'(analysis_s): scheduling overhead {100 * (per_log - inside) / inside:.1f} %; '
+                      f'{realtime:.0f}x real time per log ({args.duration:g} s bags)')
+        print(f'2 workers / sequential loop: {rates[2] * loop / len(logs):.2f}x (target >= 1.8x); '
+              f'2 workers / 1 worker: {rates[2] / rates[1]:.2f}x')
+        make_fleet(folder / 'long', LONG_LOGS, duration=LONG_DURATION, broken=0)
+        long_logs = discover_logs([folder / 'long'])
+        times = []
+        for log in long_logs:
+            begin = time.perf_counter()
+            analysis, _ = analyze_file(log.path, params, LogOptions())
+            times.append((time.perf_counter() - begin, analysis.log.t[-1] - analysis.log.t[0]))
+        print(f'{LONG_LOGS} bags of {LONG_DURATION:g} s, analyze_file in this process: '
+              f'{statistics.mean(d / s for s, d in times):.0f}x real time per log '
+              f'({1e3 * statistics.mean(s for s, _ in times):.0f} ms each)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
