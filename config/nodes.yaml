@@ -149,7 +149,7 @@
     fleet:
       # slip-monitor fleet / fleet-report (slip_monitor/fleet/settings.py).
       warn_quality: 0.8                 # as monitor.warn_quality
-      max_samples: 2000000              # 2.2 h at 250 Hz: a worker's model arrays stay near 2 GB at 0.01 s steps
+      max_samples: 1000000              # model grid points peak at ~1.8 kB each: ~1.8 GB a worker; 1000 s at 1 ms steps
       logs_per_task: 4                  # short logs take ~50 ms each: a task of several keeps Dask's cost small
       top_logs: 10
       histogram_step: 0.1
