@@ -21,7 +21,7 @@ from tqdm import tqdm
 from slip_monitor.experiments.observations import observations_or_default
 from slip_monitor.fleet.discover import discover_logs
 from slip_monitor.fleet.overrides import log_metadata, log_options, params_file
-from slip_monitor.fleet.parts import compact, done_ids, part_folder, prepare, store_log
+from slip_monitor.fleet.parts import compact, done_ids, prepare, store_log
 from slip_monitor.fleet.tables import EVENTS_SCHEMA, LOGS_SCHEMA, error_row, event_rows, log_row, table
 from slip_monitor.model import load_params
 from slip_monitor.model.analysis import warm_up
@@ -110,7 +110,7 @@ def _batches(logs, size):
 
 def _store_failed_task(job, batch, err):
     """Error rows for the logs of a task that failed as a whole (e.g. it killed its workers), unless stored."""
-    stored = {path.stem for path in part_folder(job.out, 'logs').glob('*.parquet')}
+    stored = done_ids(job.out)
     failed = []
     for found in batch:
         if found.log_id not in stored:
