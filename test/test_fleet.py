@@ -16,10 +16,10 @@ import subprocess
 import sys
 import time
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import psutil
 import pyarrow.parquet as pq
 import pytest
 import yaml
@@ -89,8 +89,8 @@ def analyzed(fleet, tmp_path_factory):
 
 def _job(out):
     return FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(max_samples=MAX_SAMPLES),
-                    observations=None, settings=FleetSettings(**{**FleetSettings.defaults().__dict__,
-                                                                 'max_samples': MAX_SAMPLES, 'logs_per_task': 1}))
+                    observations=None,
+                    settings=replace(FleetSettings.defaults(), max_samples=MAX_SAMPLES, logs_per_task=1))
 
 
 def _check_tables(out, fleet, analyzed):
@@ -148,6 +148,19 @@ def _wait_for(condition, timeout, what):
         time.sleep(0.01)
 
 
+def _children(pid):
+    """Process ids whose parent is pid (from /proc)."""
+    found = []
+    for stat in Path('/proc').glob('[0-9]*/stat'):
+        try:
+            fields = stat.read_text().rsplit(')', 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
 def _parts(out):
     return sorted(part_folder(out, LOGS).glob('*.parquet'))
 
@@ -157,49 +170,67 @@ def _fleet_argv(root, out, *extra):
             '--logs-per-task', '1', '--no-progress', *extra]
 
 
-def test_killed_run_resumes_to_one_row_per_log(fleet, analyzed, tmp_path):
-    root, kinds = fleet
-    out = tmp_path / 'out'
-    # One worker: killed mid-run, then the client before the worker's nanny has brought it back.
-    with _started(*_fleet_argv(root, out, '--workers', '1')) as client:
-        _wait_for(lambda: len(_parts(out)) >= 2, RUN_TIMEOUT, 'two finished logs')
-        workers = [p for p in psutil.Process(client.pid).children(recursive=True)
-                   if 'spawn_main' in ' '.join(p.cmdline())]
-        assert len(workers) == 1, 'the LocalCluster should run its worker as a process'
-        workers[0].send_signal(signal.SIGKILL)
-        client.send_signal(signal.SIGKILL)
-        client.wait(timeout=START_TIMEOUT)
-    done = {path.stem: path.stat().st_mtime_ns for path in _parts(out)}
-    assert 0 < len(done) < len(kinds), 'the run should have been killed part-way'
-    for path in _parts(out) + sorted(part_folder(out, EVENTS).glob('*.parquet')):
-        pq.read_table(path)  # every part file is a whole Parquet file
-    assert not table_path(out, LOGS).exists()
-
-    result = subprocess.run(_fleet_argv(root, out, '--workers', '1', '--resume'), capture_output=True, text=True,
-                            timeout=RUN_TIMEOUT)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert f'{len(done)} already done, {len(kinds) - len(done)} analysed now' in result.stdout
-    assert {path.stem: path.stat().st_mtime_ns for path in _parts(out) if path.stem in done} == done
-    _check_tables(out, fleet, analyzed)
-    assert not list(part_folder(out, LOGS).glob('.*'))
-
-
-def test_fleet_on_a_dask_scheduler_and_worker_equals_analyze(fleet, analyzed, tmp_path):
-    root, kinds = fleet
-    scheduler_file = tmp_path / 'scheduler.json'
+@contextmanager
+def _dask_cluster(folder):
+    """The address of a dask scheduler and one worker (one thread) started here on 127.0.0.1."""
+    scheduler_file = folder / 'scheduler.json'
     with _started(str(BIN / 'dask'), 'scheduler', '--host', '127.0.0.1', '--port', '0', '--no-dashboard',
                   '--scheduler-file', str(scheduler_file)):
-        _wait_for(scheduler_file.exists, START_TIMEOUT, 'the dask scheduler')
-        _wait_for(lambda: json.loads(scheduler_file.read_text() or '{}').get('address'), START_TIMEOUT,
-                  'the scheduler address')
+        _wait_for(lambda: scheduler_file.exists() and 'address' in (scheduler_file.read_text() or '{}'),
+                  START_TIMEOUT, 'the dask scheduler')
         address = json.loads(scheduler_file.read_text())['address']
         assert address.startswith('tcp://127.0.0.1:')
         with _started(str(BIN / 'dask'), 'worker', address, '--nworkers', '1', '--nthreads', '1', '--host',
-                      '127.0.0.1', '--no-dashboard', '--local-directory', str(tmp_path / 'worker')):
-            summary = run_fleet([root], _job(tmp_path / 'out'), scheduler=address, progress=False)
-    assert (summary.found, summary.analysed, summary.log_rows) == (len(kinds),) * 3
-    logs = _check_tables(tmp_path / 'out', fleet, analyzed)
-    assert summary.failed == sum(row['status'] == 'error' for row in logs) == 5
+                      '127.0.0.1', '--no-dashboard', '--local-directory', str(folder / 'worker')):
+            yield address
+
+
+def _check_report(out, logs, capsys):
+    """fleet-report: its top log and slip events per robot as the rows say, and a PNG."""
+    capsys.readouterr()
+    assert cli_main(['fleet-report', str(out), '--top', '1']) == 0
+    top = max((row for row in logs if row['status'] == 'ok'), key=lambda row: row['peak_q'])
+    lines = capsys.readouterr().out.splitlines()
+    assert Path(top['path']).name in lines[2] and f"{top['peak_q']:.3f}" in lines[2]
+    events_of = {}
+    for row in logs:
+        robot = row['robot'] or '(none)'
+        events_of[robot] = events_of.get(robot, 0) + (row['slip_regions'] or 0)
+    for robot, count in events_of.items():
+        assert any(line.split()[:1] == [robot] and line.split()[4] == str(count) for line in lines), robot
+    assert (out / 'fleet_report.png').read_bytes()[:8] == b'\x89PNG\r\n\x1a\n'
+
+
+def test_a_killed_local_run_resumed_on_a_dask_cluster_ends_with_one_row_per_log(fleet, analyzed, tmp_path, capsys):
+    # The LocalCluster run (one worker) is killed part-way: its worker, then the client before the
+    # worker's nanny has brought it back. --resume then runs on a dask scheduler + worker started here.
+    root, kinds = fleet
+    out = tmp_path / 'out'
+    with _dask_cluster(tmp_path) as address:
+        with _started(*_fleet_argv(root, out, '--workers', '1')) as client:
+            _wait_for(lambda: len(_parts(out)) >= 2, RUN_TIMEOUT, 'two finished logs')
+            workers = [pid for pid in _children(client.pid)
+                       if b'spawn_main' in Path(f'/proc/{pid}/cmdline').read_bytes()]
+            assert len(workers) == 1, 'the LocalCluster should run its worker as a process'
+            os.kill(workers[0], signal.SIGKILL)
+            client.send_signal(signal.SIGKILL)
+            client.wait(timeout=START_TIMEOUT)
+        done = {path.stem: path.stat().st_mtime_ns for path in _parts(out)}
+        assert 0 < len(done) < len(kinds), 'the run should have been killed part-way'
+        for path in _parts(out) + sorted(part_folder(out, EVENTS).glob('*.parquet')):
+            pq.read_table(path)  # every part file is a whole Parquet file
+        assert not table_path(out, LOGS).exists()
+
+        summary = run_fleet([root], _job(out), scheduler=address, resume=True, progress=False)
+    assert (summary.found, summary.skipped, summary.analysed) == (len(kinds), len(done), len(kinds) - len(done))
+    assert summary.log_rows == len(kinds)
+    assert {path.stem: path.stat().st_mtime_ns for path in _parts(out) if path.stem in done} == done
+    logs = _check_tables(out, fleet, analyzed)
+    assert not list(part_folder(out, LOGS).glob('.*'))
+    # Rows of the killed run stay as they were; the rest came from the cluster's worker.
+    assert {row['worker'] for row in logs if row['log_id'] in done}.isdisjoint(
+        {row['worker'] for row in logs if row['log_id'] not in done})
+    _check_report(out, logs, capsys)
 
 
 def test_discovery_takes_bag_folders_whole_and_each_log_once(fleet):
