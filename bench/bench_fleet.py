@@ -8,9 +8,12 @@ broken), then times (a) a sequential loop of analyze's function
 on 1 worker, (c) on 2 workers. Rates count the analysis phase (tasks
 submitted to the last one done, the cluster up and warmed); the whole
 run's wall time, cluster start and compaction included, is printed too.
-Scheduling overhead per log = (1-worker analysis phase per log - the
-mean analysis_s per log measured inside the tasks) / that mean: Dask and the
-part files' cost. Targets: 2 workers >= 1.8x the loop; overhead <= 5 %.
+Scheduling overhead per log, two ways: by wall time, (1-worker analysis
+phase per log - the mean analysis_s measured inside the tasks) / that mean;
+by CPU, (CPU of every process of the run, less that of a run over one log
+(cluster start and warm-up), per log - the mean analysis_cpu_s) / that mean,
+which a machine shared with other work disturbs less. Both count Dask's and
+the part files' cost. Targets: 2 workers >= 1.8x the loop; overhead <= 5 %.
 Then the per-log rate against real time, on the short bags and on 20 s
 bags, direct mode (bench_model.py: 418x real time for the model alone on a
 20 s log).
@@ -18,6 +21,7 @@ bags, direct mode (bench_model.py: 418x real time for the model alone on a
 
 import argparse
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -40,23 +44,32 @@ from slip_monitor.report.log_analysis import LogOptions, analyze_file
 LONG_DURATION, LONG_LOGS = 20.0, 4
 
 
+def cpu_seconds():
+    """CPU time [s] of this process and of its finished children (the LocalCluster's workers, once closed)."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
 def sequential(logs, params):
-    """Seconds of analyze_file over logs in this process (a failed log counts as analyze's error exit)."""
-    begin = time.perf_counter()
+    """(wall, CPU) seconds of analyze_file over logs in this process (a failed log: analyze's error exit)."""
+    begin, cpu = time.perf_counter(), time.process_time()
     for log in logs:
         try:
             analyze_file(log.path, params, LogOptions())
         except (ValueError, OSError, BagFormatError):
             pass
-    return time.perf_counter() - begin
+    return time.perf_counter() - begin, time.process_time() - cpu
 
 
 def fleet(root, out, workers, settings):
+    """(FleetSummary, logs rows, CPU seconds of all the run's processes)."""
     job = FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(), observations=None,
                    settings=settings)
+    cpu = cpu_seconds()
     summary = run_fleet([root], job, workers=workers, progress=False)
+    cpu = cpu_seconds() - cpu
     rows = pq.read_table(table_path(out, LOGS)).to_pylist()
-    return summary, rows
+    return summary, rows, cpu
 
 
 def main(argv=None):
@@ -77,12 +90,15 @@ def main(argv=None):
               f'{" ".join(f"{x:.1f}" for x in os.getloadavg())}')
         logs = discover_logs([folder / 'bags'])
         megabytes = sum(f.stat().st_size for f in (folder / 'bags').rglob('*') if f.is_file()) / 1e6
-        loop = sequential(logs, params)
+        loop, loop_cpu = sequential(logs, params)
         print(f'sequential analyze loop, 1 process: {loop:.1f} s, {len(logs) / loop:.1f} logs/s, '
-              f'{megabytes / loop:.2f} MB/s ({megabytes:.1f} MB)')
+              f'{megabytes / loop:.2f} MB/s ({megabytes:.1f} MB); CPU {1e3 * loop_cpu / len(logs):.1f} ms per log')
+        one = folder / 'one'
+        make_fleet(one, 1, duration=args.duration, broken=0)
         rates = {}
         for workers in (1, 2):
-            summary, rows = fleet(folder / 'bags', folder / f'out{workers}', workers, settings)
+            _, _, start_cpu = fleet(one, folder / f'one{workers}', workers, settings)
+            summary, rows, run_cpu = fleet(folder / 'bags', folder / f'out{workers}', workers, settings)
             rates[workers] = len(logs) / summary.analysis_seconds
             print(f'fleet, {workers} worker(s): analysis phase {summary.analysis_seconds:.1f} s, '
                   f'{rates[workers]:.1f} logs/s, {megabytes / summary.analysis_seconds:.2f} MB/s, '
@@ -94,8 +110,13 @@ def main(argv=None):
                 ok = [row for row in rows if row['status'] == 'ok']
                 realtime = statistics.mean(row['duration_s'] / row['analysis_s'] for row in ok)
                 print(f'  per log: {1e3 * per_log:.1f} ms in the phase, {1e3 * inside:.1f} ms analysing '
-                      f'(analysis_s): scheduling overhead {100 * (per_log - inside) / inside:.1f} %; '
+                      f'(analysis_s): scheduling overhead {100 * (per_log - inside) / inside:.1f} % by wall time; '
                       f'{realtime:.0f}x real time per log ({args.duration:g} s bags)')
+            inside_cpu = statistics.mean(row['analysis_cpu_s'] for row in rows)
+            per_log_cpu = (run_cpu - start_cpu) / (len(logs) - 1)
+            print(f'  CPU per log: {1e3 * per_log_cpu:.1f} ms for the run (all processes, less a 1-log run\'s '
+                  f'{start_cpu:.1f} s), {1e3 * inside_cpu:.1f} ms analysing (analysis_cpu_s): overhead '
+                  f'{100 * (per_log_cpu - inside_cpu) / inside_cpu:.1f} % by CPU')
         print(f'2 workers / sequential loop: {rates[2] * loop / len(logs):.2f}x (target >= 1.8x); '
               f'2 workers / 1 worker: {rates[2] / rates[1]:.2f}x')
         make_fleet(folder / 'long', LONG_LOGS, duration=LONG_DURATION, broken=0)

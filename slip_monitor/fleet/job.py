@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from functools import lru_cache
 
+import dask
 from distributed import Client, LocalCluster, WorkerPlugin, as_completed
 from tqdm import tqdm
 
@@ -28,6 +29,7 @@ from slip_monitor.model.analysis import warm_up
 from slip_monitor.report.log_analysis import LogOptions, analyze_file
 
 WARM_UP_PLUGIN = 'slip-monitor-warm-up'
+LOCAL_WORKER_CONFIG = {'distributed.worker.profile.enabled': False, 'distributed.admin.tick.interval': '1s'}
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,7 @@ def _worker_name():
 
 def analyze_one(found, job):
     """One FoundLog through ``analyze``'s function: (logs row, [events rows]); an error is a row with its text."""
-    begin = time.perf_counter()
+    begin, cpu = time.perf_counter(), time.process_time()
     meta, params_path = {}, None
     try:
         meta = log_metadata(found)
@@ -71,9 +73,11 @@ def analyze_one(found, job):
         analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations))
         row = log_row(found, analysis, params_path, job.settings.warn_quality, time.perf_counter() - begin,
                       _worker_name())
-        return row, event_rows(found, analysis, row['start_time'])
+        events = event_rows(found, analysis, row['start_time'])
     except Exception as err:  # any failure of one log is that log's row; the run goes on
-        return error_row(found, meta, params_path, err, time.perf_counter() - begin, _worker_name()), []
+        row, events = error_row(found, meta, params_path, err, time.perf_counter() - begin, _worker_name()), []
+    row['analysis_cpu_s'] = time.process_time() - cpu
+    return row, events
 
 
 def store(out, row, events):
@@ -141,8 +145,11 @@ def _cluster(workers, scheduler):
     """(Client, LocalCluster or None): the cluster at scheduler, else a LocalCluster of workers processes."""
     if scheduler:
         return Client(scheduler), None
-    cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
-                           host='127.0.0.1', dashboard_address=None)
+    # The workers' config comes from here: no statistical profiler taking the GIL every 10 ms from a
+    # compute thread, no event-loop health tick every 20 ms; on a busy machine each costs a wait for a core.
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
+                               host='127.0.0.1', dashboard_address=None)
     return Client(cluster), cluster
 
 

@@ -25,7 +25,7 @@ LOGS_SCHEMA = pa.schema([
     ('peak_q2', pa.float64()), ('peak_q', pa.float64()), ('warn_quality', pa.float64()),
     ('time_above_warn_s', pa.float64()), ('slip_regions', pa.int64()), ('first_slip_s', pa.float64()),
     ('status', pa.string()), ('error_type', pa.string()), ('error', pa.string()), ('analysis_s', pa.float64()),
-    ('analyzed_at', TIME), ('worker', pa.string()), ('meta_json', pa.string()),
+    ('analysis_cpu_s', pa.float64()), ('analyzed_at', TIME), ('worker', pa.string()), ('meta_json', pa.string()),
 ])
 EVENTS_SCHEMA = pa.schema([
     ('log_id', pa.string()), ('path', pa.string()), ('robot', pa.string()), ('cell', pa.string()),
