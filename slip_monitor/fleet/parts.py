@@ -22,6 +22,7 @@ import uuid
 from pathlib import Path
 
 import pyarrow as pa
+import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from slip_monitor.fleet.tables import EVENTS_SCHEMA, LOGS_SCHEMA
@@ -96,10 +97,12 @@ def done_ids(out):
 
 
 def _union(out, name, ids):
+    """The parts of table name for the log ids, read as one dataset (in parallel, by Arrow)."""
     folder = part_folder(out, name)
-    tables = [pq.read_table(folder / f'{log_id}{SUFFIX}', schema=SCHEMAS[name]) for log_id in sorted(ids)
-              if (folder / f'{log_id}{SUFFIX}').exists()]
-    return pa.concat_tables(tables) if tables else SCHEMAS[name].empty_table()
+    files = [str(folder / f'{log_id}{SUFFIX}') for log_id in sorted(ids) if (folder / f'{log_id}{SUFFIX}').exists()]
+    if not files:
+        return SCHEMAS[name].empty_table()
+    return ds.dataset(files, schema=SCHEMAS[name], format='parquet').to_table()
 
 
 def compact(out):
