@@ -152,7 +152,7 @@ def main():
         print(row(f'IRB 140 DH, {args.before}', before))
     thesis = load_params(default_params_path())
     franka = dataclasses.replace(
-        thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'test' / 'franka_like.urdf')),
+        thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'urdf' / 'franka_like.urdf')),
         gripper=GripperParams(finger_links=('panda_leftfinger', 'panda_rightfinger'),
                               finger_joints=('panda_finger_joint1', 'panda_finger_joint2'),
                               squeeze_axis_1=(0.0, -1.0, 0.0), squeeze_axis_2=(0.0, 1.0, 0.0),
@@ -173,13 +173,14 @@ def main():
 
 def online_reference_line(params):
     """OnlineGrasp in reference mode on the motion at RATE: per-sample add + answer, after the window fills."""
+    from slip_monitor.live.samples import Sample
     from slip_monitor.model.online import OnlineGrasp
     t, q, _, _ = motion()
     online = OnlineGrasp(params, mode='reference')
     latencies = []
     for k in range(SINGLE_SAMPLES):
         start = time.perf_counter()
-        step = online.push(round(t[k] * 1e9), q[k])
+        step = online.push(Sample(stamp_ns=round(t[k] * 1e9), q=q[k], grasp=''))
         if step.result is not None:
             latencies.append(time.perf_counter() - start)
     single = np.asarray(latencies[SINGLE_WARMUP:]) * 1e6

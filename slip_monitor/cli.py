@@ -24,6 +24,7 @@ COMMANDS = {
     'fleet': ('fleet', 'analyse every log under the paths on Dask, into Parquet tables'),
     'fleet-report': ('fleet_report', "answer the common questions from a fleet run's tables"),
     'make-fleet': ('make_fleet', 'write a SYNTHETIC fleet of bags (some slip, a few broken)'),
+    'warm-up': ('warm_up', 'compile the model into its cache (once after an install)'),
 }
 
 
@@ -54,7 +55,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         parser = build_parser(argv)
-    except ModuleNotFoundError as err:  # an optional package (README, "Optional packages")
+    except ModuleNotFoundError as err:  # an optional package (doc/development.md, "Optional packages")
         print(f'slip-monitor {_chosen(argv)}: needs the {err.name} package: pip install {err.name}', file=sys.stderr)
         return 2
     args = parser.parse_args(argv)
