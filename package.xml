@@ -27,6 +27,10 @@
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <!-- FollowJointTrajectory (the guard's and the cell's action). Without a ROS distribution the
+       project's venv builds it (tools/build-interfaces.sh); on Jazzy it is the distribution's. -->
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>action_msgs</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -31,7 +31,7 @@ INSTALL_PREFIX = os.environ.get('SLIP_MONITOR_INSTALL_PREFIX')
 # the Jazzy distribution, and rosdep's own keys (-pip ones install with pip).
 ROS_PACKAGES = {'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs', 'sensor_msgs',
                 'geometry_msgs', 'diagnostic_msgs', 'visualization_msgs', 'rosgraph_msgs', 'trajectory_msgs',
-                'launch', 'launch_ros', 'pinocchio'}
+                'launch', 'launch_ros', 'pinocchio', 'control_msgs', 'action_msgs'}
 ROSDEP_KEYS = {'python3-numpy', 'python3-numba', 'python3-scipy', 'python3-yaml', 'python3-ruamel.yaml',
                'python3-matplotlib', 'python3-pil', 'python3-protobuf', 'python3-tqdm', 'python3-pytest',
                'python3-hypothesis', 'python3-rosbags-pip', 'python3-ruff-pip', 'python3-toppra-pip',

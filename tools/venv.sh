@@ -8,7 +8,8 @@
 #
 # A venv is rebuilt when its requirements file changes, and the package is
 # reinstalled (editable, for new console scripts) when setup.py changes.
-# Hashes are kept in the venv.
+# Hashes are kept in the venv. Then the ROS interfaces PyPI lacks (control_msgs) are built into it
+# (tools/build-interfaces.sh), again only when they change.
 set -euo pipefail
 project_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 venv_dir="$project_dir/$1"
@@ -52,5 +53,6 @@ if [ "$install_package" = package ] \
     quiet_pip --no-deps -e "$project_dir"
     echo "$setup_want" > "$setup_stamp"
 fi
+bash "$project_dir/tools/build-interfaces.sh" "$1"
 export PATH="$venv_dir/bin:$PATH"
 export MPLBACKEND=Agg
