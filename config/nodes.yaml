@@ -85,6 +85,11 @@
       tracking_tolerance: 0.01          # [rad] (0.6 deg)
       reactive_topic: /slip_monitor/state
       qos_depth: 50
+      # ~/follow_joint_trajectory (doc/follow_joint_trajectory.md): MoveIt sends its goals here.
+      controller_action: /arm_controller/follow_joint_trajectory
+      on_unsafe: retime
+      max_slowdown: 3.0                 # MoveIt: allowed_execution_duration_scaling >= this
+      controller_wait: 2.0              # [s]
     demo:
       # The IRC5 streams at 250 Hz, but at ~4 ms per sample the monitor would
       # take a whole core; at 100 Hz it takes under half of one.

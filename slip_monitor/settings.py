@@ -228,6 +228,10 @@ class DemoSettings:
         _validate(self, 'demo')
 
 
+# What slip_guard_node does with a goal that breaks the target (guard.on_unsafe).
+ON_UNSAFE = ('retime', 'reject', 'forward')
+
+
 @dataclass(frozen=True)
 class GuardSettings:
     """The ``guard`` section: ``slip_guard_node`` and ``slip-monitor check-plan`` (plans before and while they run)."""
@@ -262,6 +266,16 @@ class GuardSettings:
     reactive_topic: str = setting("the monitor's stamped record (sensor_msgs/JointState ~/state), the reactive "
                                   "estimate when the joints leave the plan; '' = none")
     qos_depth: int = setting('queue depth of the subscriptions [messages]', 1, 10000)
+    controller_action: str = setting("the controller's FollowJointTrajectory action that ~/follow_joint_trajectory "
+                                     "forwards goals to (e.g. /arm_controller/follow_joint_trajectory); '' serves "
+                                     "no action")
+    on_unsafe: str = setting('a goal whose check breaks the target: retime (forward the slip-safe retiming), '
+                             'reject (refuse it, saying where and how badly) or forward (as it is, with the '
+                             'forecast alarm); changeable at run time', choices=ON_UNSAFE, dynamic=True)
+    max_slowdown: float = setting('a retimed goal may take at most this many times the goal\'s duration; a longer '
+                                  'retiming is refused', 1.0, 100.0)
+    controller_wait: float = setting('[s] how long a goal waits for the controller\'s action server before it is '
+                                     'refused', 0.0, 60.0)
 
     def __post_init__(self):
         _validate(self, 'guard')

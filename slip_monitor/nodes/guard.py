@@ -11,6 +11,13 @@ the grip it needs on ``~/grip_advice`` (frame_id ``plan``), and with
 runs (header stamp = start, 0 = on receipt), per joint state: ``~/forecast``
 and an early ``~/grip_advice`` (frame_id ``forecast``). README "Before the
 motion: the guard".
+
+With ``guard.controller_action`` it also serves ``~/follow_joint_trajectory``
+(control_msgs/action/FollowJointTrajectory) in front of that controller
+action: each goal is checked the same way, then forwarded unchanged,
+retimed, refused or forwarded with the alarm (slip_monitor.planning.guard,
+``guard.on_unsafe``); feedback, cancel and result pass through.
+doc/follow_joint_trajectory.md.
 """
 
 from dataclasses import replace
@@ -21,7 +28,10 @@ import threading
 import time
 
 import yaml
+from action_msgs.msg import GoalStatus
+from control_msgs.action import FollowJointTrajectory
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.action import ActionClient, ActionServer, CancelResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -30,6 +40,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
+from msg_bridge.follow_joint_trajectory import plan_from_goal, refusal_result, retimed_goal
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section, declare_tree
 from msg_bridge.robot_description import params_with_robot_description
@@ -39,10 +50,9 @@ from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.latest_worker import LatestWorker
 from slip_monitor.nodes.run import run_node
-from slip_monitor.planning.assess import assess_plan, joint_limits, joint_map, report_lines, retime_with_settings
-from slip_monitor.planning.check import grip_from_gaps
-from slip_monitor.planning.forecast import PlanForecaster
-from slip_monitor.planning.plan import with_start_state
+from slip_monitor.nodes.waiting import sleep
+from slip_monitor.planning.assess import joint_limits, report_lines, retime_with_settings
+from slip_monitor.planning.guard import check_joint_names, check_with_grip, decide_goal, GoalRefused
 from slip_monitor.settings import GuardSettings, node_defaults
 from slip_monitor.units import NS_PER_S
 
@@ -52,6 +62,8 @@ OUTPUT_DEPTH = 50
 PLAN_DEPTH = 10
 DIAGNOSTICS_PERIOD = 1.0  # [s] wall time
 LEVELS = {'ok': 'OK', 'over target': 'WARN', 'slip': 'ERROR'}
+# [s] wall time between looks at a forwarded goal: a client's cancel, a vanished controller are seen this soon.
+FORWARD_POLL = 0.02
 
 
 def _model_defaults():
@@ -77,18 +89,17 @@ class SlipGuardNode(Node):
         try:
             self._settings = replace(self._settings, joint_names=robot.arm_joint_names(
                 self._settings.joint_names, node_defaults('guard')['joint_names'], 'guard.joint_names'))
-            if self._settings.retime:
+            if self._settings.retime or self._settings.controller_action:
                 joint_limits(self._settings)
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         settings = self._settings
-        self._joints = joint_map(settings)
         self._gap = settings.finger_gap
         self._latest = {}
         self._reactive = None
         self._active = None
         self._alarm = False
-        self._counts = dict(plans=0, rejected=0, joint_states=0, forecasts=0, off_plan=0)
+        self._counts = dict(plans=0, rejected=0, joint_states=0, forecasts=0, off_plan=0, goals=0, goals_refused=0)
         self._last_plan = None
 
         pub = self.create_publisher
@@ -109,18 +120,27 @@ class SlipGuardNode(Node):
         self._lock = threading.Lock()
         self._plan_token = 0
         self._retimer = None
-        if settings.retime:
+        if settings.retime or settings.controller_action:
             # toppra (and the matplotlib it imports) takes a second to load: not on the first plan's clock.
             import toppra  # noqa: F401
+        if settings.retime:
             self._retimer = LatestWorker('retiming', self.get_logger().error)
+        self._controller = None
+        if settings.controller_action:
+            self._controller = ActionClient(self, FollowJointTrajectory, settings.controller_action)
+            ActionServer(self, FollowJointTrajectory, '~/follow_joint_trajectory', self._execute_goal,
+                         cancel_callback=lambda request: CancelResponse.ACCEPT)
+        action = (f'; goals on ~/follow_joint_trajectory go to {settings.controller_action} '
+                  f'(on_unsafe {settings.on_unsafe})' if settings.controller_action else '')
         self.get_logger().info(f'target Q_i <= {settings.target:g}, horizon {settings.forecast_horizon:g} s, '
-                               f'retime {settings.retime}; joints {list(settings.joint_names)}')
+                               f'retime {settings.retime}; joints {list(settings.joint_names)}{action}')
 
     def _on_set_parameters(self, parameters):
         for parameter in parameters:
-            if parameter.name == 'guard.finger_gap':
+            section, _, key = parameter.name.partition('.')
+            if section == 'guard' and key in ('finger_gap', 'on_unsafe'):
                 try:
-                    self._settings = replace(self._settings, finger_gap=parameter.value)
+                    self._settings = replace(self._settings, **{key: parameter.value})
                 except ValueError as err:
                     return SetParametersResult(successful=False, reason=str(err))
                 self._gap = self._settings.finger_gap
@@ -135,30 +155,23 @@ class SlipGuardNode(Node):
         with self._lock:
             self._plan_token += 1
             token = self._plan_token
-        settings = self._settings
         try:
-            plan = plan_from_trajectory(msg)
-            hold = {name: value for name, value in self._latest.items() if name in settings.joint_names}
-            current = [self._latest.get(name) for name in plan.joint_names]
-            if all(value is not None for value in current):
-                plan = with_start_state(plan, current)
-            assessment = assess_plan(plan, self._params, settings, gap=self._gap, scaling=False, retime=False,
-                                     hold=hold, grip=False)
-            forecaster = PlanForecaster(plan, self._params, self._joints, self._gap, settings.target,
-                                        settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
-                                        settings.tracking_tolerance, hold=hold, check=assessment.check)
-            # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them.
-            assessment = replace(assessment, grip=grip_from_gaps(forecaster.motion, forecaster.needed, self._params,
-                                                                 settings.target, settings.min_gap))
+            checked = check_with_grip(plan_from_trajectory(msg), self._params, self._settings, self._gap, self._latest)
         except ValueError as err:
             self._counts['rejected'] += 1
             with self._lock:
                 self._last_plan = ('ERROR', f'plan rejected: {err}', {})
             self.get_logger().error(f'plan rejected: {err}')
             return
-        seconds = time.perf_counter() - began
+        self._announce(checked, checked.forecaster, time.perf_counter() - began)
+        if self._retimer is not None:
+            self._retimer.submit(partial(self._retime, checked.plan, checked.hold, checked.gap, token))
+
+    def _announce(self, checked, forecaster, seconds):
+        """Publish a checked plan's verdict and grip, and forecast it while it runs (forecaster None: not)."""
+        settings, plan, assessment = self._settings, checked.plan, checked.assessment
         start_ns = plan.stamp_ns or self._now_ns()
-        self._active = (start_ns, forecaster)
+        self._active = None if forecaster is None else (start_ns, forecaster)
         self._alarm = False
         check, grip = assessment.check, assessment.grip
         self._plan_check.publish(plan_record(start_ns, assessment, seconds))
@@ -174,8 +187,83 @@ class SlipGuardNode(Node):
         self._report()
         for line in report_lines(assessment):
             self.get_logger().info(line)
-        if self._retimer is not None:
-            self._retimer.submit(partial(self._retime, plan, hold, self._gap, token))
+
+    async def _execute_goal(self, goal_handle):
+        """Check a goal, forward what guard.on_unsafe makes of it, pass feedback, cancel and result through."""
+        began = time.perf_counter()
+        self._counts['goals'] += 1
+        settings = self._settings
+        try:
+            plan = plan_from_goal(goal_handle.request)
+            check_joint_names(plan.joint_names, settings)
+            if not await self._controller_ready(settings.controller_wait):
+                raise GoalRefused(f'no controller: {settings.controller_action} did not answer within '
+                                  f'guard.controller_wait={settings.controller_wait:g} s')
+            checked = check_with_grip(plan, self._params, settings, self._gap, self._latest)
+            decision = decide_goal(checked, self._params, settings)
+        except GoalRefused as refused:
+            return self._refuse(goal_handle, refused)
+        except ValueError as err:
+            return self._refuse(goal_handle, GoalRefused(str(err)))
+        if goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+            return FollowJointTrajectory.Result()
+        goal = goal_handle.request
+        if decision.retiming is not None:
+            goal = retimed_goal(goal, decision.retiming.plan)
+        forwarded = await self._controller.send_goal_async(
+            goal, feedback_callback=lambda message: goal_handle.publish_feedback(message.feedback))
+        if not forwarded.accepted:
+            return self._refuse(goal_handle, GoalRefused(f'{settings.controller_action} rejected the goal'))
+        # The forecast follows the plan that runs; a retiming is verified safe and has none.
+        self._announce(checked, checked.forecaster if decision.retiming is None else None,
+                       time.perf_counter() - began)
+        log = self.get_logger().warning if decision.alarm else self.get_logger().info
+        log(f'goal forwarded to {settings.controller_action}: {decision.reason}')
+        return await self._pass_through(goal_handle, forwarded)
+
+    async def _controller_ready(self, wait):
+        """True once the controller's action server is there; False after wait [s] without it."""
+        deadline = time.monotonic() + wait
+        while not self._controller.server_is_ready():
+            if time.monotonic() >= deadline:
+                return False
+            await sleep(self, FORWARD_POLL)
+        return True
+
+    async def _pass_through(self, goal_handle, forwarded):
+        """Wait for the controller's result, forwarding a cancel; end the goal as the controller ended it.
+
+        A goal the controller cancels on its own (a newer goal preempts it)
+        ends aborted, with the controller's result: rclpy lets only a goal
+        whose client asked for the cancel end canceled.
+        """
+        result, cancel_sent = forwarded.get_result_async(), False
+        while not result.done():
+            if goal_handle.is_cancel_requested and not cancel_sent:
+                forwarded.cancel_goal_async()
+                cancel_sent = True
+            if not self._controller.server_is_ready():
+                return self._refuse(goal_handle, GoalRefused(
+                    f'{self._settings.controller_action} went away while the goal ran'))
+            await sleep(self, FORWARD_POLL)
+        response = result.result()
+        if response.status == GoalStatus.STATUS_SUCCEEDED:
+            goal_handle.succeed()
+        elif response.status == GoalStatus.STATUS_CANCELED and goal_handle.is_cancel_requested:
+            goal_handle.canceled()
+        else:
+            goal_handle.abort()
+        return response.result
+
+    def _refuse(self, goal_handle, refused):
+        """End a goal aborted with the refusal's code and reason; the result to return."""
+        self._counts['goals_refused'] += 1
+        self.get_logger().warning(f'goal refused: {refused}')
+        with self._lock:
+            self._last_plan = ('ERROR', f'goal refused: {refused}', {})
+        goal_handle.abort()
+        return refusal_result(refused)
 
     def _retime(self, plan, hold, gap, token):
         """Retime a plan (on the retiming thread) and publish it if no newer plan came meanwhile."""

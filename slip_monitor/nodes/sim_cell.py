@@ -3,7 +3,10 @@ r"""The ``sim_cell_node``: the MuJoCo cell as a robot with a gripper and a ball,
     sim_cell_node --ros-args -p sim_cell.rate:=1.0 -p sim_cell.initial_gap:=0.04765
 
 Takes plans as a joint_trajectory_controller does (``joint_trajectory``,
-trajectory_msgs/JointTrajectory; header stamp 0 starts on arrival) and
+trajectory_msgs/JointTrajectory, and the action ``follow_joint_trajectory``,
+control_msgs/action/FollowJointTrajectory; header stamp 0 starts on
+arrival; a newer plan or goal preempts the running goal, a cancel holds the
+arm where it is; the result comes when the plan's last point is reached) and
 gripper commands on ``gripper/joint_trajectory`` (a JointTrajectory for the
 finger joint; the last point's position is the gap the gripper moves to at
 ``cell.gripper_speed``, its effort, when given, the force limit [N] under
@@ -12,12 +15,15 @@ the finger gap) and ``~/object`` (sensor_msgs/JointState, names
 slip_monitor.sim.player.OBJECT_FIELDS in ``position``: the ball's slip
 against the fingers; first_slide in ROS time [s], -1 before it) every 1 / ``sim_cell.publish_rate`` of simulated time,
 and ``/clock`` when ``sim_cell.publish_clock``. The physics (slip_monitor.sim)
-steps on a wall timer up to ``sim_cell.rate`` times the wall time elapsed.
+steps on a wall timer up to ``sim_cell.rate`` times the wall time elapsed; a machine too
+loaded for that rate slows the simulated time down instead of stepping in ever longer batches.
 """
 
 import sys
 import time
 
+from control_msgs.action import FollowJointTrajectory
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -27,12 +33,14 @@ from trajectory_msgs.msg import JointTrajectory
 import yaml
 
 from msg_bridge.clock import clock_message
+from msg_bridge.follow_joint_trajectory import feedback_message, plan_from_goal
 from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section, declare_tree
 from msg_bridge.trajectory import plan_from_trajectory, read_gripper_command
 from slip_monitor.model import params_from_dict
 from slip_monitor.model.params import default_params_path, ros_parameters
 from slip_monitor.nodes.run import run_node
+from slip_monitor.nodes.waiting import sleep
 from slip_monitor.settings import node_defaults
 from slip_monitor.sim.player import CellPlayer, OBJECT_FIELDS
 from slip_monitor.sim.settings import CellSettings, initial_joints, SimCellSettings
@@ -42,6 +50,13 @@ from slip_monitor.units import NS_PER_S
 NODE_NAME = 'sim_cell'
 DEPTH = 50
 MODEL_SECTIONS = ('robot', 'gripper', 'object', 'friction')
+# [s] wall time between feedback messages of a running goal (joint_trajectory_controller's
+# action_monitor_rate is 20 Hz).
+FEEDBACK_PERIOD = 0.05
+# [s] of simulated time one tick steps at most.
+MAX_TICK_STEP = 0.02
+# What joint_trajectory_controller answers a goal that a newer one preempts.
+PREEMPTED = 'Current goal cancelled due to new incoming action.'
 
 
 def model_sections():
@@ -72,31 +87,74 @@ class SimCellNode(Node):
         self._origin_ns = int(s.clock_start * NS_PER_S) if s.publish_clock else time.time_ns()
         self._joint_states = self.create_publisher(JointState, 'joint_states', DEPTH)
         self._object = self.create_publisher(JointState, '~/object', DEPTH)
-        self._clock = self.create_publisher(ClockMsg, '/clock', DEPTH) if s.publish_clock else None
+        self._clock_topic = self.create_publisher(ClockMsg, '/clock', DEPTH) if s.publish_clock else None
         reliable = QoSProfile(depth=DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointTrajectory, 'joint_trajectory', self._on_plan, reliable)
         # A gripper command is a state, not an event: only the newest counts, and none waits behind others.
         self.create_subscription(JointTrajectory, 'gripper/joint_trajectory', self._on_gripper,
                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        # The running goal: (goal handle, cell time its plan ends) or None.
+        self._goal = None
+        ActionServer(self, FollowJointTrajectory, 'follow_joint_trajectory', self._execute_goal,
+                     goal_callback=self._on_goal, cancel_callback=lambda request: CancelResponse.ACCEPT)
         self._wall_start = time.monotonic()
         self.create_timer(s.tick, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f'cell settled: ball held at q7 = {s.initial_gap:g} m, pads at '
                                f'{self._player.cell.pad_gap():.6f} m; {cell.timestep * 1e3:g} ms steps at '
                                f'{s.rate:g}x real time')
 
-    def _cell_time(self, stamp):
-        return (stamp.sec * NS_PER_S + stamp.nanosec - self._origin_ns) / NS_PER_S
+    def _cell_time(self, stamp_ns):
+        return (stamp_ns - self._origin_ns) / NS_PER_S
+
+    def _stamp_ns(self, t):
+        return self._origin_ns + int(round(t * NS_PER_S))
+
+    def _points(self, plan):
+        """TrajectoryPoints of a JointPlan in the cell's time; ValueError for one the cell cannot follow."""
+        # Stamp 0 starts on arrival, as joint_trajectory_controller reads it.
+        start = self._cell_time(plan.stamp_ns) if plan.stamp_ns > 0 else 0.0
+        return trajectory_points(plan, self._settings.joint_names, start)
 
     def _on_plan(self, msg):
         try:
-            plan = plan_from_trajectory(msg)
-            # Stamp 0 starts on arrival, as joint_trajectory_controller reads it.
-            start = self._cell_time(msg.header.stamp) if plan.stamp_ns > 0 else 0.0
-            points = trajectory_points(plan, self._settings.joint_names, start)
+            points = self._points(plan_from_trajectory(msg))
         except ValueError as err:
             self.get_logger().error(f'plan refused: {err}')
             return
+        self._goal = None
         self._player.follow(points)
+
+    def _on_goal(self, goal):
+        """Refuse, as joint_trajectory_controller does, a goal the cell cannot follow (it has no reason field)."""
+        try:
+            self._points(plan_from_goal(goal))
+        except ValueError as err:
+            self.get_logger().error(f'goal refused: {err}')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    async def _execute_goal(self, goal_handle):
+        """Follow the goal's plan until its end, a cancel (hold there) or a newer plan or goal."""
+        end = self._player.follow(self._points(plan_from_goal(goal_handle.request)))
+        self._goal = running = (goal_handle, end)
+        names = list(self._settings.joint_names)
+        while True:
+            if self._goal is not running:
+                goal_handle.abort()
+                return FollowJointTrajectory.Result(error_code=FollowJointTrajectory.Result.INVALID_GOAL,
+                                                    error_string=PREEMPTED)
+            if goal_handle.is_cancel_requested:
+                self._player.stop()
+                self._goal = None
+                goal_handle.canceled()
+                return FollowJointTrajectory.Result()
+            if self._player.cell.t >= end:
+                self._goal = None
+                goal_handle.succeed()
+                return FollowJointTrajectory.Result(error_code=FollowJointTrajectory.Result.SUCCESSFUL)
+            goal_handle.publish_feedback(feedback_message(self._stamp_ns(self._player.cell.t), names,
+                                                          self._player.arm([self._player.cell.t])[0]))
+            await sleep(self, FEEDBACK_PERIOD)
 
     def _on_gripper(self, msg):
         try:
@@ -108,10 +166,16 @@ class SimCellNode(Node):
 
     def _tick(self):
         target = (time.monotonic() - self._wall_start) * self._settings.rate
+        behind = target - self._player.cell.t - MAX_TICK_STEP
+        if behind > 0.0:
+            # Slower than the rate asks (a loaded machine): fall behind for good rather than step ever longer
+            # batches, which would hold the executor and leave goals, cancels and commands waiting.
+            self._wall_start += behind / self._settings.rate
+            target -= behind
         for sample in self._player.advance(target):
-            stamp_ns = self._origin_ns + int(round(sample.t * NS_PER_S))
-            if self._clock is not None:
-                self._clock.publish(clock_message(stamp_ns))
+            stamp_ns = self._stamp_ns(sample.t)
+            if self._clock_topic is not None:
+                self._clock_topic.publish(clock_message(stamp_ns))
             self._joint_states.publish(joint_state_from_arrays(stamp_ns, self._names, [*sample.q, sample.gap]))
             values = sample.values.copy()
             if values[-1] >= 0.0:

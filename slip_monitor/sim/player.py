@@ -12,7 +12,7 @@ import numpy as np
 
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses
-from slip_monitor.sim.trajectory import FollowedPlan
+from slip_monitor.sim.trajectory import FollowedPlan, TrajectoryPoints
 
 # Names of the ground-truth values the player reports per sample, in order (sensor_msgs/JointState ~/object).
 OBJECT_FIELDS = ('slip_distance', 'slip_speed_1', 'slip_speed_2', 'sliding', 'rotation', 'displacement_x',
@@ -56,11 +56,21 @@ class CellPlayer:
         return np.repeat(self._q0[None], t.size, axis=0) if self._plan is None else self._plan(t)
 
     def follow(self, points):
-        """Start a new plan (TrajectoryPoints, start in cell time; 0 or earlier = now) from where the arm is."""
+        """Start a new plan (TrajectoryPoints, start in cell time; 0 or earlier = now) from where the arm is.
+
+        Returns the cell time [s] it ends at.
+        """
         now = self.cell.t
         start = points.start if points.start > now else now
         qd_now = np.zeros_like(self._q0) if self._plan is None else self._plan.velocity([now])[0]
         self._plan = FollowedPlan(points, start, self.arm([now])[0], qd_now)
+        return self._plan.end
+
+    def stop(self):
+        """Hold the arm where it is now, as a controller does when its goal is canceled."""
+        here = self.arm([self.cell.t])
+        self.follow(TrajectoryPoints(start=0.0, times=np.zeros(1), positions=here, velocities=None,
+                                     accelerations=None))
 
     def advance(self, t_end):
         """Step the physics up to t_end [s]; returns the Samples that fell due on the way."""
