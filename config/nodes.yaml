@@ -86,7 +86,7 @@
       reactive_topic: /slip_monitor/state
       qos_depth: 50
       # ~/follow_joint_trajectory (doc/follow_joint_trajectory.md): MoveIt sends its goals here.
-      controller_action: /arm_controller/follow_joint_trajectory
+      controller_action: ""               # e.g. /arm_controller/follow_joint_trajectory; "" serves no action
       on_unsafe: retime
       max_slowdown: 3.0                 # MoveIt: allowed_execution_duration_scaling >= this
       controller_wait: 2.0              # [s]

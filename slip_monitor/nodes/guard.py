@@ -52,7 +52,7 @@ from slip_monitor.nodes.latest_worker import LatestWorker
 from slip_monitor.nodes.run import run_node
 from slip_monitor.nodes.waiting import sleep
 from slip_monitor.planning.assess import joint_limits, report_lines, retime_with_settings
-from slip_monitor.planning.guard import check_joint_names, check_with_grip, decide_goal, GoalRefused
+from slip_monitor.planning.guard import check_joint_names, check_with_grip, decide_goal, GoalRefused, with_forecast
 from slip_monitor.settings import GuardSettings, node_defaults
 from slip_monitor.units import NS_PER_S
 
@@ -157,6 +157,7 @@ class SlipGuardNode(Node):
             token = self._plan_token
         try:
             checked = check_with_grip(plan_from_trajectory(msg), self._params, self._settings, self._gap, self._latest)
+            checked = with_forecast(checked, self._params, self._settings)
         except ValueError as err:
             self._counts['rejected'] += 1
             with self._lock:
@@ -215,11 +216,13 @@ class SlipGuardNode(Node):
             goal, feedback_callback=lambda message: goal_handle.publish_feedback(message.feedback))
         if not forwarded.accepted:
             return self._refuse(goal_handle, GoalRefused(f'{settings.controller_action} rejected the goal'))
-        # The forecast follows the plan that runs; a retiming is verified safe and has none.
-        self._announce(checked, checked.forecaster if decision.retiming is None else None,
-                       time.perf_counter() - began)
+        seconds = time.perf_counter() - began
         log = self.get_logger().warning if decision.alarm else self.get_logger().info
-        log(f'goal forwarded to {settings.controller_action}: {decision.reason}')
+        log(f'goal forwarded to {settings.controller_action} after {seconds:.3f} s: {decision.reason}')
+        # The verdict, the grip and the forecast follow once the arm can start. The forecast follows the plan
+        # that runs; a retiming is verified safe and has none.
+        checked = with_forecast(checked, self._params, settings)
+        self._announce(checked, checked.forecaster if decision.retiming is None else None, seconds)
         return await self._pass_through(goal_handle, forwarded)
 
     async def _controller_ready(self, wait):

@@ -1,9 +1,10 @@
 """What the guard does with one plan, free of ROS: check it with the grip the gripper has now, then decide.
 
-:func:`check_with_grip` is the chain every plan of ``slip_guard_node``
-goes through (its ``~/plan`` topic and its action alike): the plan from the
-joints' current positions, the check at the current finger gap, the
-forecaster that follows it while it runs, and the grip it needs.
+:func:`check_with_grip` and :func:`with_forecast` are the chain every
+plan of ``slip_guard_node`` goes through (its ``~/plan`` topic and its
+action alike): the plan from the joints' current positions, the check at
+the current finger gap; then the forecaster that follows it while it runs,
+and the grip it needs (a goal is forwarded before that second, slower part).
 
 :func:`decide_goal` applies ``guard.on_unsafe`` to a checked goal of the
 action: a safe goal (every Q_i within the target) is forwarded unchanged;
@@ -45,7 +46,8 @@ class CheckedPlan:
     plan: the JointPlan as the controller runs it from the current joints;
     hold: {name: value} of the arm joints it omits; gap: finger gap [m];
     assessment: PlanAssessment (check and grip; no scaling, no retiming);
-    forecaster: its PlanForecaster.
+    forecaster: its PlanForecaster (None and grip None until
+    :func:`with_forecast`).
     """
 
     plan: object
@@ -71,12 +73,13 @@ class GoalDecision:
 
 
 def check_with_grip(plan, params, settings, gap, latest):
-    """CheckedPlan of a JointPlan; PlanError (a ValueError) naming what cannot be checked.
+    """CheckedPlan of a JointPlan, without its forecaster and grip (None: :func:`with_forecast` adds them).
 
-    settings: GuardSettings; gap: finger gap [m] when latest has none;
-    latest: {joint name: position} last measured (the arm joints the plan
-    omits are held there; the plan starts from them when its first point
-    is later than 0; the gripper joint, when there, is the finger gap).
+    PlanError (a ValueError) naming what cannot be checked. settings:
+    GuardSettings; gap: finger gap [m] when latest has none; latest: {joint
+    name: position} last measured (the arm joints the plan omits are held
+    there; the plan starts from them when its first point is later than 0;
+    the gripper joint, when there, is the finger gap).
     """
     gap = latest.get(settings.gripper_joint, gap)
     hold = {name: value for name, value in latest.items() if name in settings.joint_names}
@@ -84,12 +87,17 @@ def check_with_grip(plan, params, settings, gap, latest):
     if all(value is not None for value in current):
         plan = with_start_state(plan, current)
     assessment = assess_plan(plan, params, settings, gap=gap, scaling=False, retime=False, hold=hold, grip=False)
-    forecaster = PlanForecaster(plan, params, joint_map(settings), gap, settings.target, settings.min_gap,
-                                settings.forecast_horizon, settings.gripper_speed, settings.tracking_tolerance,
-                                hold=hold, check=assessment.check)
+    return CheckedPlan(plan, hold, gap, assessment, None)
+
+
+def with_forecast(checked, params, settings):
+    """The CheckedPlan with its PlanForecaster and the grip it needs (the slow part: after the decision)."""
+    forecaster = PlanForecaster(checked.plan, params, joint_map(settings), checked.gap, settings.target,
+                                settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
+                                settings.tracking_tolerance, hold=checked.hold, check=checked.assessment.check)
     # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them.
     grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, settings.target, settings.min_gap)
-    return CheckedPlan(plan, hold, gap, replace(assessment, grip=grip), forecaster)
+    return replace(checked, assessment=replace(checked.assessment, grip=grip), forecaster=forecaster)
 
 
 def check_joint_names(names, settings):
