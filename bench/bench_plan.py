@@ -26,7 +26,7 @@ from slip_monitor.model.params import default_params_path
 from slip_monitor.planning.assess import joint_map, retime_with_settings
 from slip_monitor.planning.check import check_motion, check_plan, grip_needed, plan_motion
 from slip_monitor.planning.plan import evaluate_plan, make_plan
-from slip_monitor.planning.retime import _time_law, JointLimits, uniform_scaling
+from slip_monitor.planning.retime import JointLimits, RetimingProblem, time_law, uniform_scaling
 from slip_monitor.settings import GuardSettings, node_defaults
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -132,9 +132,12 @@ def main():
           f'gap {grip.gap * 1e3:.3f} mm, '
           f'F_ob {grip.grip_force:.3f} N, {grip.evaluations} model samples')
     values, rates, _ = evaluate_plan(long_plan, motion.t)
-    seconds, _ = timed(lambda: _time_law((motion.t, values, rates), long_plan, joints, gap, None, params, target,
-                                         limits.for_plan(long_plan, joints), settings.grid_points,
-                                         settings.polygon_sides, settings.smoothing), 3)
+    velocity, acceleration = limits.for_plan(long_plan, joints)
+    problem = RetimingProblem(t=motion.t, values=values, rates=rates, plan=long_plan, joints=joints, gap=gap,
+                              hold=None, params=params, target=target, velocity=velocity, acceleration=acceleration,
+                              grid_points=settings.grid_points, sides=settings.polygon_sides,
+                              smoothing=settings.smoothing)
+    seconds, _ = timed(lambda: time_law(problem), 3)
     print(f'toppra retiming on {settings.grid_points} grid points (both passes, grasp rows, smoothing): '
           f'{seconds * 1e3:.0f} ms (median of 3)')
     seconds, retimed = timed(lambda: retime_with_settings(long_plan, params, settings, gap, target), 1)

@@ -23,7 +23,7 @@ If that is not enough the retiming is repeated with the target and limits
 tightened.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import logging
 import math
 
@@ -170,6 +170,49 @@ class Retiming:
     points: int
     reason: str
 
+    @classmethod
+    def none_found(cls, target, tightened, reason):
+        """The answer when no slip-safe time law exists: no plan, NaN duration and quality."""
+        return cls(plan=None, duration=math.nan, check=None, max_quality=math.nan, target=target, verified=False,
+                   tightened=tightened, points=0, reason=reason)
+
+
+class NoTimeLaw(ValueError):
+    """toppra finds no slip-safe speed along the path (or it does not move); the message says where."""
+
+
+@dataclass(frozen=True)
+class RetimingProblem:
+    """What one toppra retiming of a plan's path needs.
+
+    t (T,) [s], values (T, n), rates (T, n): the plan sampled (plan joint
+    order); plan: the JointPlan; joints: JointMap; gap [m], hold: as
+    check_plan; params: Params; target: every Q_i <= target; velocity,
+    acceleration (n,): the plan joints' limits; grid_points: toppra grid over
+    the whole plan; sides: friction polygon sides; smoothing [s]: see
+    :func:`smoothed_piece`.
+    """
+
+    t: np.ndarray
+    values: np.ndarray
+    rates: np.ndarray
+    plan: object
+    joints: object
+    gap: object
+    hold: object
+    params: object
+    target: float
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    grid_points: int
+    sides: int
+    smoothing: float
+
+    def tightened(self, factor):
+        """The same problem with the target and the limits scaled by factor (< 1: stricter)."""
+        return replace(self, target=self.target * factor, velocity=self.velocity * factor,
+                       acceleration=self.acceleration * factor)
+
 
 @dataclass(frozen=True)
 class _Piece:
@@ -307,17 +350,20 @@ def _piece(path, gridpoints, sd):
     return _Piece(path, gridpoints, np.r_[0.0, np.cumsum(dt)], sd, (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds))
 
 
-def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_points, sides, smoothing):
-    """[(stop before [s], _Piece), ...], or a reason string when toppra finds none."""
+def time_law(problem):
+    """[(stop before [s], _Piece), ...] of a RetimingProblem; NoTimeLaw saying where toppra finds none.
+
+    PlanError when the plan does not start and end at rest.
+    """
     # toppra imports matplotlib (about a second): only when a plan is retimed, not for every check.
     import toppra.constraint as tc
 
     from slip_monitor.planning.grasp_constraint import BRANCH_PUSH_1, BRANCH_PUSH_2, D_COLUMN, GraspConstraint
-    t, values, rates = sampled
-    vlim, alim = limits
+    t, values, rates, plan = problem.t, problem.values, problem.rates, problem.plan
+    params, target, sides = problem.params, problem.target, problem.sides
     pieces = motion_pieces(t, rates)
     if not pieces:
-        return 'the plan does not move'
+        raise NoTimeLaw('the plan does not move')
     peak = np.max(np.abs(rates))
     for k, name in ((0, 'starts'), (-1, 'ends')):
         if np.max(np.abs(rates[k])) > STOP_FRACTION * peak:
@@ -325,7 +371,7 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
                             f'a plan that {name} at rest')
 
     def to_model(v, derivative):
-        return joints.model_joints(plan, v, gap, hold, derivative)
+        return problem.joints.model_joints(plan, v, problem.gap, problem.hold, derivative)
 
     moving = sum(t[p.end] - t[p.start] for p in pieces)
     law, stop = [], 0.0
@@ -336,14 +382,15 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
         if piece.straight and np.linalg.norm(ends[-1] - ends[0]) <= STILL:
             continue
         path = _arc_length_path(ends)
-        n_grid = max(int(round(grid_points * (t[end] - t[start]) / moving)), MIN_PIECE_GRID)
-        limits_rows = [tc.JointVelocityConstraint(vlim),
-                       tc.JointAccelerationConstraint(alim, discretization_scheme=tc.DiscretizationType.Interpolation)]
+        n_grid = max(int(round(problem.grid_points * (t[end] - t[start]) / moving)), MIN_PIECE_GRID)
+        limits_rows = [tc.JointVelocityConstraint(problem.velocity),
+                       tc.JointAccelerationConstraint(problem.acceleration,
+                                                      discretization_scheme=tc.DiscretizationType.Interpolation)]
         grasp = GraspConstraint(to_model, params, target, sides)
         found = _toppra_speed(path, limits_rows + [grasp], n_grid)
         if found is None:
-            return (f'toppra found no slip-safe speed along the path from t = {t[start]:.3f} s to {t[end]:.3f} s '
-                    f'(even at rest some Q_i > {target:.3g}, or the limits conflict)')
+            raise NoTimeLaw(f'toppra found no slip-safe speed along the path from t = {t[start]:.3f} s to '
+                            f'{t[end]:.3f} s (even at rest some Q_i > {target:.3g}, or the limits conflict)')
         gridpoints, sd = found
         # Second pass: where the object pushes on one finger, that finger's normal bound is active and its
         # extra squeeze counts; the first pass's speeds stay feasible, so this is never slower.
@@ -357,7 +404,7 @@ def _time_law(sampled, plan, joints, gap, hold, params, target, limits, grid_poi
         if refined is not None:
             second = _piece(path, *refined)
             fastest = second if second.duration <= fastest.duration else fastest
-        law.append((stop, smoothed_piece(fastest, smoothing)))
+        law.append((stop, smoothed_piece(fastest, problem.smoothing)))
         stop = 0.0
     return law
 
@@ -427,14 +474,16 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
     motion = plan_motion(plan, joints, gap, hold, step)
     values, rates, _ = evaluate_plan(plan, motion.t)
     vlim, alim = limits.for_plan(plan, joints)
+    problem = RetimingProblem(t=motion.t, values=values, rates=rates, plan=plan, joints=joints, gap=gap, hold=hold,
+                              params=params, target=target, velocity=vlim, acceleration=alim,
+                              grid_points=grid_points, sides=sides, smoothing=smoothing)
     limits_model = (limits.velocity, limits.acceleration)
     factor = 1.0
     for _ in range(RETRIES):
-        made = _time_law((motion.t, values, rates), plan, joints, gap, hold, params, target * factor,
-                         (vlim * factor, alim * factor), grid_points, sides, smoothing)
-        if isinstance(made, str):
-            return Retiming(None, math.nan, None, math.nan, target, False, factor, 0, made)
-        law = _RetimedLaw(made, values[0])
+        try:
+            law = _RetimedLaw(time_law(problem.tightened(factor)), values[0])
+        except NoTimeLaw as err:
+            return Retiming.none_found(target, factor, str(err))
         n = max(int(math.ceil(law.duration / output_step)), 1)
         times = law.duration * np.arange(n + 1) / n
         for _ in range(SPLIT_ROUNDS):
@@ -444,8 +493,9 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
             check = check_motion(written_motion, params, target)
             bad = _violations(check, written_motion, limits_model, target)
             if not bad.any():
-                return Retiming(written, law.duration, check, check.peak_quality, target, True, factor, times.size,
-                                f'time-optimal under the limits and Q_i <= {target * factor:.4g} '
+                return Retiming(plan=written, duration=law.duration, check=check, max_quality=check.peak_quality,
+                                target=target, verified=True, tightened=factor, points=times.size,
+                                reason=f'time-optimal under the limits and Q_i <= {target * factor:.4g} '
                                 f'(toppra, {sides}-gon friction polygons, smoothed over {smoothing:g} s), '
                                 f'written every {output_step:g} s, split to {float(np.min(np.diff(times))):.2g} s '
                                 'where needed')
@@ -456,6 +506,7 @@ def retime_plan(plan, params, limits, target=0.5, joints=None, gap=None, hold=No
                 break
             times = np.sort(np.r_[times, 0.5 * (times[long_enough] + times[long_enough + 1])])
         factor *= TIGHTEN
-    return Retiming(written, law.duration, check, check.peak_quality, target, False, factor, times.size,
-                    f'the written plan still breaks the target or a limit after {RETRIES} tightenings '
+    return Retiming(plan=written, duration=law.duration, check=check, max_quality=check.peak_quality, target=target,
+                    verified=False, tightened=factor, points=times.size,
+                    reason=f'the written plan still breaks the target or a limit after {RETRIES} tightenings '
                     f'(max Q_i = {check.peak_quality:.3g})')
