@@ -19,6 +19,7 @@ from test_planning import swing_plan
 
 from msg_bridge.trajectory import trajectory_from_plan
 from slip_monitor.commands.closed_loop import SLIP_BOUND
+from slip_monitor.nodes.sim_cell import PREEMPTED
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.planning.plan import evaluate_plan, make_plan
 from slip_monitor.sim.player import OBJECT_FIELDS
@@ -29,7 +30,7 @@ GOAL_S = 60.0
 ARM = [f'joint_{i}' for i in range(1, 7)]
 SAFE_S, UNSAFE_S = 1.0, 0.45
 # [s] of cell time a stamped goal starts after it is sent: longer than the guard's check and retiming take.
-LEAD_S = 5.0
+LEAD_S = 3.0
 Result = FollowJointTrajectory.Result
 
 
@@ -142,3 +143,15 @@ def test_goals_through_the_guard_to_the_cell(ros, processes, tmp_path):
     held = positions(states[stopped])
     np.testing.assert_allclose(positions(states[-1]), held, atol=0.0)
     assert np.max(np.abs(held - slow.positions[-1])) > 1e-2, 'ran to the end instead'
+
+    # Preempted by a newer goal: the first ends as the controller ends it, the second runs. Both start where the
+    # arm is (no point at 0) and stop at rest: cubics, gentle enough to pass the check.
+    home = safe.positions[0]
+    first = send(ros, guard, goal_of(make_plan(ARM, [4.0], [home], [np.zeros(6)])))
+    spin_until(ros, lambda: np.max(np.abs(positions(states[-1]) - held)) > 1e-3, GOAL_S, 'the first goal moving')
+    second = send(ros, guard, goal_of(make_plan(ARM, [1.0], [home], [np.zeros(6)])))
+    status, result = outcome(ros, first)
+    assert status == GoalStatus.STATUS_ABORTED and result.error_string == PREEMPTED
+    status, _ = outcome(ros, second)
+    assert status == GoalStatus.STATUS_SUCCEEDED
+    np.testing.assert_allclose(positions(states[-1]), home, atol=1e-9)
