@@ -13,8 +13,8 @@ from ros_harness import collect, log_text, PARAMS, PARAMS_FILE, spin_until, STAR
 from test_planning import swing_plan
 from trajectory_msgs.msg import JointTrajectory
 
-from msg_bridge.joint_state import joint_state_from_arrays
-from msg_bridge.trajectory import plan_from_trajectory, read_record, trajectory_from_plan, VERDICT_CODES
+from msg_bridge.joint_state import joint_state_from_arrays, read_record
+from msg_bridge.trajectory import plan_from_trajectory, trajectory_from_plan, VERDICT_CODES
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.planning.check import check_plan
 from slip_monitor.planning.plan import evaluate_plan
@@ -148,6 +148,7 @@ def test_forecast_alarm_leads_the_reactive_slip_by_the_horizon(ros, processes, t
 
 
 @pytest.mark.ros
+@pytest.mark.system
 def test_forecasts_go_on_while_the_plan_is_retimed(ros, processes, tmp_path):
     """A retiming that takes seconds (a fine toppra grid) runs beside the forecasts, not before them."""
     forecasts = collect(ros, JointState, '/slip_guard/forecast')
