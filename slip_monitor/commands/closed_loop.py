@@ -19,7 +19,10 @@ Run (c) adds ``slip_guard_node`` tapping the plan, and the grip controller
 acts on the guard's early ``~/grip_advice`` (from its forecast) instead of
 the monitor's; in run (d) the plan goes to the guard with ``guard.retime``
 and the cell runs its ``~/plan_safe`` (remapped onto the cell's
-``joint_trajectory``, as onto a controller), at the nominal grip.
+``joint_trajectory``, as onto a controller), at the nominal grip. In run (e)
+a MoveIt-like client sends the plan as a control_msgs FollowJointTrajectory
+goal to the guard's ``~/follow_joint_trajectory``, which forwards its
+slip-safe retiming to the cell's action and the result back.
 """
 
 from dataclasses import dataclass
@@ -29,6 +32,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+from action_msgs.msg import GoalStatus
+from control_msgs.action import FollowJointTrajectory
+from rclpy.action import ActionClient
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -55,7 +61,9 @@ class Scenario:
     advice: the grip controller's advice topic in the run's namespace ('' for no grip controller);
     guard: slip_guard_node taps the plan (its forecast, its early ~/grip_advice); retime: the plan goes to
     the guard alone with guard.retime, and the cell runs its ~/plan_safe (remapped onto the cell's
-    joint_trajectory, as onto a controller); plan_lead: the plan starts this long after it is sent
+    joint_trajectory, as onto a controller); action: the plan goes as a FollowJointTrajectory goal to the
+    guard's ~/follow_joint_trajectory, which forwards it (retimed where unsafe) to the cell's action;
+    plan_lead: the plan starts this long after it is sent
     [s, sim time], longer than its delivery takes, and, with the guard, than its check (and retiming) take
     at the default rate.
     """
@@ -66,10 +74,13 @@ class Scenario:
     advice: str = ''
     guard: bool = False
     retime: bool = False
+    action: bool = False
 
     def plan_publishers(self, recorder):
-        """Where this run's plan is published: the cell's joint_trajectory, the guard's ~/plan, or both."""
+        """Where this run's plan is published: the cell's joint_trajectory, the guard's ~/plan, both or none."""
         to_cell, to_guard = [recorder.plan], [recorder.guard_plan]
+        if self.action:
+            return []
         if self.retime:
             return to_guard
         return to_cell + to_guard if self.guard else to_cell
@@ -83,6 +94,8 @@ SCENARIOS = {s.name: s for s in (
              advice='slip_guard/grip_advice', guard=True),
     Scenario('d', "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip",
              plan_lead=5.0, guard=True, retime=True),
+    Scenario('e', 'FollowJointTrajectory: a goal to slip_guard_node, which forwards its slip-safe retiming to '
+             "the cell's action", plan_lead=5.0, guard=True, action=True),
 )}
 # Slip bound of the closed loop [m]: a held ball moves < 1e-6 m against the pads (the cell's creep is
 # ~1e-9 m/s); any real slide under a Q_i > 1 peak of this motion moves it by millimetres within one peak.
@@ -131,7 +144,7 @@ def motion(gap, frequency, amplitude):
 
 
 class NoRetimedPlan(RuntimeError):
-    """Run (d) cannot run: the guard published no slip-safe retiming (its message is the reason)."""
+    """Run (d) or (e) cannot run: the guard published no slip-safe retiming, or refused the goal (the reason)."""
 
 
 class _Recorder:
@@ -247,13 +260,18 @@ def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path
                                '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
                                '-p', f'guard.retime:={"true" if scenario.retime else "false"}',
                                *(['-r', '~/plan_safe:=joint_trajectory'] if scenario.retime else []),
+                               *(['-p', f'guard.controller_action:={session.namespace}/follow_joint_trajectory',
+                                  '-p', 'guard.on_unsafe:=retime'] if scenario.action else []),
                                '-p', f'guard.reactive_topic:={session.namespace}/slip_monitor/state'])
     if scenario.advice:
         session.start(['grip_controller_node', *ros, '-r', f'grip_advice:={scenario.advice}',
                        '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'])
     plans = scenario.plan_publishers(recorder)
+    client = ActionClient(session.node, FollowJointTrajectory, 'slip_guard/follow_joint_trajectory') \
+        if scenario.action else None
     session.wait_ready(lambda: recorder.states and recorder.monitor and all(p.get_subscription_count() for p in plans)
-                       and (not scenario.advice or recorder.commands), 'the nodes')
+                       and (not scenario.advice or recorder.commands) and (client is None or client.server_is_ready()),
+                       'the nodes')
     # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
     t_plan, q_plan, qd_plan, qdd_plan = plan_motion
     start = recorder.now() + scenario.plan_lead
@@ -261,6 +279,8 @@ def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path
                                        qd_plan[1:], qdd_plan[1:])
     for publisher in plans:
         publisher.publish(message)
+    if scenario.action:
+        return start, _follow_goal(session, recorder, client, message, start, t_plan[-1] / rate)
     if not scenario.retime:
         return start, t_plan[-1]
     try:
@@ -272,6 +292,23 @@ def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path
     if recorder.now() > start:
         raise RuntimeError(f'the retimed plan came {recorder.now() - start:.2f} s after its start')
     return start, safe.sec + safe.nanosec / NS_PER_S
+
+
+def _follow_goal(session, recorder, client, trajectory, start, wall_duration):
+    """Send the plan as a goal and wait for its result, as MoveIt's execution does: the motion's duration [s].
+
+    wall_duration: the plan's duration in wall time [s] at the cell's rate.
+    """
+    sent = client.send_goal_async(FollowJointTrajectory.Goal(trajectory=trajectory))
+    session.spin_until(sent.done, RUN_MARGIN, 'the guard to take the goal')
+    result = sent.result().get_result_async()
+    # A retiming may take guard.max_slowdown times the plan (MoveIt: allowed_execution_duration_scaling).
+    slowdown = node_defaults('guard')['max_slowdown']
+    session.spin_until(result.done, RUN_MARGIN + slowdown * wall_duration, 'the goal\'s result')
+    answer = result.result()
+    if answer.status != GoalStatus.STATUS_SUCCEEDED:
+        raise NoRetimedPlan(f'the goal ended with status {answer.status}: {answer.result.error_string}')
+    return recorder.now() - start
 
 
 def _result(name, recorder, start, q0, pad_half_size):
