@@ -19,31 +19,20 @@ import subprocess
 import time
 
 import numpy as np
-import rclpy
 from control_msgs.action import FollowJointTrajectory
 from rclpy.action import ActionClient, ActionServer, GoalResponse
-from rclpy.node import Node
 
 from bench_plan import FAST_LEG, pick_and_place
 from msg_bridge.trajectory import trajectory_from_plan
-from slip_monitor.commands.processes import localhost_discovery, start_process, stop_process
+from slip_monitor.commands.ros_session import RosSession
 from slip_monitor.model.params import default_params_path
 
 CONTROLLER = '/bench_guard_controller/follow_joint_trajectory'
 GUARD = '/bench_guard/slip_guard/follow_joint_trajectory'
-STARTUP_S = 120.0
 GOAL_S = 120.0
 
 
-def spin_until(node, predicate, timeout, what):
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise RuntimeError(f'timed out waiting for {what}')
-        rclpy.spin_once(node, timeout_sec=0.01)
-
-
-def latencies(node, client, arrivals, plan, repeats):
+def latencies(session, client, arrivals, plan, repeats):
     """[s] send_goal -> the controller's goal callback, for repeats goals of plan (after one warm-up)."""
     goal = FollowJointTrajectory.Goal(trajectory=trajectory_from_plan(plan, 0))
     found = []
@@ -51,12 +40,12 @@ def latencies(node, client, arrivals, plan, repeats):
         arrivals.clear()
         began = time.perf_counter()
         sent = client.send_goal_async(goal)
-        spin_until(node, lambda: arrivals, GOAL_S, 'the goal at the controller')
+        session.spin_until(lambda: arrivals, GOAL_S, 'the goal at the controller')
         if k:
             found.append(arrivals[0] - began)
-        spin_until(node, sent.done, GOAL_S, 'the guard accepting')
+        session.spin_until(sent.done, GOAL_S, 'the guard accepting')
         result = sent.result().get_result_async()
-        spin_until(node, result.done, GOAL_S, 'the result')
+        session.spin_until(result.done, GOAL_S, 'the result')
     return found
 
 
@@ -65,13 +54,7 @@ def main():
     parser.add_argument('--repeats', type=int, default=10, help='goals timed per plan (default 10)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
-    localhost_discovery()
     print('uptime before:', subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip())
-    guard = start_process(['slip_guard_node', '--ros-args', '-r', '__ns:=/bench_guard', '--params-file',
-                           str(default_params_path()), '-p', f'guard.controller_action:={CONTROLLER}',
-                           '-p', 'guard.on_unsafe:=retime'], output=subprocess.DEVNULL)
-    rclpy.init()
-    node = Node('bench_guard_action')
     arrivals = []
 
     def arrived(goal):
@@ -82,21 +65,20 @@ def main():
         goal_handle.succeed()
         return FollowJointTrajectory.Result()
 
-    ActionServer(node, FollowJointTrajectory, CONTROLLER, execute, goal_callback=arrived)
-    client = ActionClient(node, FollowJointTrajectory, GUARD)
-    try:
-        spin_until(node, client.server_is_ready, STARTUP_S, 'the guard')
+    with RosSession('bench_guard_action') as session:
+        session.start(['slip_guard_node', '--ros-args', '-r', '__ns:=/bench_guard', '--params-file',
+                       str(default_params_path()), '-p', f'guard.controller_action:={CONTROLLER}',
+                       '-p', 'guard.on_unsafe:=retime'], output=subprocess.DEVNULL)
+        ActionServer(session.node, FollowJointTrajectory, CONTROLLER, execute, goal_callback=arrived)
+        client = ActionClient(session.node, FollowJointTrajectory, GUARD)
+        session.wait_ready(client.server_is_ready, 'the guard')
         plans = {'safe, 10 s (check only)': pick_and_place(legs=4, leg=2.5),
                  f'unsafe, {11 * FAST_LEG:g} s (check and retiming)': pick_and_place(legs=11, leg=FAST_LEG)}
         print(f'goal sent -> goal at the controller, {args.repeats} goals each after one warm-up:')
         for name, plan in plans.items():
-            found = np.array(latencies(node, client, arrivals, plan, args.repeats)) * 1e3
+            found = np.array(latencies(session, client, arrivals, plan, args.repeats)) * 1e3
             print(f'  {name}: p50 {statistics.median(found):.0f} ms, p99 {np.percentile(found, 99):.0f} ms '
                   f'(min {found.min():.0f}, max {found.max():.0f})')
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        stop_process(guard)
     print('uptime after:', subprocess.run(['uptime'], capture_output=True, text=True).stdout.strip())
 
 
