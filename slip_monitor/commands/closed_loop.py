@@ -269,9 +269,9 @@ def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path
         said = [line for line in session.stop(guard).splitlines() if 'retiming' in line]
         raise NoRetimedPlan(said[-1] if said else f'none within {RUN_MARGIN:g} s') from None
     safe = recorder.plan_safe[0].points[-1].time_from_start
-    if recorder.now() > start:
-        raise RuntimeError(f'the retimed plan came {recorder.now() - start:.2f} s after its start')
-    return start, safe.sec + safe.nanosec / NS_PER_S
+    # A retiming slower than plan_lead (a loaded machine) is not a failure of the run: the cell starts a plan
+    # stamped in the past on arrival, as joint_trajectory_controller does, so the motion starts then.
+    return max(start, recorder.now()), safe.sec + safe.nanosec / NS_PER_S
 
 
 def _result(name, recorder, start, q0, pad_half_size):

@@ -72,12 +72,10 @@ def spin_for(node, seconds, step=SPIN_STEP):
 class RosSession:
     """rclpy, a node of this process and the child processes started in it, torn down together.
 
-    >>> with RosSession('slip_demo_listener', namespace='/slip_demo') as session:   # doctest: +SKIP
-    ...     monitor = session.start(['slip_monitor_node', '--ros-args', '-r', '__ns:=/slip_demo'])
-    ...     session.wait_ready(lambda: session.node.count_publishers('slip_monitor/state'), 'the monitor')
-
-    node_name, namespace: the node's. A subclass or a caller adds the
-    node's subscriptions and publishers after entry.
+    node_name, namespace: the node's; the caller adds its subscriptions and
+    publishers after entry, e.g. ``with RosSession('slip_demo_listener', '/slip_demo') as session:``,
+    then ``session.start(['slip_monitor_node', ...])`` and
+    ``session.wait_ready(lambda: session.node.count_publishers('slip_monitor/state'), 'the monitor')``.
     """
 
     def __init__(self, node_name, namespace=None, step=SPIN_STEP):
