@@ -48,10 +48,11 @@ OPTIONAL = {'osqp': 'osqp', 'ruckig': 'experiments'}
 # Where the package's code is (exec_depend) and where only tests and benchmarks are (test_depend suffices).
 PACKAGE_CODE = ('slip_monitor', 'msg_bridge', 'launch')
 TEST_CODE = ('test', 'bench', 'data')
-# The test and bench scripts import each other's modules by name (their folder is on sys.path when they run).
-FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for folder in ('test', 'bench')
+# The test and bench scripts import each other's modules by name (their folder is on sys.path when they run),
+# and test_docs.py the manual's table generator (doc/_ext).
+FIRST_PARTY = {'slip_monitor', 'msg_bridge'} | {path.stem for folder in ('test', 'bench', 'doc/_ext')
                                                 for path in (ROOT / folder).glob('*.py')}
-INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf')
+INSTALLED_FOLDERS = ('config', 'data', 'launch', 'urdf', 'layouts')
 
 
 def _dependencies(*tags):
@@ -142,6 +143,9 @@ def test_console_scripts_name_existing_functions():
 
 def test_files_are_found_where_this_package_runs_from():
     assert share_path('config', 'irb140_pg70_ball.yaml').is_file()
+    # The presets and the URDFs they name (relative to the installed config folder).
+    for preset, urdf in (('franka_hand_box.yaml', 'franka_like.urdf'), ('ur_bottle.yaml', 'ur_like_adaptive.urdf')):
+        assert share_path('config', preset).is_file() and share_path('urdf', urdf).is_file()
     assert share_path('data', 'experiments', 'UD-7.csv').is_file()
     assert share_path('launch', 'monitor.launch.py').is_file()
     if INSTALL_PREFIX is None:

@@ -138,7 +138,7 @@ def no_object_result(t, params):
     """
     t = np.asarray(t, dtype=float)
     lam = np.zeros((t.size, 2, 4))
-    state = friction_state(t, lam, np.full(t.size, params.object.diameter), params)
+    state = friction_state(t, lam, np.full(t.size, params.object.width_m), params)
     return GraspResult(t=t, lam=lam, wrench=np.zeros((t.size, 6)), motion=None,
                        T_wc=np.broadcast_to(np.eye(4), (t.size, 2, 4, 4)).copy(), mode='no_object', **state)
 
@@ -189,9 +189,9 @@ class OnlineGrasp:
         mode = params.simulation.mode if mode is None else mode
         if mode not in MODES:
             raise ValueError(f"mode={mode!r}; expected 'direct' or 'reference'")
-        if not (isinstance(gap_min, (int, float)) and 0.0 <= gap_min < params.object.diameter):
-            raise ValueError(f'gap_min={gap_min!r}; expected 0 <= gap_min < object.diameter='
-                             f'{params.object.diameter:g}')
+        width = params.object.width_m
+        if not (isinstance(gap_min, (int, float)) and 0.0 <= gap_min < width):
+            raise ValueError(f'gap_min={gap_min!r}; expected 0 <= gap_min < the object\'s width={width:g}')
         self.params = params
         self.mode = mode
         self.gap_min = float(gap_min)
@@ -208,20 +208,26 @@ class OnlineGrasp:
         self._pending_events = []
         self._newest = None
         self._queued = []
+        # (t [s], grip reading [N]) of the samples the window holds, newest last: the grip at an estimate's time.
+        self._grips = deque(maxlen=self.window.capacity)
         self.processed = 0
 
     def add(self, sample):
         """Store one sample (stamp_ns [ns], q (n,) joints [rad, m]); returns the window's SampleOutcome.
 
-        A reset closes the open slip regions,
+        The sample's grip_force [N] (a Sample field; NaN or absent: no
+        reading, the set force stands in) is the measured grip of source
+        'measured' for the estimates at or after its time. A reset closes the open slip regions,
         whose events the next :meth:`answer` returns, and drops the
         estimates queued since the last answer: they describe the closed window.
         """
         if self._origin_ns is None:
             self._origin_ns = int(sample.stamp_ns)
-        outcome = self.window.add((int(sample.stamp_ns) - self._origin_ns) / NS_PER_S, sample.q)
+        t = (int(sample.stamp_ns) - self._origin_ns) / NS_PER_S
+        outcome = self.window.add(t, sample.q)
         if outcome.taken:
             self._newest = sample
+            self._grips.append((t, float(getattr(sample, 'grip_force', math.nan))))
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
             self._pending_reset = self.window.last_reset_reason
@@ -280,9 +286,10 @@ class OnlineGrasp:
             return None
         t = np.array([e.t for e in estimates])
         q, qd, qdd = (np.stack(column) for column in zip(*((e.q, e.q_d, e.q_dd) for e in estimates)))
+        grips = np.array([self.grip_at(e.t) for e in estimates])
         try:
             with np.errstate(all='ignore'):
-                result = direct_result(t, q, qd, qdd, self.params, self.params.simulation.wrench_solver)
+                result = direct_result(t, q, qd, qdd, self.params, self.params.simulation.wrench_solver, grips)
             check_finite_result(result)
         # The samples then go one by one, and each failure is reported against its own sample.
         except Exception:
@@ -313,16 +320,26 @@ class OnlineGrasp:
         return OnlineStep(stamp_ns=stamp_ns, result=result, events=events, no_object=no_object, index=k,
                           sample=sample)
 
+    def grip_at(self, t):
+        """The grip reading [N] of the newest sample at or before t [s] (seconds since the origin), NaN if none."""
+        reading = math.nan
+        for sample_t, grip in self._grips:
+            if sample_t > t:
+                break
+            reading = grip
+        return reading
+
     def _model(self, t, estimate):
+        grip = self.grip_at(estimate.t)
         if self.mode == 'direct':
-            return analyze_sample(estimate.q, estimate.q_d, estimate.q_dd, self.params, t=t[0])
+            return analyze_sample(estimate.q, estimate.q_d, estimate.q_dd, self.params, t=t[0], measured_grip=grip)
         q_e, qd_e, qdd_e = estimate.q[None], estimate.q_d[None], estimate.q_dd[None]
         if self._reference is None:
             self._reference = ReferenceMotion(self.params)
         arm = arm_motion(q_e, qd_e, qdd_e, self.params.robot, self.params.gripper)
         motion = self._reference.run(t, q_e, qd_e, qdd_e, arm=arm)
         return result_from_motion(t, q_e[:, -1], arm, motion, self.params, 'reference',
-                                  self.params.simulation.wrench_solver)
+                                  self.params.simulation.wrench_solver, np.array([grip]))
 
     def push(self, sample):
         """:meth:`add`, :meth:`estimate` then :meth:`answer`: one sample -> its :class:`OnlineStep`."""
