@@ -24,10 +24,8 @@ PLAN = ('data', 'plans', 'pick_and_place_SYNTHETIC.yaml')
 
 def cache_folder():
     """The folder numba keeps the compiled model in (for these sources and versions)."""
-    from numba import config
     from slip_monitor.model import vectors
-    # vectors.cache_dir() where the model names its folder without setting numba's; before, importing it set it.
-    return Path(vectors.cache_dir()) if hasattr(vectors, 'cache_dir') else Path(config.CACHE_DIR)
+    return Path(vectors.cache_dir())
 
 
 def _marker():
