@@ -361,7 +361,12 @@ def calibrate_everything(tmp_path, params):
 
 def test_round_trip_keeps_comments_and_other_keys(tmp_path, params):
     files = calibrate_everything(tmp_path, params)
-    original, updated = CONFIG.read_text().splitlines(), params.read_text().splitlines()
+    # Every step appends its group to the uncertainty section, after the file's own lines.
+    text, uncertainty, _ = params.read_text().partition('    uncertainty:\n')
+    assert uncertainty
+    assert list(yaml.safe_load(params.read_text())['/**']['ros__parameters']['uncertainty']) == \
+        ['mass', 'force_poly', 'friction', 'contact_radius']
+    original, updated = CONFIG.read_text().splitlines(), text.splitlines()
     assert len(original) == len(updated)
     for old, new in zip(original, updated, strict=True):
         key = old.split(':')[0].strip()

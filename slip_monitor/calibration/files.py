@@ -28,12 +28,15 @@ import numpy as np
 import yaml
 from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError as RuamelYAMLError
+from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.representer import RoundTripRepresenter
+from ruamel.yaml.scalarstring import DoubleQuotedScalarString
 
 from slip_monitor.logs.csv_table import TableFormatError, read_table, write_table
 from slip_monitor.logs.joint_log import LENGTH_UNITS
 from slip_monitor.logs.text_file import quoted
 from slip_monitor.model.params import load_params, params_from_dict, ros_parameters
+from slip_monitor.model.uncertainty import load_uncertainty, uncertainty_from_dict
 
 FORCE_UNITS = {'N': 1.0}
 # quantity -> (units, lowest allowed value, whether the bound itself is allowed)
@@ -277,21 +280,61 @@ def _load_ours(path, handler):
 
 
 def read_parameter_file(path):
-    """The validated Params of a slip_monitor parameter file, refusing any other YAML in one line."""
+    """The validated Params of a slip_monitor parameter file, refusing any other YAML in one line.
+
+    Its uncertainty section, when it has one, must be valid too.
+    """
     path = Path(path)
     _load_ours(path, _round_trip_yaml())
     try:
-        return load_params(path)
+        params = load_params(path)
+        load_uncertainty(path, params)
     except ValueError as err:
         raise ValueError(' '.join(str(err).split())) from None
+    return params
 
 
-def update_parameters(path, updates, note):
+def _flow(values):
+    sequence = CommentedSeq(values)
+    sequence.fa.set_flow_style()
+    return sequence
+
+
+def _uncertainty_group(group):
+    """An uncertainty group (a dict as in the file) in the file's layout: flow lists, quoted strings."""
+    return CommentedMap(
+        (key, _flow([str(v) if key == 'keys' else float(v) for v in value]) if isinstance(value, (list, tuple))
+         else DoubleQuotedScalarString(value) if isinstance(value, str) else value)
+        for key, value in group.items())
+
+
+def _set_uncertainty(block, updates, uncertainty):
+    """Replace the groups of uncertainty ({group: dict}); drop a group that describes a value updated without it."""
+    section = block.get('uncertainty')
+    updated = {key.split('[')[0] for key in updates}
+    if section is not None:
+        for name in list(section):
+            keys = section[name].get('keys', []) if isinstance(section[name], dict) else []
+            if name not in uncertainty and any(str(key).split('[')[0] in updated for key in keys):
+                del section[name]
+    if uncertainty:
+        if section is None:
+            block['uncertainty'] = section = CommentedMap()
+        for name, group in uncertainty.items():
+            section[name] = _uncertainty_group(group)
+    if section is not None and not section:
+        del block['uncertainty']
+
+
+def update_parameters(path, updates, note, uncertainty=None):
     """Set dotted keys (e.g. {'object.mass': 0.0802}) in a slip_monitor parameter file, in place.
 
     Comments and all other keys are kept; note (e.g. 'calibrated from FILE on DATE') goes on each
-    updated key's comment. The result must pass params_from_dict as load_params reads it, or the
-    file is left untouched; it is replaced atomically.
+    updated key's comment. uncertainty: {group: dict} replaces those groups of the uncertainty
+    section (slip_monitor.model.uncertainty); a group left describing an updated key is removed,
+    as it no longer describes its value. The result must pass params_from_dict and
+    uncertainty_from_dict as load_params and load_uncertainty read it, or the file is left
+    untouched; it is replaced atomically.
     :return: the validated Params
     """
     path = Path(path)
@@ -302,11 +345,14 @@ def update_parameters(path, updates, note):
         section = block[section_name]
         _set(section, key, value)
         _annotate(section, key, note)
+    _set_uncertainty(block, updates, uncertainty or {})
     stream = io.StringIO()  # nothing reaches the file before validation
     handler.dump(document, stream)
     text = stream.getvalue()
     try:
-        params = params_from_dict(ros_parameters(yaml.safe_load(text), path))
+        raw = ros_parameters(yaml.safe_load(text), path)
+        params = params_from_dict(raw)
+        uncertainty_from_dict(raw, params)
     except ValueError as err:
         raise ValueError(f'{path}: not written, the result would be invalid: {err}') from None
     _atomic_write(path, text)

@@ -6,6 +6,9 @@ One step per parameter, each updating only its own keys:
     force-poly      object.force_poly               4.1.3, (4.1)
     friction        friction.mu                     4.2.1
     contact-radius  friction.contact_radius_c/gamma 4.2.2, (3.18)
+
+Each step also writes its values' covariance into the file's uncertainty
+section, group named for the step (slip_monitor.model.uncertainty).
 """
 
 import sys
@@ -18,6 +21,7 @@ from tqdm import tqdm
 
 from slip_monitor.calibration.files import PROVENANCE, read_measurements, read_parameter_file, update_parameters
 from slip_monitor.model import calibration as cal
+from slip_monitor.model.uncertainty import force_poly_key
 from slip_monitor.report.plots import plot_force_poly, plot_friction, plot_power_law
 
 NORMAL_ROUTES = ('auto', 'load-cell', 'diameter')
@@ -88,15 +92,26 @@ def _source(data):
     return f'{data.path} (SYNTHETIC)' if any('SYNTHETIC' in key for key in data.meta) else data.path
 
 
-def _write(args, data, updates, detail=''):
+def _uncertainty(data, keys, values, covariance, method, samples):
+    """An uncertainty group (slip_monitor.model.uncertainty) for the fitted values of keys."""
+    return {'keys': list(keys), 'values': [float(v) for v in values],
+            'covariance': [float(v) for v in np.asarray(covariance, dtype=float).ravel()],
+            'method': method, 'samples': int(samples), 'source': _source(data), 'date': date.today().isoformat()}
+
+
+def _write(args, data, updates, group, uncertainty, detail=''):
+    """Write updates and the uncertainty group called group, unless --dry-run."""
     if args.dry_run:
         print(f'dry run: {args.params} not changed')
         return 0
     note = f'{PROVENANCE}{_source(data)} on {date.today().isoformat()}{detail}'
-    update_parameters(args.params, updates, note)
+    update_parameters(args.params, updates, note, {group: uncertainty})
     for key, value in updates.items():
         shown = ', '.join(f'{v:.8g}' for v in value) if isinstance(value, (list, tuple)) else f'{value:.8g}'
         print(f'wrote {key} = {shown} to {args.params}')
+    stderr = ', '.join(f'{v:.3g}' for v in np.sqrt(np.diag(np.reshape(uncertainty['covariance'],
+                                                                      (len(uncertainty['keys']),) * 2))))
+    print(f'wrote uncertainty.{group} ({uncertainty["method"].replace("_", " ")}; standard errors {stderr})')
     return 0
 
 
@@ -112,7 +127,8 @@ def run_mass(args):
     print(f'object mass (4.1.2) from {_source(data)}: {fit.n} load-cell readings')
     print(f'  mean load F = {fit.mean_load:.5f} N (se {fit.stderr * fit.gravity:.2g} N)')
     print(f'  m_b = F / g = {fit.mass * 1e3:.2f} g (se {fit.stderr * 1e3:.2g} g), g = {fit.gravity:g} m/s^2')
-    return _write(args, data, {'object.mass': fit.mass})
+    return _write(args, data, {'object.mass': fit.mass}, 'mass',
+                  _uncertainty(data, ['object.mass'], [fit.mass], [[fit.stderr ** 2]], 'least_squares', fit.n))
 
 
 def _describe_decreasing(fit):
@@ -154,7 +170,9 @@ def run_force_poly(args):
     if args.plot:
         plot_force_poly(args.plot, dd, force, chosen)
         print(f'figure: {args.plot}')
-    return _write(args, data, {'object.force_poly': list(chosen.coefficients)})
+    keys = [force_poly_key(i) for i in range(chosen.degree)]
+    return _write(args, data, {'object.force_poly': list(chosen.coefficients)}, 'force_poly',
+                  _uncertainty(data, keys, chosen.coefficients, chosen.covariance, 'least_squares', chosen.n))
 
 
 def _friction_line(label, fit, weight):
@@ -207,7 +225,10 @@ def run_friction(args):
     if args.plot:
         plot_friction(args.plot, slip_load, {labels[name]: value for name, value in fits.items()})
         print(f'figure: {args.plot}')
-    return _write(args, data, {'friction.mu': chosen.mu}, f', N from the {route.replace("-", " ")}')
+    return _write(args, data, {'friction.mu': chosen.mu}, 'friction',
+                  _uncertainty(data, ['friction.mu'], [chosen.mu], [[chosen.mu_stderr ** 2]], 'least_squares',
+                               chosen.n),
+                  f', N from the {route.replace("-", " ")}')
 
 
 def run_contact_radius(args):
@@ -237,7 +258,12 @@ def run_contact_radius(args):
     if boot is not None:
         print(f'  bootstrap: {boot.resamples} resamples, seed {args.seed}, {boot.failed} dropped')
     print(f'  residual RMS {fit.residual_rms * 1e3:.3f} mm')
+    # The bootstrap's covariance when it ran: it does not lean on the fit's linearisation.
+    covariance, method, samples = ((fit.covariance, 'least_squares', fit.n) if boot is None
+                                   else (boot.covariance, 'bootstrap', boot.resamples))
     if args.plot:
-        plot_power_law(args.plot, normal, radius, fit)
+        plot_power_law(args.plot, normal, radius, fit, covariance, method.replace('_', ' '))
         print(f'figure: {args.plot}')
-    return _write(args, data, {'friction.contact_radius_c': fit.c, 'friction.contact_radius_gamma': fit.gamma})
+    keys = ['friction.contact_radius_c', 'friction.contact_radius_gamma']
+    return _write(args, data, dict(zip(keys, (fit.c, fit.gamma), strict=True)), 'contact_radius',
+                  _uncertainty(data, keys, (fit.c, fit.gamma), covariance, method, samples))

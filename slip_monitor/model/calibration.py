@@ -67,6 +67,11 @@ def _t_intervals(values, stderr, dof, confidence):
     return tuple((float(v - h), float(v + h)) for v, h in zip(values, half, strict=True))
 
 
+def _rows(matrix):
+    """A square matrix as a tuple of row tuples, so a frozen fit holds it."""
+    return tuple(tuple(float(v) for v in row) for row in np.asarray(matrix))
+
+
 def _least_squares(X, y):
     """Ordinary least squares y ~ X beta: (beta, covariance, residual sum of squares).
 
@@ -125,6 +130,7 @@ class ForcePolyFit:
 
     coefficients: tuple   # p_ob, highest power first [N/m^n ... N/m]
     stderr: tuple         # standard error of each coefficient, same order and units
+    covariance: tuple     # (degree, degree) covariance of the coefficients, rows as coefficients
     intervals: tuple      # (lo, hi) of each coefficient at `confidence`
     residual_rms: float   # sqrt(mean squared residual) [N]
     aic: float            # n ln(RSS/n) + 2 k, k = degree
@@ -204,11 +210,26 @@ def force_poly_fit(displacement, force, degree, confidence=CONFIDENCE):
     lo, hi = float(displacement[0]), float(displacement[-1])
     return ForcePolyFit(
         coefficients=tuple(float(v) for v in p), stderr=tuple(float(v) for v in stderr),
+        covariance=_rows(covariance),
         intervals=_t_intervals(p, stderr, n - degree, confidence),
         residual_rms=math.sqrt(rss / n),
         aic=log_likelihood_term + 2 * degree, bic=log_likelihood_term + degree * math.log(n),
         n=int(n), displacement_range=(lo, hi), decreasing=decreasing_intervals(p, lo, hi),
         confidence=confidence)
+
+
+def _band(value, gradient, covariance, dof, confidence):
+    """(lo, hi) of a fitted curve: value -/+ t * sqrt(g Sigma g^T), first order in the parameters."""
+    half = stats.t.ppf(0.5 + confidence / 2.0, dof) * np.sqrt(np.einsum('ni,ij,nj->n', gradient,
+                                                                         np.asarray(covariance), gradient))
+    return value - half, value + half
+
+
+def force_poly_band(fit, displacement):
+    """Confidence band of F_ob (4.1) over (n,) dd [m] from the coefficients' covariance: (lo, hi), each (n,) [N]."""
+    displacement = np.asarray(displacement, dtype=float)
+    powers = displacement[:, None] ** np.arange(fit.degree, 0, -1)   # dF/dp, exact: F is linear in p
+    return _band(powers @ np.asarray(fit.coefficients), powers, fit.covariance, fit.n - fit.degree, fit.confidence)
 
 
 def force_poly_fits(displacement, force, max_degree, confidence=CONFIDENCE):
@@ -303,6 +324,7 @@ class PowerLawFit:
     gamma: float
     c_stderr: float       # [m/N^gamma]
     gamma_stderr: float
+    covariance: tuple     # (2, 2) covariance of (c, gamma) [m^2/N^(2 gamma), m/N^gamma, 1]
     c_interval: tuple     # (lo, hi) at `confidence`, from the covariance
     gamma_interval: tuple
     residual_rms: float   # [m]
@@ -316,6 +338,7 @@ class BootstrapIntervals:
 
     c_interval: tuple      # [m/N^gamma]
     gamma_interval: tuple
+    covariance: tuple      # (2, 2) sample covariance of (c, gamma) over the resamples, as PowerLawFit's
     resamples: int         # fits that converged
     failed: int            # resamples dropped: all N equal, or the fit did not converge
     confidence: float
@@ -365,9 +388,21 @@ def contact_radius_power_law(normal, radius, confidence=CONFIDENCE):
     residual = radius - _power_law(normal, *params)
     c_interval, gamma_interval = _t_intervals(params, stderr, normal.size - 2, confidence)
     return PowerLawFit(c=float(params[0]), gamma=float(params[1]), c_stderr=float(stderr[0]),
-                       gamma_stderr=float(stderr[1]), c_interval=c_interval, gamma_interval=gamma_interval,
+                       gamma_stderr=float(stderr[1]), covariance=_rows(covariance), c_interval=c_interval, gamma_interval=gamma_interval,
                        residual_rms=float(np.sqrt(np.mean(residual ** 2))), n=int(normal.size),
                        confidence=confidence)
+
+
+def power_law_band(fit, normal, covariance=None):
+    """Confidence band of a = c N^gamma (3.18) over (n,) N [N]: (lo, hi) [m].
+
+    covariance: (2, 2) of (c, gamma), the fit's own by default (a bootstrap's, BootstrapIntervals.covariance).
+    """
+    normal = np.asarray(normal, dtype=float)
+    power = normal ** fit.gamma
+    gradient = np.column_stack([power, fit.c * power * np.log(normal)])   # da/dc, da/dgamma
+    return _band(fit.c * power, gradient, fit.covariance if covariance is None else covariance, fit.n - 2,
+                 fit.confidence)
 
 
 def power_law_bootstrap(normal, radius, resamples=2000, seed=0, confidence=CONFIDENCE, progress=None):
@@ -404,7 +439,10 @@ def power_law_bootstrap(normal, radius, resamples=2000, seed=0, confidence=CONFI
         raise ValueError(f'only {len(estimates)} of {resamples} bootstrap fits converged; '
                          'too few distinct measurements')
     tails = 100.0 * np.array([0.5 - confidence / 2.0, 0.5 + confidence / 2.0])
-    c_lo, c_hi = np.percentile([e[0] for e in estimates], tails)
-    gamma_lo, gamma_hi = np.percentile([e[1] for e in estimates], tails)
-    return BootstrapIntervals(c_interval=(float(c_lo), float(c_hi)), gamma_interval=(float(gamma_lo), float(gamma_hi)),
+    estimates = np.array(estimates)
+    c_lo, c_hi = np.percentile(estimates[:, 0], tails)
+    gamma_lo, gamma_hi = np.percentile(estimates[:, 1], tails)
+    return BootstrapIntervals(c_interval=(float(c_lo), float(c_hi)),
+                              gamma_interval=(float(gamma_lo), float(gamma_hi)),
+                              covariance=_rows(np.cov(estimates, rowvar=False)),
                               resamples=len(estimates), failed=resamples - len(estimates), confidence=confidence)

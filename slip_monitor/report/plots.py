@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from slip_monitor.experiments.observations import merge_intervals
-from slip_monitor.model.calibration import polynomial_force
+from slip_monitor.model.calibration import force_poly_band, polynomial_force, power_law_band
 from slip_monitor.planning.check import check_motion
 from slip_monitor.planning.retime import scaled
 
@@ -40,6 +40,8 @@ MIN_LOG_SLIP = 1e-12
 CURVE_POINTS = 400
 # The friction line runs this far past the largest measured normal force.
 LINE_OVERHANG = 1.05
+# Opacity of a confidence band around a fitted curve.
+BAND_ALPHA = 0.2
 
 
 def new_figure(inches, dpi=DPI, **options):
@@ -238,6 +240,8 @@ def plot_force_poly(path, displacement, force, fit):
     top.plot(dd_mm, force, 'o', ms=3, color=MEASURED_COLOUR, label='measured')
     top.plot(dense * 1e3, polynomial_force(fit.coefficients, dense), color='k',
              label=f'degree {fit.degree} fit, RMS {fit.residual_rms:.3g} N')
+    top.fill_between(dense * 1e3, *force_poly_band(fit, dense), color='k', alpha=BAND_ALPHA, lw=0,
+                     label=f'{fit.confidence:.0%} confidence band of the fit')
     for start, end in fit.decreasing:
         for axis in (top, bottom):
             axis.axvspan(start * 1e3, end * 1e3, color='tab:orange', alpha=0.3)
@@ -263,17 +267,27 @@ def plot_friction(path, slip_load, fits):
         line = np.array([0.0, np.max(normal) * LINE_OVERHANG])
         axis.plot(line, 2.0 * fit.mu * line - fit.weight, color=colour,
                   label=f'{label}: mu = {fit.mu:.3f} [{fit.mu_interval[0]:.3f}, {fit.mu_interval[1]:.3f}]')
+        # The slope's interval as a fan about the mean point, where the line's own intercept error vanishes.
+        centre_n, centre_f = float(np.mean(normal)), float(np.mean(2.0 * fit.mu * normal - fit.weight))
+        axis.fill_between(line, *(centre_f + 2.0 * mu * (line - centre_n) for mu in fit.mu_interval),
+                          color=colour, alpha=BAND_ALPHA, lw=0)
     label_axes(axis, 'normal force N [N]', 'load at slip F_s [N]', 'Static friction, F_s = 2 mu N - G_ob')
     return save(figure, path, PRINT_DPI)
 
 
-def plot_power_law(path, normal, radius, fit):
-    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG."""
+def plot_power_law(path, normal, radius, fit, covariance=None, band_label='least squares'):
+    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG.
+
+    The band is the fit's confidence band from covariance (2, 2) of (c, gamma), the fit's own by default.
+    """
     figure = new_figure(CALIBRATION_SIZE_IN, PRINT_DPI, layout='constrained')
     axis = figure.subplots()
     dense = np.linspace(np.min(normal), np.max(normal), CURVE_POINTS)
     axis.plot(normal, np.asarray(radius) * 1e3, 'o', color=MEASURED_COLOUR, label='measured')
     axis.plot(dense, fit.c * dense ** fit.gamma * 1e3, '--', color='k',
               label=f'a = {fit.c * 1e3:.4g} mm x (N / 1 N)^{fit.gamma:.4g}')
+    lo, hi = power_law_band(fit, dense, covariance)
+    axis.fill_between(dense, lo * 1e3, hi * 1e3, color='k', alpha=BAND_ALPHA, lw=0,
+                      label=f'{fit.confidence:.0%} confidence band ({band_label})')
     label_axes(axis, 'normal force N = m_b g + F_s [N]', 'contact radius a [mm]', 'Contact radius power law (3.18)')
     return save(figure, path, PRINT_DPI)
