@@ -388,7 +388,8 @@ def contact_radius_power_law(normal, radius, confidence=CONFIDENCE):
     residual = radius - _power_law(normal, *params)
     c_interval, gamma_interval = _t_intervals(params, stderr, normal.size - 2, confidence)
     return PowerLawFit(c=float(params[0]), gamma=float(params[1]), c_stderr=float(stderr[0]),
-                       gamma_stderr=float(stderr[1]), covariance=_rows(covariance), c_interval=c_interval, gamma_interval=gamma_interval,
+                       gamma_stderr=float(stderr[1]), covariance=_rows(covariance), c_interval=c_interval,
+                       gamma_interval=gamma_interval,
                        residual_rms=float(np.sqrt(np.mean(residual ** 2))), n=int(normal.size),
                        confidence=confidence)
 
