@@ -150,12 +150,12 @@ def covariance_group(name, raw, params):
     scale = float(np.max(np.abs(np.diag(covariance)))) if n else 0.0
     if np.any(np.diag(covariance) < 0.0):
         i = int(np.flatnonzero(np.diag(covariance) < 0.0)[0])
-        raise ValueError(f'{prefix}.covariance[{i * n + i}]={covariance[i, i]!r}; expected a variance >= 0')
+        raise ValueError(f'{prefix}.covariance[{i * n + i}]={float(covariance[i, i])!r}; expected a variance >= 0')
     asymmetric = np.abs(covariance - covariance.T) > SYMMETRY_TOL * scale
     if asymmetric.any():
         i, j = map(int, np.argwhere(asymmetric)[0])
-        raise ValueError(f'{prefix}.covariance[{i * n + j}]={covariance[i, j]!r} and [{j * n + i}]='
-                         f'{covariance[j, i]!r}; expected a symmetric matrix')
+        raise ValueError(f'{prefix}.covariance[{i * n + j}]={float(covariance[i, j])!r} and [{j * n + i}]='
+                         f'{float(covariance[j, i])!r}; expected a symmetric matrix')
     lowest = float(np.linalg.eigvalsh(covariance).min()) if n else 0.0
     if lowest < -SYMMETRY_TOL * scale:
         raise ValueError(f'{prefix}.covariance has eigenvalue {lowest:g}; expected a positive semidefinite matrix')

@@ -1,0 +1,143 @@
+r"""The probability of slip, P(Q_i >= 1), under what calibration knows (3.16-3.22, 4.1-4.2; doc/uncertainty.md).
+
+For a fixed local wrench (f_t, m_n, lambda_n) the friction use (3.22) is
+
+    Q_i = (f_t / (mu N))^2 + (m_n / (kappa_k mu a N))^2,   N = lambda_n + F_ob(dd),  a = c N^gamma,
+
+so Q_i >= 1 exactly when mu <= g(theta) = mu_0 sqrt(Q_i): the friction the
+wrench needs, a function of the grip polynomial p_ob, c, gamma and, through
+the wrench (every term of the object's wrench is proportional to m_b), the
+mass. With h = g - mu,
+
+    P(slip) = P(h >= 0) = Phi((sqrt(Q_i) - 1) / sigma_h),
+
+sigma_h^2 = J Sigma J^T over theta = (mu, p_ob, c, gamma, m_b), J the
+gradient of h / mu_0 at the calibrated values. h is linear in mu, so with mu
+the only uncertain parameter (the usual case: 4.2.1's pull test is the
+loosest fit) this is exact; the other parameters enter to first order.
+sigma = 0 (no uncertainty known) gives P = 1 at Q_i >= 1 and 0 below, the
+monitor's slip flag.
+"""
+
+import math
+
+import numpy as np
+
+from slip_monitor.model.params import object_width
+from slip_monitor.model.uncertainty import force_poly_key
+from slip_monitor.model.vectors import compiled
+
+SQRT2 = math.sqrt(2.0)
+
+
+def parameter_keys(params):
+    """The dotted keys of theta, in the compiled core's order: mu, p_ob (highest power first), c, gamma, m_b."""
+    return ('friction.mu', *(force_poly_key(i) for i in range(len(params.object.force_poly))),
+            'friction.contact_radius_c', 'friction.contact_radius_gamma', 'object.mass')
+
+
+def parameter_covariance(params, uncertainty):
+    """(K, K) covariance of theta = parameter_keys(params), zero where nothing is known."""
+    return np.ascontiguousarray(uncertainty.covariance(parameter_keys(params)))
+
+
+class SlipProbability:
+    """P(slip) of model runs for one Params and Uncertainty, its constants built once (the live path's per-sample cost).
+
+    known: False when no uncertainty is known; P is then the slip flag Q_i >= 1 as 0.0 or 1.0. The
+    patch law (power_law or fixed) and the grip source (polynomial, constant, measured) set which
+    parameters Q_i depends on; friction.limit 'limit_surface' is not covered (ValueError) while an
+    uncertainty is known: its Q_i has no closed form in mu, N and a.
+    """
+
+    def __init__(self, params, uncertainty):
+        self.known = uncertainty.known
+        friction = params.friction
+        if self.known and friction.limit != 'ellipsoid':
+            raise ValueError(f'friction.limit={friction.limit!r} with an uncertainty section; P(slip) covers '
+                             "the friction ellipsoid (3.22) only: expected 'ellipsoid', or no uncertainty")
+        self._width = float(object_width(params.object))
+        self._force_poly = np.asarray(params.object.force_poly, dtype=float)
+        self._covariance = parameter_covariance(params, uncertainty)
+        power_law = friction.patch == 'power_law'
+        polynomial = params.gripper.grip_force.source == 'polynomial'
+        # One array of scalars: each argument of a compiled call costs the live path a microsecond.
+        self._scalars = np.array([friction.mu, friction.contact_radius_c if power_law else 0.0,
+                                  friction.contact_radius_gamma if power_law else 0.0, params.object.mass,
+                                  float(power_law), float(polynomial)])
+
+    def __call__(self, result, gap):
+        """(P, sigma_Q), each (T, 2), of a GraspResult (its friction state) run at finger gaps (T,) [m]."""
+        gap = np.ascontiguousarray(gap, dtype=float)
+        if gap.shape != result.grip_force.shape:
+            raise ValueError(f'gap has shape {gap.shape}; expected {result.grip_force.shape}, one per sample')
+        return _slip_probability(result.grip_force, result.normal_force, result.tangential_force, result.torsion,
+                                 result.f_t_max, result.m_n_max, result.quality_contacts, self._width - gap,
+                                 self._force_poly.size, self._covariance, self._scalars)
+
+
+def slip_probability(result, gap, params, uncertainty):
+    """P(Q_i >= 1) and the first-order standard deviation of Q_i (3.22) under uncertainty, per sample and contact.
+
+    :param result: GraspResult of a model run with params
+    :param gap: (T,) finger gaps q_7 of the run [m]
+    :param uncertainty: slip_monitor.model.uncertainty.Uncertainty
+    :return: (P (T, 2), sigma_Q (T, 2)); where the grasp is lost (Q_i = inf) P = 1 and sigma_Q = 0
+    """
+    return SlipProbability(params, uncertainty)(result, gap)
+
+
+@compiled
+def _normal_cdf(z):
+    return 0.5 * math.erfc(-z / SQRT2)
+
+
+@compiled
+def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quality, squeeze, degree, covariance,
+                      scalars):
+    """P(slip) and sigma_Q (T, 2) of one model run's friction state; theta as parameter_keys.
+
+    scalars: (mu, c, gamma, m_b, power-law patch 1/0, polynomial grip 1/0).
+    """
+    mu, c, gamma, mass = scalars[0], scalars[1], scalars[2], scalars[3]
+    power_law, polynomial = scalars[4] > 0.0, scalars[5] > 0.0
+    samples = normal.shape[0]
+    probability = np.empty((samples, 2))
+    sigma_q = np.zeros((samples, 2))
+    gradient = np.zeros(covariance.shape[0])
+    for k in range(samples):
+        for i in range(2):
+            q = quality[k, i]
+            if not math.isfinite(q):
+                probability[k, i] = 1.0
+                continue
+            n = normal[k, i]
+            q_force = (tangential[k, i] / f_t_max[k, i]) ** 2 if q > 0.0 else 0.0
+            q_torsion = (torsion[k, i] / m_n_max[k, i]) ** 2 if q > 0.0 else 0.0
+            root = math.sqrt(q)
+            half = 0.5 / root if root > 0.0 else 0.0      # d sqrt(Q) = dQ / (2 sqrt(Q)); no load needs no friction
+            dq_dn = -(2.0 * q_force + (2.0 + 2.0 * gamma) * q_torsion) / n   # a fixed pad: gamma = 0
+            gradient[0] = -1.0 / mu                         # h / mu_0 = sqrt(Q) - mu / mu_0
+            for j in range(degree):                         # dN/dp_j = dd^(degree - j), F_ob linear in p_ob (4.3)
+                active = polynomial and squeeze[k] > 0.0
+                gradient[1 + j] = half * dq_dn * squeeze[k] ** (degree - j) if active else 0.0
+            gradient[1 + degree] = half * (-2.0 * q_torsion / c) if power_law else 0.0
+            gradient[2 + degree] = half * (-2.0 * q_torsion * math.log(n)) if power_law else 0.0
+            # Every wrench term scales with m_b; N's share from lambda_n does, F_ob's does not.
+            gradient[3 + degree] = half * (2.0 * q + dq_dn * (n - grip[k])) / mass
+            variance = 0.0
+            for a in range(gradient.size):
+                for b in range(gradient.size):
+                    variance += gradient[a] * covariance[a, b] * gradient[b]
+            if variance > 0.0:
+                probability[k, i] = _normal_cdf((root - 1.0) / math.sqrt(variance))
+                # sqrt(Q) with mu free is g / mu: its mu-slope is -sqrt(Q) / mu_0, the others as above.
+                gradient[0] = -root / mu
+                spread = 0.0
+                for a in range(gradient.size):
+                    for b in range(gradient.size):
+                        spread += gradient[a] * covariance[a, b] * gradient[b]
+                sigma_q[k, i] = 2.0 * root * math.sqrt(spread)
+            else:
+                probability[k, i] = 1.0 if q >= 1.0 else 0.0
+    return probability, sigma_q
