@@ -209,3 +209,24 @@ def test_without_uncertainty_the_probability_is_the_slip_flag():
     assert set(np.unique(probability)) == {0.0, 1.0}
     assert np.array_equal(probability == 1.0, result.quality_contacts >= 1.0)
     assert not sigma.any()
+
+
+# --- outputs ------------------------------------------------------------------
+
+def _analyze(capsys, *argv):
+    from slip_monitor.cli import main
+    assert main(['analyze', str(ROOT / 'data' / 'experiments' / 'T-3.csv'), '--step', '0.004', *map(str, argv)]) == 0
+    return capsys.readouterr().out.splitlines()
+
+
+def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(calibrated, tmp_path, capsys):
+    plain = tmp_path / 'plain.yaml'
+    plain.write_text(calibrated.read_text().partition('    uncertainty:\n')[0])   # the same values, no uncertainty
+    without = _analyze(capsys, '--params', plain)
+    with_ = _analyze(capsys, '--params', calibrated)
+    assert with_[:len(without)] == without
+    assert [line.split(':')[0] for line in with_[len(without):]] == ['P(slip) contact 1', 'P(slip) contact 2']
+    import matplotlib.image
+    heights = [matplotlib.image.imread(_analyze(capsys, '--params', path, '--plot', tmp_path / f'{path.stem}.png')
+                                       [-1].split()[-1]).shape[0] for path in (plain, calibrated)]
+    assert heights[1] == 2 * heights[0]                        # the Q_i band and P(slip) panel below

@@ -15,9 +15,10 @@ from slip_monitor.model import load_params
 from slip_monitor.model.analysis import MODES
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.json_result import result_json
-from slip_monitor.report.log_analysis import analyze_log, comparison_for
+from slip_monitor.model.uncertainty import load_uncertainty
+from slip_monitor.report.log_analysis import analyze_log, comparison_for, log_slip_probability
 from slip_monitor.report.plots import plot_analysis
-from slip_monitor.report.text import report_lines
+from slip_monitor.report.text import probability_lines, report_lines
 
 
 def add_log_arguments(parser):
@@ -85,12 +86,17 @@ def register(subparsers):
 
 
 def run(args):
-    analysis, _, comparison = load_analysis(args)
+    analysis, params, comparison = load_analysis(args)
     print('\n'.join(report_lines(analysis, comparison)))
+    # P(slip) when the parameter file knows its uncertainty (doc/uncertainty.md); without, today's outputs.
+    uncertainty = load_uncertainty(args.params or default_params_path(), params)
+    probability = log_slip_probability(analysis, params, uncertainty) if uncertainty.known else None
+    if probability is not None:
+        print('\n'.join(probability_lines(analysis, probability)))
     if args.json:
         args.json.write_text(json.dumps(result_json(analysis, comparison), allow_nan=False))
         print(f'wrote {args.json}')
     if args.plot:
-        plot_analysis(analysis, args.plot, comparison)
+        plot_analysis(analysis, args.plot, comparison, probability=probability)
         print(f'wrote {args.plot}')
     return 0

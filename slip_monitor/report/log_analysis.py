@@ -15,6 +15,7 @@ from slip_monitor.experiments.observations import compare
 from slip_monitor.logs.joint_log import JointLog
 from slip_monitor.logs.motion_log import fit_motion_log, uniform_grid
 from slip_monitor.model import analyze
+from slip_monitor.model.probability import slip_probability
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,12 @@ class LogAnalysis:
     @property
     def peak_quality(self):
         return float(np.max(self.result.quality_contacts))
+
+
+def log_slip_probability(analysis, params, uncertainty):
+    """(P, sigma_Q), each (T, 2), of a LogAnalysis under uncertainty (slip_monitor.model.probability)."""
+    gap = np.ascontiguousarray(analysis.fit(analysis.result.t)[0][:, -1])
+    return slip_probability(analysis.result, gap, params, uncertainty)
 
 
 def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experiment=None, motion=None,

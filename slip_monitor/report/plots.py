@@ -40,6 +40,7 @@ MIN_LOG_SLIP = 1e-12
 CURVE_POINTS = 400
 # The friction line runs this far past the largest measured normal force.
 LINE_OVERHANG = 1.05
+CONTACT_COLOURS = ('tab:purple', 'tab:orange')
 # Opacity of a confidence band around a fitted curve.
 BAND_ALPHA = 0.2
 
@@ -111,17 +112,41 @@ def draw_forces(axis, t, tangential, limit):
 
 # --- Offline analysis (Figures 6.1, 6.2) and the live demo --------------------
 
-def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX):
+def draw_probability(axis, t, quality, probability):
+    """Q_i with its band of 2 sigma_Q, and P(slip) of each contact on a second axis, against t (T,)."""
+    slip, sigma = probability
+    chance = axis.twinx()
+    for i, colour in zip(range(quality.shape[1]), CONTACT_COLOURS, strict=False):
+        finite = np.isfinite(quality[:, i])
+        axis.plot(t[finite], quality[finite, i], color=colour, lw=1.0, label=f'$Q_{i + 1}$ and its 2 sigma band')
+        axis.fill_between(t[finite], (quality - 2 * sigma)[finite, i], (quality + 2 * sigma)[finite, i], color=colour,
+                          alpha=BAND_ALPHA, lw=0)
+        chance.plot(t, slip[:, i], color=colour, lw=1.0, ls='--', label=f'P(slip) contact {i + 1}')
+    axis.axhline(1.0, color='k', lw=0.8)
+    chance.set_ylim(-0.02, 1.02)
+    chance.set_ylabel('P(slip) (dashed)')
+    label_axes(axis, 'time since the motion start [s]', 'friction use $Q_i$ (3.22)', legend='upper left',
+               legend_size='small')
+    chance.legend(loc='upper right', fontsize='small')
+
+
+def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX, probability=None):
     """Figure like 6.1 / 6.2 of a LogAnalysis: combined tangential force, friction limit, slip spans.
 
     Green spans: predicted slip; red spans: the observed first slide and the
     window before the observed loss, when comparison (a Comparison) has them.
-    Time axis: seconds since the motion start.
+    Time axis: seconds since the motion start. probability: (P, sigma_Q) of
+    slip_monitor.model.probability, drawn below as Q_i's band and P(slip).
     """
     result, t0 = analysis.result, analysis.motion_start
     t = result.t - t0
-    figure = new_figure(size_in(size_px))
-    axis = figure.add_subplot()
+    if probability is None:
+        figure = new_figure(size_in(size_px))
+        axis = figure.add_subplot()
+    else:
+        figure = new_figure(size_in((size_px[0], 2 * size_px[1])))
+        axis, below = figure.subplots(2, 1, sharex=True)
+        draw_probability(below, t, result.quality_contacts, probability)
     draw_forces(axis, t, result.tangential_force.sum(axis=1), result.f_t_max.sum(axis=1))
     shade_spans(axis, analysis.slip_intervals(), PREDICTED_COLOUR, PREDICTED_ALPHA, 'predicted slip',
                 min_span_width(axis, t))
@@ -140,9 +165,9 @@ def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX):
     return figure
 
 
-def plot_analysis(analysis, path, comparison=None, size_px=ANALYSIS_SIZE_PX):
-    """Write :func:`analysis_figure` as a PNG of size_px (width, height) to path; returns the Path."""
-    return save(analysis_figure(analysis, comparison, size_px), path)
+def plot_analysis(analysis, path, comparison=None, size_px=ANALYSIS_SIZE_PX, probability=None):
+    """Write :func:`analysis_figure` as a PNG of size_px (width, height; twice as high with probability) to path."""
+    return save(analysis_figure(analysis, comparison, size_px, probability), path)
 
 
 def plot_live_run(path, rows, title):

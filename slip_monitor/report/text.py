@@ -3,6 +3,25 @@
 import numpy as np
 
 
+def probability_lines(analysis, probability, thresholds=(1e-3, 0.5)):
+    """Report lines of P(slip): per contact its peak and the time it spends at or above each threshold.
+
+    probability: (P, sigma_Q), each (T, 2), of analysis.result (slip_monitor.model.probability).
+    """
+    result, t0 = analysis.result, analysis.motion_start
+    slip, sigma = probability
+    step = float(np.median(np.diff(result.t))) if result.t.size > 1 else 0.0
+    lines = []
+    for i in range(slip.shape[1]):
+        k = int(np.argmax(slip[:, i]))
+        above = ', '.join(f'P >= {level:g} for {np.count_nonzero(slip[:, i] >= level) * step:.3f} s'
+                          for level in thresholds)
+        lines.append(f'P(slip) contact {i + 1}: peak {slip[k, i]:.3g} at {result.t[k]:.3f} s '
+                     f'({result.t[k] - t0:.3f} s; Q_{i + 1} = {result.quality_contacts[k, i]:.3f} '
+                     f'+/- {sigma[k, i]:.3f}); {above}')
+    return lines
+
+
 def report_lines(analysis, comparison=None):
     """Text report of a LogAnalysis and its Comparison (or None), one string per line."""
     log, result, t0 = analysis.log, analysis.result, analysis.motion_start
