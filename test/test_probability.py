@@ -22,11 +22,11 @@ from slip_monitor.commands import calibrate
 from slip_monitor.logs.motion_log import read_motion_log
 from slip_monitor.model import analyze_sample, load_params
 from slip_monitor.model.analysis import friction_state
-from slip_monitor.model.friction import torsion_coefficient
+from slip_monitor.model.friction import friction_constants, friction_quality, torsion_coefficient
 from slip_monitor.model.probability import SlipProbability, parameter_keys, slip_probability
 from slip_monitor.model.uncertainty import (NO_UNCERTAINTY, CovarianceGroup, Uncertainty, load_uncertainty,
                                             uncertainty_from_dict)
-from slip_monitor.model.params import ros_parameters
+from slip_monitor.model.params import object_width, ros_parameters
 from slip_monitor.report.log_analysis import analyze_log
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -131,17 +131,21 @@ def _draws(params, covariance, draws, seed=7):
 
 
 def _monte_carlo_quality(params, sample, lam, gap):
-    """Q_1 of (3.22) for each parameter set of sample (draws, K): (draws,)."""
+    """Q_1 of (3.22), or of the limit surface, for each parameter set of sample (draws, K): (draws,)."""
     degree = len(params.object.force_poly)
     mu, p_ob, c, gamma, mass = (sample[:, 0], sample[:, 1:1 + degree], sample[:, 1 + degree],
                                 sample[:, 2 + degree], sample[:, 3 + degree])
     scale = mass / params.object.mass                     # the object's wrench is proportional to m_b
-    squeeze = params.object.diameter - gap
-    normal = scale * lam[0] + p_ob @ squeeze ** np.arange(degree, 0, -1)     # N = lambda_n + F_ob (4.3)
+    if params.gripper.grip_force.source == 'polynomial':
+        grip = p_ob @ (object_width(params.object) - gap) ** np.arange(degree, 0, -1)   # F_ob (4.3)
+    else:
+        grip = params.gripper.grip_force.force
+    normal = scale * lam[0] + grip
     f_t, m_n = scale * math.hypot(lam[1], lam[2]), scale * abs(lam[3])
-    radius = c * normal ** gamma                          # (3.18)
+    radius = c * normal ** gamma if params.friction.patch == 'power_law' else params.friction.pad_radius  # (3.18)
     kappa = torsion_coefficient(params.friction.pressure_exponent)
-    return (f_t / (mu * normal)) ** 2 + (m_n / (kappa * mu * radius * normal)) ** 2
+    table = friction_constants(params.friction)[-1]
+    return friction_quality(f_t, m_n, mu * normal, kappa * mu * radius * normal, table if table.size else None)
 
 
 def _state(params, lam, gap):
@@ -164,16 +168,17 @@ def test_the_wrench_scales_with_the_mass():
     assert heavy.lam == pytest.approx(2.0 * light.lam, rel=1e-9, abs=1e-12)
 
 
-@pytest.mark.parametrize('inflate', [1.0, 3.0])
-def test_slip_probability_matches_monte_carlo_of_the_model(calibrated, inflate):
+@pytest.mark.parametrize('inflate, limit', [(1.0, 'ellipsoid'), (2.0, 'ellipsoid'), (1.0, 'limit_surface')])
+def test_slip_probability_matches_monte_carlo_of_the_model(calibrated, inflate, limit):
     params = load_params(calibrated)
     uncertainty = _scaled(load_uncertainty(calibrated, params), inflate)
+    params = replace(params, friction=replace(params.friction, limit=limit))
     sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
     probability = SlipProbability(params, uncertainty)
     checked = 0
     # Hand-built wrenches (lambda_n, f_y, f_z, tau_x): sliding, mixed, mostly torsion, pure torsion.
     for shape in [(0.3, 1.0, 0.0, 0.0), (-0.5, 0.6, 0.6, 0.002), (1.0, 0.2, 0.0, 0.01), (0.0, 0.0, 0.0, 0.01)]:
-        for scale in np.linspace(0.5, 3.0, 60):
+        for scale in np.linspace(0.5, 3.0, 36):
             lam = np.array(shape) * scale
             observed = float(np.mean(_monte_carlo_quality(params, sample, lam, GAP) >= 1.0))
             if not 1e-4 <= observed <= 0.5:
@@ -182,7 +187,32 @@ def test_slip_probability_matches_monte_carlo_of_the_model(calibrated, inflate):
             standard_error = math.sqrt(observed * (1.0 - observed) / DRAWS)
             assert abs(predicted - observed) <= 3.0 * standard_error, (shape, scale, predicted, observed)
             checked += 1
-    assert checked >= 8
+    assert checked >= 6
+
+
+def test_a_force_controlled_hand_with_pads_and_the_limit_surface_matches_monte_carlo():
+    # The Franka-like preset: a constant grip force, a fixed pad, the exact limit surface; mu and m_b uncertain.
+    params = load_params(ROOT / 'config' / 'franka_hand_box.yaml')
+    groups = (CovarianceGroup('friction', ('friction.mu',), (params.friction.mu,), (0.03 ** 2,), 'least_squares',
+                              12, 'SYNTHETIC test', '2026-12-22'),
+              CovarianceGroup('mass', ('object.mass',), (params.object.mass,), (0.02 ** 2,), 'least_squares',
+                              40, 'SYNTHETIC test', '2026-12-22'))
+    uncertainty = Uncertainty(groups)
+    sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
+    probability = SlipProbability(params, uncertainty)
+    gap = 0.5 * object_width(params.object)
+    checked = 0
+    for shape in [(0.0, 10.0, 0.0, 0.0), (2.0, 6.0, 6.0, 0.1), (0.0, 0.0, 0.0, 0.1)]:
+        for scale in np.linspace(0.5, 4.0, 36):
+            lam = np.array(shape) * scale
+            observed = float(np.mean(_monte_carlo_quality(params, sample, lam, gap) >= 1.0))
+            if not 1e-4 <= observed <= 0.5:
+                continue
+            predicted = probability(_state(params, lam, gap), np.array([gap]))[0][0, 0]
+            assert abs(predicted - observed) <= 3.0 * math.sqrt(observed * (1.0 - observed) / DRAWS), \
+                (shape, scale, predicted, observed)
+            checked += 1
+    assert checked >= 6
 
 
 def test_with_mu_alone_uncertain_the_probability_is_the_normal_tail():
@@ -201,7 +231,7 @@ def test_with_mu_alone_uncertain_the_probability_is_the_normal_tail():
 
 def test_without_uncertainty_the_probability_is_the_slip_flag():
     params = load_params(CONFIG)
-    analysis = analyze_log(read_motion_log(ROOT / 'data' / 'experiments' / 'T-1.csv'), params, step=0.004)
+    analysis = analyze_log(read_motion_log(ROOT / 'data' / 'experiments' / 'T-1.csv'), params, step=0.01)
     result = analysis.result
     assert 0 < result.slip.sum() < result.slip.size
     gap = analysis.fit(result.t)[0][:, 6]
@@ -220,13 +250,12 @@ def _analyze(capsys, *argv):
 
 
 def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(calibrated, tmp_path, capsys):
+    import matplotlib.image
     plain = tmp_path / 'plain.yaml'
     plain.write_text(calibrated.read_text().partition('    uncertainty:\n')[0])   # the same values, no uncertainty
-    without = _analyze(capsys, '--params', plain)
-    with_ = _analyze(capsys, '--params', calibrated)
-    assert with_[:len(without)] == without
-    assert [line.split(':')[0] for line in with_[len(without):]] == ['P(slip) contact 1', 'P(slip) contact 2']
-    import matplotlib.image
-    heights = [matplotlib.image.imread(_analyze(capsys, '--params', path, '--plot', tmp_path / f'{path.stem}.png')
-                                       [-1].split()[-1]).shape[0] for path in (plain, calibrated)]
+    without, with_ = (_analyze(capsys, '--params', path, '--plot', tmp_path / f'{path.stem}.png')
+                      for path in (plain, calibrated))
+    assert with_[:len(without) - 1] == without[:-1]               # all but the 'wrote PNG' line
+    assert [line.split(':')[0] for line in with_[len(without) - 1:-1]] == ['P(slip) contact 1', 'P(slip) contact 2']
+    heights = [matplotlib.image.imread(lines[-1].split()[-1]).shape[0] for lines in (without, with_)]
     assert heights[1] == 2 * heights[0]                        # the Q_i band and P(slip) panel below

@@ -46,16 +46,14 @@ class SlipProbability:
 
     known: False when no uncertainty is known; P is then the slip flag Q_i >= 1 as 0.0 or 1.0. The
     patch law (power_law or fixed) and the grip source (polynomial, constant, measured) set which
-    parameters Q_i depends on; friction.limit 'limit_surface' is not covered (ValueError) while an
-    uncertainty is known: its Q_i has no closed form in mu, N and a.
+    parameters Q_i depends on. For friction.limit 'limit_surface' Q_i is the ellipsoid's times a
+    factor of the direction of (f_t / f_t,max, m_n / m_n,max), which mu does not change: P stays
+    exact in mu, and the other parameters' first-order terms hold that direction's factor fixed.
     """
 
     def __init__(self, params, uncertainty):
         self.known = uncertainty.known
         friction = params.friction
-        if self.known and friction.limit != 'ellipsoid':
-            raise ValueError(f'friction.limit={friction.limit!r} with an uncertainty section; P(slip) covers '
-                             "the friction ellipsoid (3.22) only: expected 'ellipsoid', or no uncertainty")
         self._width = float(object_width(params.object))
         self._force_poly = np.asarray(params.object.force_poly, dtype=float)
         self._covariance = parameter_covariance(params, uncertainty)
@@ -115,7 +113,10 @@ def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quali
             q_force = (tangential[k, i] / f_t_max[k, i]) ** 2 if q > 0.0 else 0.0
             q_torsion = (torsion[k, i] / m_n_max[k, i]) ** 2 if q > 0.0 else 0.0
             root = math.sqrt(q)
-            half = 0.5 / root if root > 0.0 else 0.0      # d sqrt(Q) = dQ / (2 sqrt(Q)); no load needs no friction
+            ellipsoid = q_force + q_torsion
+            # d sqrt(Q) = dQ / (2 sqrt(Q)); no load needs no friction. The limit surface's Q is the
+            # ellipsoid's times a factor of the load's direction (1 for the ellipsoid), held fixed here.
+            half = 0.5 / root * (q / ellipsoid) if root > 0.0 and ellipsoid > 0.0 else 0.0
             dq_dn = -(2.0 * q_force + (2.0 + 2.0 * gamma) * q_torsion) / n   # a fixed pad: gamma = 0
             gradient[0] = -1.0 / mu                         # h / mu_0 = sqrt(Q) - mu / mu_0
             for j in range(degree):                         # dN/dp_j = dd^(degree - j), F_ob linear in p_ob (4.3)
@@ -124,7 +125,7 @@ def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quali
             gradient[1 + degree] = half * (-2.0 * q_torsion / c) if power_law else 0.0
             gradient[2 + degree] = half * (-2.0 * q_torsion * math.log(n)) if power_law else 0.0
             # Every wrench term scales with m_b; N's share from lambda_n does, F_ob's does not.
-            gradient[3 + degree] = half * (2.0 * q + dq_dn * (n - grip[k])) / mass
+            gradient[3 + degree] = half * (2.0 * ellipsoid + dq_dn * (n - grip[k])) / mass
             variance = 0.0
             for a in range(gradient.size):
                 for b in range(gradient.size):
