@@ -168,26 +168,32 @@ def test_the_wrench_scales_with_the_mass():
     assert heavy.lam == pytest.approx(2.0 * light.lam, rel=1e-9, abs=1e-12)
 
 
+def _checked_against_monte_carlo(params, uncertainty, shapes, scales, gap):
+    """How many hand-built wrenches (shape * scale) with Monte-Carlo P in [1e-4, 0.5] matched it within 3 SE."""
+    sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
+    probability = SlipProbability(params, uncertainty)
+    checked = 0
+    for shape in shapes:
+        for scale in scales:
+            lam = np.array(shape) * scale
+            observed = float(np.mean(_monte_carlo_quality(params, sample, lam, gap) >= 1.0))
+            if not 1e-4 <= observed <= 0.5:
+                continue
+            predicted = probability(_state(params, lam, gap), np.array([gap]))[0][0, 0]
+            standard_error = math.sqrt(observed * (1.0 - observed) / DRAWS)
+            assert abs(predicted - observed) <= 3.0 * standard_error, (shape, scale, predicted, observed)
+            checked += 1
+    return checked
+
+
 @pytest.mark.parametrize('inflate, limit', [(1.0, 'ellipsoid'), (2.0, 'ellipsoid'), (1.0, 'limit_surface')])
 def test_slip_probability_matches_monte_carlo_of_the_model(calibrated, inflate, limit):
     params = load_params(calibrated)
     uncertainty = _scaled(load_uncertainty(calibrated, params), inflate)
     params = replace(params, friction=replace(params.friction, limit=limit))
-    sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
-    probability = SlipProbability(params, uncertainty)
-    checked = 0
     # Hand-built wrenches (lambda_n, f_y, f_z, tau_x): sliding, mixed, mostly torsion, pure torsion.
-    for shape in [(0.3, 1.0, 0.0, 0.0), (-0.5, 0.6, 0.6, 0.002), (1.0, 0.2, 0.0, 0.01), (0.0, 0.0, 0.0, 0.01)]:
-        for scale in np.linspace(0.5, 3.0, 36):
-            lam = np.array(shape) * scale
-            observed = float(np.mean(_monte_carlo_quality(params, sample, lam, GAP) >= 1.0))
-            if not 1e-4 <= observed <= 0.5:
-                continue
-            predicted = probability(_state(params, lam, GAP), np.array([GAP]))[0][0, 0]
-            standard_error = math.sqrt(observed * (1.0 - observed) / DRAWS)
-            assert abs(predicted - observed) <= 3.0 * standard_error, (shape, scale, predicted, observed)
-            checked += 1
-    assert checked >= 6
+    shapes = [(0.3, 1.0, 0.0, 0.0), (-0.5, 0.6, 0.6, 0.002), (1.0, 0.2, 0.0, 0.01), (0.0, 0.0, 0.0, 0.01)]
+    assert _checked_against_monte_carlo(params, uncertainty, shapes, np.linspace(0.5, 3.0, 36), GAP) >= 6
 
 
 def test_a_force_controlled_hand_with_pads_and_the_limit_surface_matches_monte_carlo():
@@ -197,22 +203,9 @@ def test_a_force_controlled_hand_with_pads_and_the_limit_surface_matches_monte_c
                               12, 'SYNTHETIC test', '2026-12-22'),
               CovarianceGroup('mass', ('object.mass',), (params.object.mass,), (0.02 ** 2,), 'least_squares',
                               40, 'SYNTHETIC test', '2026-12-22'))
-    uncertainty = Uncertainty(groups)
-    sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
-    probability = SlipProbability(params, uncertainty)
-    gap = 0.5 * object_width(params.object)
-    checked = 0
-    for shape in [(0.0, 10.0, 0.0, 0.0), (2.0, 6.0, 6.0, 0.1), (0.0, 0.0, 0.0, 0.1)]:
-        for scale in np.linspace(0.5, 4.0, 36):
-            lam = np.array(shape) * scale
-            observed = float(np.mean(_monte_carlo_quality(params, sample, lam, gap) >= 1.0))
-            if not 1e-4 <= observed <= 0.5:
-                continue
-            predicted = probability(_state(params, lam, gap), np.array([gap]))[0][0, 0]
-            assert abs(predicted - observed) <= 3.0 * math.sqrt(observed * (1.0 - observed) / DRAWS), \
-                (shape, scale, predicted, observed)
-            checked += 1
-    assert checked >= 6
+    shapes = [(0.0, 10.0, 0.0, 0.0), (2.0, 6.0, 6.0, 0.1), (0.0, 0.0, 0.0, 0.1)]
+    assert _checked_against_monte_carlo(params, Uncertainty(groups), shapes, np.linspace(0.5, 4.0, 36),
+                                        0.5 * object_width(params.object)) >= 6
 
 
 def test_with_mu_alone_uncertain_the_probability_is_the_normal_tail():
