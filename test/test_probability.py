@@ -23,6 +23,7 @@ from slip_monitor.logs.motion_log import read_motion_log
 from slip_monitor.model import analyze_sample, load_params
 from slip_monitor.model.analysis import friction_state
 from slip_monitor.model.friction import friction_constants, friction_quality, torsion_coefficient
+from slip_monitor.model.advice import probability_advice
 from slip_monitor.model.probability import SlipProbability, parameter_keys, slip_probability
 from slip_monitor.model.uncertainty import (NO_UNCERTAINTY, CovarianceGroup, Uncertainty, load_uncertainty,
                                             uncertainty_from_dict)
@@ -228,10 +229,10 @@ def test_without_uncertainty_the_probability_is_the_slip_flag():
     result = analysis.result
     assert 0 < result.slip.sum() < result.slip.size
     gap = analysis.fit(result.t)[0][:, 6]
-    probability, sigma = slip_probability(result, gap, params, NO_UNCERTAINTY)
+    probability, sigma, spread = slip_probability(result, gap, params, NO_UNCERTAINTY)
     assert set(np.unique(probability)) == {0.0, 1.0}
     assert np.array_equal(probability == 1.0, result.quality_contacts >= 1.0)
-    assert not sigma.any()
+    assert not sigma.any() and not spread.any()
 
 
 # --- outputs ------------------------------------------------------------------
@@ -252,3 +253,41 @@ def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(c
     assert [line.split(':')[0] for line in with_[len(without) - 1:-1]] == ['P(slip) contact 1', 'P(slip) contact 2']
     heights = [matplotlib.image.imread(lines[-1].split()[-1]).shape[0] for lines in (without, with_)]
     assert heights[1] == 2 * heights[0]                        # the Q_i band and P(slip) panel below
+
+
+# --- decisions by probability ---------------------------------------------------
+
+def test_the_advice_for_a_probability_meets_it_by_monte_carlo(calibrated):
+    params = load_params(calibrated)
+    uncertainty = load_uncertainty(calibrated, params)
+    lam = np.array([[0.2, 0.5, 0.3, 0.002]] * 2)
+    target = 1e-2
+    advice = probability_advice(lam, params, uncertainty, target)
+    assert advice.feasible and 'P(slip)' in advice.reason
+    sample = _draws(params, uncertainty.covariance(parameter_keys(params)), DRAWS)
+    observed = float(np.mean(_monte_carlo_quality(params, sample, lam[0], advice.gap) >= 1.0))
+    assert abs(observed - target) <= 3.0 * math.sqrt(target * (1.0 - target) / DRAWS)
+    # The Q_i margin that a 1 % chance allows is far thinner than the guard's usual 0.5.
+    assert 0.5 < max(advice.quality_contacts) < 1.0
+
+
+def test_a_plan_target_from_mu_alone_is_the_normal_quantile():
+    from scipy import stats
+
+    from slip_monitor.logs.plan_file import read_plan
+    from slip_monitor.planning.assess import joint_map
+    from slip_monitor.planning.check import plan_motion, probability_target
+    from slip_monitor.settings import GuardSettings, node_defaults
+    params = load_params(CONFIG)
+    sigma = 0.01
+    uncertainty = Uncertainty((CovarianceGroup('friction', ('friction.mu',), (params.friction.mu,), (sigma ** 2,),
+                                               'least_squares', 12, 'SYNTHETIC test', '2026-12-22'),))
+    settings = GuardSettings(**node_defaults('guard'))
+    plan = read_plan(ROOT / 'data' / 'plans' / 'pick_and_place_SYNTHETIC.yaml', settings.joint_names,
+                     settings.gripper_joint)
+    motion = plan_motion(plan, joint_map(settings), settings.finger_gap)
+    # Q_i <= q* <=> mu_0 sqrt(Q_i) <= mu_0 + sigma z_p: q* = (1 + z_p sigma / mu_0)^2.
+    expected = (1.0 + stats.norm.ppf(1e-3) * sigma / params.friction.mu) ** 2
+    assert probability_target(motion, params, uncertainty, 1e-3) == pytest.approx(expected, rel=1e-9)
+    with pytest.raises(ValueError, match='uncertainty section'):
+        probability_target(motion, params, NO_UNCERTAINTY, 1e-3)

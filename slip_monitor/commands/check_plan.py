@@ -5,7 +5,9 @@ from pathlib import Path
 from slip_monitor.logs.plan_file import read_plan, write_plan
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.planning.assess import assess_plan, report_lines
+from slip_monitor.model.uncertainty import load_uncertainty
+from slip_monitor.planning.assess import assess_plan, joint_map, report_lines
+from slip_monitor.planning.check import plan_motion, probability_target
 from slip_monitor.settings import GuardSettings, node_defaults
 
 # Exit code of a checked plan that slips, with --fail-on-slip (2 is a bad plan or file).
@@ -23,7 +25,11 @@ def register(subparsers):
                                                 'or a CSV joint log (positions only)')
     parser.add_argument('--gap', type=float, metavar='M',
                         help='finger gap [m] when the plan has no gripper joint (default guard.finger_gap)')
-    parser.add_argument('--target', type=float, metavar='Q', help='Q_i target, 0 < Q < 1 (default guard.target)')
+    choice = parser.add_mutually_exclusive_group()
+    choice.add_argument('--target', type=float, metavar='Q', help='Q_i target, 0 < Q < 1 (default guard.target)')
+    choice.add_argument('--max-probability', type=float, metavar='P',
+                        help='P(slip) target instead, e.g. 1e-3: needs the parameter file\'s uncertainty section '
+                             '(doc/uncertainty.md)')
     parser.add_argument('--retime', type=Path, metavar='OUT', help='write the retimed plan here (same YAML layout)')
     parser.add_argument('--plot', type=Path, metavar='PNG', help='plot Q_i over time: plan, scaled, retimed')
     parser.add_argument('--fail-on-slip', action='store_true', help=f'exit {EXIT_SLIP} when the plan slips')
@@ -36,7 +42,13 @@ def run(args):
     params = load_params(args.params or default_params_path())
     settings = GuardSettings(**node_defaults('guard'))
     plan = read_plan(args.plan, settings.joint_names, settings.gripper_joint)
-    assessment = assess_plan(plan, params, settings, gap=args.gap, target=args.target)
+    target = args.target
+    if args.max_probability is not None:
+        uncertainty = load_uncertainty(args.params or default_params_path(), params)
+        motion = plan_motion(plan, joint_map(settings), args.gap if args.gap is not None else settings.finger_gap)
+        target = probability_target(motion, params, uncertainty, args.max_probability)
+        print(f'P(slip) <= {args.max_probability:g} asked: Q_i target {target:.4g} at the plan\'s widest spread')
+    assessment = assess_plan(plan, params, settings, gap=args.gap, target=target)
     print('\n'.join(report_lines(assessment)))
     retiming = assessment.retiming
     if args.retime:

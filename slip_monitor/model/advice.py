@@ -21,11 +21,13 @@ search resolves below d_e (the lightest touch).
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 
 from slip_monitor.model.friction import GRIP_SOURCES, contact_friction, contact_friction_constants, grip_force
+from slip_monitor.model.probability import SlipProbability, quality_target
 from slip_monitor.model.vectors import compiled
 
 MEASURED = GRIP_SOURCES['measured']
@@ -46,6 +48,9 @@ REFINEMENTS = 2
 # the schema's largest force.
 FORCE_TOLERANCE = 1e-4
 FORCE_CEILING = 1e4
+# A probability target is met through a Q_i target, re-derived from the spread at each answer: the
+# spread moves little with the grip, so a few rounds settle it (doc/uncertainty.md).
+PROBABILITY_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -151,6 +156,49 @@ def force_advice(lam, params, target):
     return GripAdvice(gap=math.nan, feasible=True, grip_force=float(force),
                       quality_contacts=tuple(float(x) for x in quality),
                       reason=f'least grip force with max Q_i <= {target:g}')
+
+
+def _state_at(advice, lam, params):
+    """The friction state (GraspResult fields) and gap (1,) [m] of lam (2, 4) under an advised grip."""
+    if params.gripper.grip_force.source == 'polynomial':
+        gap, at = advice.gap, params
+    else:
+        # The advised force as the set force, at a gap that squeezes.
+        grip = replace(params.gripper.grip_force, source='constant', force=advice.grip_force, max_force=0.0)
+        gap, at = 0.0, replace(params, gripper=replace(params.gripper, grip_force=grip))
+    grip, normal, tangential, torsion, f_t_max, m_n_max, quality, _, _ = contact_friction(
+        np.array(lam, dtype=float).reshape(1, 2, 4), np.array([gap]), np.full(1, np.nan),
+        *contact_friction_constants(at))
+    state = SimpleNamespace(grip_force=grip, normal_force=normal, tangential_force=tangential, torsion=torsion,
+                            f_t_max=f_t_max, m_n_max=m_n_max, quality_contacts=quality)
+    return state, np.array([gap]), at
+
+
+def probability_advice(lam, params, uncertainty, max_probability):
+    """The gentlest grip whose P(slip) (slip_monitor.model.probability) is <= max_probability at both contacts.
+
+    :func:`grip_advice` with the Q_i target :func:`quality_target` gives for the spread sigma_h at
+    the previous answer (mu's alone to start), for PROBABILITY_ROUNDS rounds. The answer's reason
+    states the P(slip) it reaches, which the last round's spread may leave a little above the target.
+    Without a known uncertainty the target is Q_i < 1 itself, so use grip_advice with a margin.
+    """
+    mu = uncertainty.covariance(('friction.mu',))[0, 0]
+    spread = math.sqrt(mu) / params.friction.mu
+    advice = None
+    for _ in range(PROBABILITY_ROUNDS):
+        target = min(quality_target(max_probability, spread), 1.0 - FORCE_TOLERANCE)
+        if target <= 0.0:
+            return GripAdvice(gap=math.nan, feasible=False, grip_force=math.nan,
+                              quality_contacts=(math.nan, math.nan),
+                              reason=f'the uncertainty is too wide for P(slip) <= {max_probability:g} at any grip')
+        advice = grip_advice(lam, params, target)
+        if not advice.feasible:
+            return advice
+        state, gap, at = _state_at(advice, lam, params)
+        probability, _, spreads = SlipProbability(at, uncertainty)(state, gap)
+        spread = float(spreads.max())
+    return replace(advice, reason=f'{advice.reason} (Q_i target {target:.4g}): P(slip) '
+                                  f'{float(probability.max()):.3g} <= {max_probability:g} asked')
 
 
 @compiled

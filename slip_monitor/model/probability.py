@@ -22,6 +22,7 @@ monitor's slip flag.
 import math
 
 import numpy as np
+from scipy import special
 
 from slip_monitor.model.params import object_width
 from slip_monitor.model.uncertainty import force_poly_key
@@ -65,7 +66,10 @@ class SlipProbability:
                                   float(power_law), float(polynomial)])
 
     def __call__(self, result, gap):
-        """(P, sigma_Q), each (T, 2), of a GraspResult (its friction state) run at finger gaps (T,) [m]."""
+        """(P, sigma_Q, sigma_h), each (T, 2), of a GraspResult (its friction state) run at finger gaps (T,) [m].
+
+        sigma_h: the spread of h / mu_0 = sqrt(Q_i) - mu / mu_0, so that P = Phi((sqrt(Q_i) - 1) / sigma_h).
+        """
         gap = np.ascontiguousarray(gap, dtype=float)
         if gap.shape != result.grip_force.shape:
             raise ValueError(f'gap has shape {gap.shape}; expected {result.grip_force.shape}, one per sample')
@@ -80,9 +84,25 @@ def slip_probability(result, gap, params, uncertainty):
     :param result: GraspResult of a model run with params
     :param gap: (T,) finger gaps q_7 of the run [m]
     :param uncertainty: slip_monitor.model.uncertainty.Uncertainty
-    :return: (P (T, 2), sigma_Q (T, 2)); where the grasp is lost (Q_i = inf) P = 1 and sigma_Q = 0
+    :return: (P, sigma_Q, sigma_h), each (T, 2), as :meth:`SlipProbability.__call__`; where the grasp is
+        lost (Q_i = inf) P = 1 and both spreads 0
     """
     return SlipProbability(params, uncertainty)(result, gap)
+
+
+def quality_target(max_probability, spread):
+    """The Q_i at which P(slip) = max_probability for the spread sigma_h: (1 + Phi^-1(p) sigma_h)^2.
+
+    P(slip) <= max_probability exactly when Q_i <= this, at that spread (at spread 0: 1, the slip
+    boundary); 0 when the spread is so wide that no load keeps P that low.
+
+    >>> round(quality_target(0.5, 0.02), 12), round(quality_target(0.02275, 0.05), 4)   # z = 0; z = -2
+    (1.0, 0.81)
+    """
+    if not (isinstance(max_probability, (int, float)) and 0.0 < max_probability < 1.0):
+        raise ValueError(f'max_probability={max_probability!r}; expected 0 < max_probability < 1')
+    root = 1.0 + float(special.ndtri(max_probability)) * float(spread)
+    return root * root if root > 0.0 else 0.0
 
 
 @compiled
@@ -102,6 +122,7 @@ def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quali
     samples = normal.shape[0]
     probability = np.empty((samples, 2))
     sigma_q = np.zeros((samples, 2))
+    sigma_h = np.zeros((samples, 2))
     gradient = np.zeros(covariance.shape[0])
     for k in range(samples):
         for i in range(2):
@@ -131,7 +152,8 @@ def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quali
                 for b in range(gradient.size):
                     variance += gradient[a] * covariance[a, b] * gradient[b]
             if variance > 0.0:
-                probability[k, i] = _normal_cdf((root - 1.0) / math.sqrt(variance))
+                sigma_h[k, i] = math.sqrt(variance)
+                probability[k, i] = _normal_cdf((root - 1.0) / sigma_h[k, i])
                 # sqrt(Q) with mu free is g / mu: its mu-slope is -sqrt(Q) / mu_0, the others as above.
                 gradient[0] = -root / mu
                 spread = 0.0
@@ -141,4 +163,4 @@ def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quali
                 sigma_q[k, i] = 2.0 * root * math.sqrt(spread)
             else:
                 probability[k, i] = 1.0 if q >= 1.0 else 0.0
-    return probability, sigma_q
+    return probability, sigma_q, sigma_h

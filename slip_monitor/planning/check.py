@@ -18,6 +18,7 @@ import numpy as np
 
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model import analyze
+from slip_monitor.model.probability import SlipProbability, quality_target
 from slip_monitor.planning.plan import evaluate_plan, interpolation_name, JointMap, plan_grid, PlanError
 
 # The monitor's joint names (config/nodes.yaml), the default mapping of a plan's joints.
@@ -116,6 +117,25 @@ class PlanCheck:
     margin: float
     verdict: str
     motion: PlanMotion
+
+
+def probability_target(motion, params, uncertainty, max_probability, mode=None):
+    """The Q_i target that keeps P(slip) <= max_probability (slip_monitor.model.probability) over a PlanMotion.
+
+    quality_target at the widest spread sigma_h of the motion's model run: sigma_h moves little with
+    speed and grip, so the retimed or re-gripped motion is held to the same Q_i target. Refused
+    (ValueError) without a known uncertainty, or when no Q_i > 0 meets it.
+    """
+    if not uncertainty.known:
+        raise ValueError('a probability target needs the parameter file\'s uncertainty section '
+                         '(slip-monitor calibrate writes it); this file has none')
+    result = analyze_motion(motion, params, mode)
+    spread = float(SlipProbability(params, uncertainty)(result, np.ascontiguousarray(motion.q[:, -1]))[2].max())
+    target = quality_target(max_probability, spread)
+    if not 0.0 < target < 1.0:
+        raise ValueError(f'max_probability={max_probability:g} at spread {spread:.3g} gives Q_i target {target:g}; '
+                         'expected 0 < target < 1')
+    return target
 
 
 def check_target(target):

@@ -47,7 +47,7 @@ class LogAnalysis:
 
 
 def log_slip_probability(analysis, params, uncertainty):
-    """(P, sigma_Q), each (T, 2), of a LogAnalysis under uncertainty (slip_monitor.model.probability)."""
+    """(P, sigma_Q, sigma_h), each (T, 2), of a LogAnalysis under uncertainty (slip_monitor.model.probability)."""
     gap = np.ascontiguousarray(analysis.fit(analysis.result.t)[0][:, -1])
     return slip_probability(analysis.result, gap, params, uncertainty)
 

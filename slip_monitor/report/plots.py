@@ -114,7 +114,7 @@ def draw_forces(axis, t, tangential, limit):
 
 def draw_probability(axis, t, quality, probability):
     """Q_i with its band of 2 sigma_Q, and P(slip) of each contact on a second axis, against t (T,)."""
-    slip, sigma = probability
+    slip, sigma = probability[:2]
     chance = axis.twinx()
     for i, colour in zip(range(quality.shape[1]), CONTACT_COLOURS, strict=False):
         finite = np.isfinite(quality[:, i])
@@ -135,7 +135,7 @@ def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX, probabi
 
     Green spans: predicted slip; red spans: the observed first slide and the
     window before the observed loss, when comparison (a Comparison) has them.
-    Time axis: seconds since the motion start. probability: (P, sigma_Q) of
+    Time axis: seconds since the motion start. probability: (P, sigma_Q, sigma_h) of
     slip_monitor.model.probability, drawn below as Q_i's band and P(slip).
     """
     result, t0 = analysis.result, analysis.motion_start

@@ -6,10 +6,10 @@ import numpy as np
 def probability_lines(analysis, probability, thresholds=(1e-3, 0.5)):
     """Report lines of P(slip): per contact its peak and the time it spends at or above each threshold.
 
-    probability: (P, sigma_Q), each (T, 2), of analysis.result (slip_monitor.model.probability).
+    probability: (P, sigma_Q, sigma_h), each (T, 2), of analysis.result (slip_monitor.model.probability).
     """
     result, t0 = analysis.result, analysis.motion_start
-    slip, sigma = probability
+    slip, sigma = probability[:2]
     step = float(np.median(np.diff(result.t))) if result.t.size > 1 else 0.0
     lines = []
     for i in range(slip.shape[1]):
