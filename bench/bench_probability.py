@@ -68,9 +68,8 @@ def main():
     qd[6] = qdd[6] = 0.0
     result = analyze_sample(q, qd, qdd, params)
     probability = SlipProbability(params, uncertainty)
-    gap = np.array([q[6]])
     rows = (('analyze_sample (what a sample costs today)', timings_us(lambda: analyze_sample(q, qd, qdd, params))),
-            ('SlipProbability, T = 1 (the extra cost)', timings_us(lambda: probability(result, gap))))
+            ('SlipProbability, T = 1 (the extra cost)', timings_us(lambda: probability(result))))
     print(f'{SAMPLES} calls each; uncertainty groups: {", ".join(g.name for g in uncertainty.groups)}')
     for name, us in rows:
         print(f'  {name:<45} median {np.median(us):6.1f} us, p99 {np.percentile(us, 99):6.1f} us')

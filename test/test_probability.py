@@ -180,7 +180,7 @@ def _checked_against_monte_carlo(params, uncertainty, shapes, scales, gap):
             observed = float(np.mean(_monte_carlo_quality(params, sample, lam, gap) >= 1.0))
             if not 1e-4 <= observed <= 0.5:
                 continue
-            predicted = probability(_state(params, lam, gap), np.array([gap]))[0][0, 0]
+            predicted = probability(_state(params, lam, gap))[0][0, 0]
             standard_error = math.sqrt(observed * (1.0 - observed) / DRAWS)
             assert abs(predicted - observed) <= 3.0 * standard_error, (shape, scale, predicted, observed)
             checked += 1
@@ -219,7 +219,7 @@ def test_with_mu_alone_uncertain_the_probability_is_the_normal_tail():
     quality = state.quality_contacts[0, 0]
     expected = 0.5 * math.erfc(-(params.friction.mu * math.sqrt(quality) - params.friction.mu) / sigma / math.sqrt(2))
     assert 1e-3 < expected < 0.999
-    assert SlipProbability(params, Uncertainty((group,)))(state, np.array([GAP]))[0][0, 0] == \
+    assert SlipProbability(params, Uncertainty((group,)))(state)[0][0, 0] == \
         pytest.approx(expected, rel=1e-12)
 
 
@@ -228,8 +228,7 @@ def test_without_uncertainty_the_probability_is_the_slip_flag():
     analysis = analyze_log(read_motion_log(ROOT / 'data' / 'experiments' / 'T-1.csv'), params, step=0.01)
     result = analysis.result
     assert 0 < result.slip.sum() < result.slip.size
-    gap = analysis.fit(result.t)[0][:, 6]
-    probability, sigma, spread = slip_probability(result, gap, params, NO_UNCERTAINTY)
+    probability, sigma, spread = slip_probability(result, params, NO_UNCERTAINTY)
     assert set(np.unique(probability)) == {0.0, 1.0}
     assert np.array_equal(probability == 1.0, result.quality_contacts >= 1.0)
     assert not sigma.any() and not spread.any()

@@ -159,7 +159,7 @@ def force_advice(lam, params, target):
 
 
 def _state_at(advice, lam, params):
-    """The friction state (GraspResult fields) and gap (1,) [m] of lam (2, 4) under an advised grip."""
+    """The friction state (GraspResult fields) of lam (2, 4) under an advised grip, and the Params it holds for."""
     if params.gripper.grip_force.source == 'polynomial':
         gap, at = advice.gap, params
     else:
@@ -171,7 +171,7 @@ def _state_at(advice, lam, params):
         *contact_friction_constants(at))
     state = SimpleNamespace(grip_force=grip, normal_force=normal, tangential_force=tangential, torsion=torsion,
                             f_t_max=f_t_max, m_n_max=m_n_max, quality_contacts=quality)
-    return state, np.array([gap]), at
+    return state, at
 
 
 def probability_advice(lam, params, uncertainty, max_probability):
@@ -194,8 +194,8 @@ def probability_advice(lam, params, uncertainty, max_probability):
         advice = grip_advice(lam, params, target)
         if not advice.feasible:
             return advice
-        state, gap, at = _state_at(advice, lam, params)
-        probability, _, spreads = SlipProbability(at, uncertainty)(state, gap)
+        state, at = _state_at(advice, lam, params)
+        probability, _, spreads = SlipProbability(at, uncertainty)(state)
         spread = float(spreads.max())
     return replace(advice, reason=f'{advice.reason} (Q_i target {target:.4g}): P(slip) '
                                   f'{float(probability.max()):.3g} <= {max_probability:g} asked')

@@ -29,6 +29,8 @@ from slip_monitor.model.uncertainty import force_poly_key
 from slip_monitor.model.vectors import compiled
 
 SQRT2 = math.sqrt(2.0)
+# Halvings of (0, width) that find the squeeze behind a grip force: 2^-50 of 5 cm is 4e-17 m.
+SQUEEZE_BISECTIONS = 50
 
 
 def parameter_keys(params):
@@ -55,7 +57,6 @@ class SlipProbability:
     def __init__(self, params, uncertainty):
         self.known = uncertainty.known
         friction = params.friction
-        self._width = float(object_width(params.object))
         self._force_poly = np.asarray(params.object.force_poly, dtype=float)
         self._covariance = parameter_covariance(params, uncertainty)
         power_law = friction.patch == 'power_law'
@@ -63,31 +64,27 @@ class SlipProbability:
         # One array of scalars: each argument of a compiled call costs the live path a microsecond.
         self._scalars = np.array([friction.mu, friction.contact_radius_c if power_law else 0.0,
                                   friction.contact_radius_gamma if power_law else 0.0, params.object.mass,
-                                  float(power_law), float(polynomial)])
+                                  float(power_law), float(polynomial), object_width(params.object)])
 
-    def __call__(self, result, gap):
-        """(P, sigma_Q, sigma_h), each (T, 2), of a GraspResult (its friction state) run at finger gaps (T,) [m].
+    def __call__(self, result):
+        """(P, sigma_Q, sigma_h), each (T, 2), of a GraspResult (its friction state; any object with its fields).
 
         sigma_h: the spread of h / mu_0 = sqrt(Q_i) - mu / mu_0, so that P = Phi((sqrt(Q_i) - 1) / sigma_h).
         """
-        gap = np.ascontiguousarray(gap, dtype=float)
-        if gap.shape != result.grip_force.shape:
-            raise ValueError(f'gap has shape {gap.shape}; expected {result.grip_force.shape}, one per sample')
         return _slip_probability(result.grip_force, result.normal_force, result.tangential_force, result.torsion,
-                                 result.f_t_max, result.m_n_max, result.quality_contacts, self._width - gap,
-                                 self._force_poly.size, self._covariance, self._scalars)
+                                 result.f_t_max, result.m_n_max, result.quality_contacts, self._force_poly,
+                                 self._covariance, self._scalars)
 
 
-def slip_probability(result, gap, params, uncertainty):
+def slip_probability(result, params, uncertainty):
     """P(Q_i >= 1) and the first-order standard deviation of Q_i (3.22) under uncertainty, per sample and contact.
 
     :param result: GraspResult of a model run with params
-    :param gap: (T,) finger gaps q_7 of the run [m]
     :param uncertainty: slip_monitor.model.uncertainty.Uncertainty
     :return: (P, sigma_Q, sigma_h), each (T, 2), as :meth:`SlipProbability.__call__`; where the grasp is
         lost (Q_i = inf) P = 1 and both spreads 0
     """
-    return SlipProbability(params, uncertainty)(result, gap)
+    return SlipProbability(params, uncertainty)(result)
 
 
 def quality_target(max_probability, spread):
@@ -106,19 +103,45 @@ def quality_target(max_probability, spread):
 
 
 @compiled
+def _squeeze_of(force, force_poly, width):
+    """The squeeze dd in (0, width) [m] with F_ob(dd) = force (4.3), by bisection; 0 for no force.
+
+    The model's own grip force gives back the squeeze it was computed at: calibration keeps F_ob
+    increasing over the measured range, so the root is that one.
+    """
+    if not force > 0.0:
+        return 0.0
+    lo, hi = 0.0, width
+    for _ in range(SQUEEZE_BISECTIONS):
+        middle = 0.5 * (lo + hi)
+        value = 0.0
+        for coefficient in force_poly:   # Horner, as friction's F_ob
+            value = (value + coefficient) * middle
+        if value < force:
+            lo = middle
+        else:
+            hi = middle
+    return 0.5 * (lo + hi)
+
+
+@compiled
 def _normal_cdf(z):
     return 0.5 * math.erfc(-z / SQRT2)
 
 
 @compiled
-def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quality, squeeze, degree, covariance,
-                      scalars):
-    """P(slip) and sigma_Q (T, 2) of one model run's friction state; theta as parameter_keys.
+def _slip_probability(grip, normal, tangential, torsion, f_t_max, m_n_max, quality, force_poly, covariance, scalars):
+    """P(slip), sigma_Q and sigma_h (T, 2) of one model run's friction state; theta as parameter_keys.
 
-    scalars: (mu, c, gamma, m_b, power-law patch 1/0, polynomial grip 1/0).
+    scalars: (mu, c, gamma, m_b, power-law patch 1/0, polynomial grip 1/0, the object's width [m]).
     """
     mu, c, gamma, mass = scalars[0], scalars[1], scalars[2], scalars[3]
     power_law, polynomial = scalars[4] > 0.0, scalars[5] > 0.0
+    degree = force_poly.size
+    squeeze = np.zeros(grip.size)
+    if polynomial:
+        for k in range(grip.size):
+            squeeze[k] = _squeeze_of(grip[k], force_poly, scalars[6])
     samples = normal.shape[0]
     probability = np.empty((samples, 2))
     sigma_q = np.zeros((samples, 2))

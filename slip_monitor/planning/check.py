@@ -130,7 +130,7 @@ def probability_target(motion, params, uncertainty, max_probability, mode=None):
         raise ValueError('a probability target needs the parameter file\'s uncertainty section '
                          '(slip-monitor calibrate writes it); this file has none')
     result = analyze_motion(motion, params, mode)
-    spread = float(SlipProbability(params, uncertainty)(result, np.ascontiguousarray(motion.q[:, -1]))[2].max())
+    spread = float(SlipProbability(params, uncertainty)(result)[2].max())
     target = quality_target(max_probability, spread)
     if not 0.0 < target < 1.0:
         raise ValueError(f'max_probability={max_probability:g} at spread {spread:.3g} gives Q_i target {target:g}; '

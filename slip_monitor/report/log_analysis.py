@@ -48,8 +48,7 @@ class LogAnalysis:
 
 def log_slip_probability(analysis, params, uncertainty):
     """(P, sigma_Q, sigma_h), each (T, 2), of a LogAnalysis under uncertainty (slip_monitor.model.probability)."""
-    gap = np.ascontiguousarray(analysis.fit(analysis.result.t)[0][:, -1])
-    return slip_probability(analysis.result, gap, params, uncertainty)
+    return slip_probability(analysis.result, params, uncertainty)
 
 
 def analyze_log(log, params, tolerance_pct=None, step=None, mode=None, experiment=None, motion=None,
