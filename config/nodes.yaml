@@ -24,6 +24,8 @@
       warn_quality: 0.8
       advice_target: 0.5                # half the friction limit, as a margin
       advice_period: 0.02               # [s] of sample time: 50 Hz is plenty for a gripper
+      warn_probability: 0.001           # P(slip) WARN level (doc/uncertainty.md)
+      advice_probability: 0.0           # P(slip) target of the advice; 0: advice_target
       advice_joint: gripper_finger_gap
       qos_reliability: best_effort      # matches best-effort and reliable publishers
       qos_depth: 50                     # 0.2 s at 250 Hz

@@ -115,6 +115,22 @@ def declare_tree(node, tree, description):
     return nest(values)
 
 
+def declare_given(node, section, description):
+    """Declare read-only, with its own type, every parameter given to node (file, -p) under ``section.``.
+
+    For a section whose keys the file decides (the calibrated uncertainty). Returns them nested,
+    {} when none was given.
+    """
+    given = {name: parameter.value for name, parameter in node._parameter_overrides.items()
+             if name.startswith(f'{section}.')}
+    values = {}
+    for name, value in given.items():
+        value = list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
+        descriptor = ParameterDescriptor(name=name, type=value_type(value), description=description, read_only=True)
+        values[name] = _declare(node, name, value, descriptor)
+    return nest(values)
+
+
 def unknown_parameters(node, foreign_sections=()):
     """Sorted names given to node (parameter files, -p) that it did not declare.
 

@@ -114,6 +114,11 @@ class MonitorSettings:
     advice_target: float = setting('Q_i target of ~/grip_advice: the widest gap keeping both Q_i at or below it',
                                    0.0, 1.0, lo_open=True, hi_open=True)
     advice_period: float = setting('sample time [s] between ~/grip_advice messages; 0 = every sample', 0.0, 10.0)
+    warn_probability: float = setting('P(slip) at or above which the slip probability is WARN on /diagnostics '
+                                      '(without an uncertainty section P(slip) is the slip flag)', 0.0, 1.0,
+                                      lo_open=True)
+    advice_probability: float = setting('P(slip) target of ~/grip_advice instead of advice_target, with an '
+                                        'uncertainty section; 0 = use advice_target', 0.0, 1.0, hi_open=True)
     advice_joint: str = setting('joint name in the ~/grip_advice JointState')
     qos_reliability: str = setting('reliability of the joint_states subscription; best_effort also matches '
                                    'reliable publishers', choices=RELIABILITY)

@@ -33,15 +33,18 @@ from visualization_msgs.msg import MarkerArray
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.grasp_outputs import (CONTACT_FRAMES, contact_messages, friction_markers, grip_advice_message,
                                       sample_messages)
-from msg_bridge.parameters import declare_section, declare_tree
+from msg_bridge.parameters import declare_given, declare_section, declare_tree
 from msg_bridge.robot_description import params_with_robot_description
 from slip_monitor.joints import JointStateError
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
+from slip_monitor.live.probability_report import ProbabilityReport
 from slip_monitor.live.samples import SampleReader
 from slip_monitor.model import params_from_dict, robot_model
-from slip_monitor.model.advice import grip_advice
+from slip_monitor.model.advice import grip_advice, probability_advice
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.model.params import default_params_path, ros_parameters
+from slip_monitor.model.probability import SlipProbability
+from slip_monitor.model.uncertainty import uncertainty_from_dict
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
 from slip_monitor.units import NS_PER_S
@@ -97,6 +100,14 @@ class SlipMonitorNode(Node):
         # The robot model (a URDF from /robot_description, when robot.source says so) names and counts the joints.
         self._params = params_with_robot_description(self, self._params)
         self._robot = robot_model(self._params.robot, self._params.gripper)
+        try:
+            self._uncertainty = uncertainty_from_dict(
+                declare_given(self, 'uncertainty', 'calibrated uncertainty (doc/uncertainty.md)'), self._params)
+        except ValueError as err:
+            raise ValueError(f'parameter {err}') from None
+        self._probability = SlipProbability(self._params, self._uncertainty)
+        self._chance = (None, None)   # (result, its P(slip)): a batch's steps share one result
+        self._chance_report = ProbabilityReport(self._settings.warn_probability)
         self._settings = replace(self._settings, joint_names=self._robot.arm_joint_names(
             self._settings.joint_names, node_defaults('monitor')['joint_names']))
         settings = self._settings
@@ -124,6 +135,7 @@ class SlipMonitorNode(Node):
         self._limit = [pub(WrenchStamped, f'~/{frame}/friction_limit', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._friction_use = [pub(Float64, f'~/{frame}/friction_use', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._slip_i = [pub(Bool, f'~/{frame}/slip', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
+        self._slip_probability = [pub(Float64, f'~/{frame}/slip_probability', OUTPUT_DEPTH) for frame in CONTACT_FRAMES]
         self._grasp_margin = pub(Float64, '~/grasp_margin', OUTPUT_DEPTH)
         self._slip = pub(Bool, '~/slip', OUTPUT_DEPTH)
         self._state = pub(JointState, '~/state', OUTPUT_DEPTH)
@@ -276,9 +288,17 @@ class SlipMonitorNode(Node):
         else:
             self._skip('warming_up', 'the estimator window is still filling')
 
+    def _slip_chance(self, result, k):
+        """(2,) P(slip) of row k of result; one compiled call per result."""
+        if self._chance[0] is not result:
+            self._chance = (result, self._probability(result)[0])
+        return self._chance[1][k]
+
     def _publish(self, step):
         stamp_ns, result, k = step.stamp_ns, step.result, step.index
-        state, slip = sample_messages(stamp_ns, result, k)
+        chance = self._slip_chance(result, k)
+        self._chance_report.update(chance)
+        state, slip = sample_messages(stamp_ns, result, k, chance)
         self._state.publish(state)
         self._slip.publish(slip)
         for report in self._contacts:
@@ -292,6 +312,7 @@ class SlipMonitorNode(Node):
                 self._limit[i].publish(messages.limits[i])
                 self._friction_use[i].publish(messages.friction_use[i])
                 self._slip_i[i].publish(messages.slips[i])
+                self._slip_probability[i].publish(Float64(data=float(chance[i])))
             self._grasp_margin.publish(messages.grasp_margin)
         # An empty gripper has no contacts to draw and no wrench to advise on.
         if step.no_object:
@@ -301,7 +322,10 @@ class SlipMonitorNode(Node):
                                                    settings.marker_force_scale, settings.marker_torque_scale,
                                                    settings.warn_quality, k))
         if self._advice_due.due(stamp_ns):
-            self._advice = grip_advice(result.lam[k], self._params, settings.advice_target)
+            self._advice = (probability_advice(result.lam[k], self._params, self._uncertainty,
+                                               settings.advice_probability)
+                            if settings.advice_probability > 0.0 and self._uncertainty.known else
+                            grip_advice(result.lam[k], self._params, settings.advice_target))
             advice = grip_advice_message(stamp_ns, settings.advice_joint, self._advice)
             if advice is not None:
                 self._grip_advice.publish(advice)
@@ -312,6 +336,8 @@ class SlipMonitorNode(Node):
             level, message, values = report.report()
             statuses.append(diagnostic_status(f'{self._prefix}: contact {report.contact}', level, message, values,
                                               hardware_id=CONTACT_FRAMES[report.contact - 1]))
+        level, message, values = self._chance_report.report(self._uncertainty)
+        statuses.append(diagnostic_status(f'{self._prefix}: slip probability', level, message, values))
         level, message, values = self._stats.report(time.monotonic())
         statuses.append(diagnostic_status(f'{self._prefix}: input', level, message,
                                           dict(values, mode=self._online.mode, finger_gap_m=self._gap,
@@ -320,7 +346,8 @@ class SlipMonitorNode(Node):
             advice = self._advice
             statuses.append(diagnostic_status(
                 f'{self._prefix}: grip advice', 'OK' if advice.feasible else 'WARN', advice.reason,
-                {'gap_m': advice.gap, 'grip_force_N': advice.grip_force, 'target': self._settings.advice_target}))
+                {'gap_m': advice.gap, 'grip_force_N': advice.grip_force, 'target': self._settings.advice_target,
+                 'max_probability': self._settings.advice_probability}))
         self._diagnostics.publish(diagnostic_array(self._now_ns(), statuses))
 
     def destroy_node(self):
