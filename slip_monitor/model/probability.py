@@ -20,6 +20,7 @@ monitor's slip flag.
 """
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from scipy import special
@@ -71,9 +72,18 @@ class SlipProbability:
 
         sigma_h: the spread of h / mu_0 = sqrt(Q_i) - mu / mu_0, so that P = Phi((sqrt(Q_i) - 1) / sigma_h).
         """
-        return _slip_probability(result.grip_force, result.normal_force, result.tangential_force, result.torsion,
-                                 result.f_t_max, result.m_n_max, result.quality_contacts, self._force_poly,
+        # Contiguous float arrays always: one compiled signature, loaded by warm_up, never compiled in the sample path.
+        fields = (result.grip_force, result.normal_force, result.tangential_force, result.torsion, result.f_t_max,
+                  result.m_n_max, result.quality_contacts)
+        return _slip_probability(*(np.ascontiguousarray(x, dtype=float) for x in fields), self._force_poly,
                                  self._covariance, self._scalars)
+
+    def warm_up(self):
+        """Load the compiled core now (a held sample with no load), not at the first sample."""
+        still = np.ones((1, 2))
+        state = SimpleNamespace(grip_force=np.ones(1), normal_force=still, tangential_force=0 * still,
+                                torsion=0 * still, f_t_max=still, m_n_max=still, quality_contacts=0 * still)
+        return self(state)
 
 
 def slip_probability(result, params, uncertainty):

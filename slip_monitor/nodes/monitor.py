@@ -93,6 +93,7 @@ class SlipMonitorNode(Node):
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
         self._probability = SlipProbability(self._params, self._uncertainty)
+        self._probability.warm_up()
         self._chance = (None, None)   # (result, its P(slip)): a batch's steps share one result
         self._chance_report = ProbabilityReport(self._settings.warn_probability)
         self._settings = replace(self._settings, joint_names=self._robot.arm_joint_names(
