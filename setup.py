@@ -25,6 +25,7 @@ setup(
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/launch', glob('launch/*.launch.py')),
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
+        ('share/' + package_name + '/layouts', glob('layouts/*')),   # RViz, PlotJuggler, Foxglove
         *share_tree('data'),
     ],
     # The run-time dependencies are package.xml's (rosdep); pip users get them from requirements.txt.
@@ -34,6 +35,7 @@ setup(
         # Optional, without a rosdep key; each is imported only by the feature that needs it.
         'osqp': ['osqp'],                # simulation.wrench_solver: osqp
         'experiments': ['ruckig'],       # slip-monitor make-experiments
+        'fleet': ['dask', 'distributed', 'pyarrow', 'duckdb'],   # slip-monitor fleet, fleet-report
     },
     zip_safe=True,
     maintainer='slip_monitor developers',

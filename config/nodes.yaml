@@ -2,7 +2,7 @@
 # slip_guard_node and slip-monitor check-plan (guard), and slip-monitor demo
 # (demo); the model's parameters are in irb140_pg70_ball.yaml. Each node reads these first, then the files given
 # with --ros-args --params-file, then -p overrides. Descriptions and allowed
-# ranges: slip_monitor/settings.py and the README's "ROS interface".
+# ranges: slip_monitor/settings.py (the manual's tables in doc/ are generated from it).
 /**:
   ros__parameters:
     monitor:
@@ -87,6 +87,11 @@
       tracking_tolerance: 0.01          # [rad] (0.6 deg)
       reactive_topic: /slip_monitor/state
       qos_depth: 50
+      # ~/follow_joint_trajectory (doc/follow_joint_trajectory.md): MoveIt sends its goals here.
+      controller_action: ""               # e.g. /arm_controller/follow_joint_trajectory; "" serves no action
+      on_unsafe: retime
+      max_slowdown: 3.0                 # MoveIt: allowed_execution_duration_scaling >= this
+      controller_wait: 2.0              # [s]
     demo:
       # The IRC5 streams at 250 Hz, but at ~4 ms per sample the monitor would
       # take a whole core; at 100 Hz it takes under half of one.
@@ -148,3 +153,11 @@
       publish_clock: true
       clock_start: 1.0                  # [s]
       tick: 0.002                       # [s] wall
+    fleet:
+      # slip-monitor fleet / fleet-report (slip_monitor/fleet/settings.py).
+      warn_quality: 0.8                 # as monitor.warn_quality
+      max_samples: 1000000              # model grid points peak at ~1.8 kB each: ~1.8 GB a worker; 1000 s at 1 ms steps
+      logs_per_task: 16                 # short logs take ~10 ms of CPU each: Dask's cost per task spread over 16
+      top_logs: 10
+      histogram_step: 0.1
+      histogram_top: 2.0

@@ -2,7 +2,7 @@
 
 Each field carries its own description and allowed range in its metadata,
 so one table gives the check here, the ROS ParameterDescriptor the node
-declares (:mod:`msg_bridge.parameters`) and the README's parameter list.
+declares (:mod:`msg_bridge.parameters`) and the manual's parameter tables (doc/).
 The defaults live in ``config/nodes.yaml`` (sections ``monitor`` and
 ``replay``, ``guard``, and ``demo`` for ``slip-monitor demo``), installed beside the
 model's parameter file; a user's parameter file may override any of the
@@ -225,12 +225,16 @@ class DemoSettings:
     resample_rate: float = setting('[Hz] replay.resample_rate of the demo: kept low enough that the monitor has '
                                    'CPU to spare on a shared machine; 0 = the logged samples', 0.0, 1000.0)
     delay_intervals: float = setting('estimation.delay at least this many resampled intervals (the online '
-                                     'spline\'s end effect, README "Joint derivatives")', 0.0, 100.0, lo_open=True)
+                                     'spline\'s end effect, doc/estimation.md)', 0.0, 100.0, lo_open=True)
     window_span: float = setting('[s] estimation.window at least this much time of resampled samples',
                                  0.0, 10.0, lo_open=True)
 
     def __post_init__(self):
         _validate(self, 'demo')
+
+
+# What slip_guard_node does with a goal that breaks the target (guard.on_unsafe).
+ON_UNSAFE = ('retime', 'reject', 'forward')
 
 
 @dataclass(frozen=True)
@@ -267,6 +271,16 @@ class GuardSettings:
     reactive_topic: str = setting("the monitor's stamped record (sensor_msgs/JointState ~/state), the reactive "
                                   "estimate when the joints leave the plan; '' = none")
     qos_depth: int = setting('queue depth of the subscriptions [messages]', 1, 10000)
+    controller_action: str = setting("the controller's FollowJointTrajectory action that ~/follow_joint_trajectory "
+                                     "forwards goals to (e.g. /arm_controller/follow_joint_trajectory); '' serves "
+                                     "no action")
+    on_unsafe: str = setting('a goal whose check breaks the target: retime (forward the slip-safe retiming), '
+                             'reject (refuse it, saying where and how badly) or forward (as it is, with the '
+                             'forecast alarm); changeable at run time', choices=ON_UNSAFE, dynamic=True)
+    max_slowdown: float = setting('a retimed goal may take at most this many times the goal\'s duration; a longer '
+                                  'retiming is refused', 1.0, 100.0)
+    controller_wait: float = setting('[s] how long a goal waits for the controller\'s action server before it is '
+                                     'refused', 0.0, 60.0)
 
     def __post_init__(self):
         _validate(self, 'guard')
