@@ -23,6 +23,7 @@ from slip_monitor.logs.motion_log import (
     uniform_grid_size,
 )
 from slip_monitor.model import analyze
+from slip_monitor.model.probability import slip_probability
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,11 @@ class LogAnalysis:
     @property
     def peak_quality(self):
         return float(np.max(self.result.quality_contacts))
+
+
+def log_slip_probability(analysis, params, uncertainty):
+    """(P, sigma_Q, sigma_h), each (T, 2), of a LogAnalysis under uncertainty (slip_monitor.model.probability)."""
+    return slip_probability(analysis.result, params, uncertainty)
 
 
 def analyze_file(path, params, options=LogOptions(), observations=None):

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from slip_monitor.experiments.observations import merge_intervals
-from slip_monitor.model.calibration import polynomial_force
+from slip_monitor.model.calibration import force_poly_band, polynomial_force, power_law_band
 from slip_monitor.planning.check import check_motion
 from slip_monitor.planning.retime import scaled
 
@@ -40,6 +40,9 @@ MIN_LOG_SLIP = 1e-12
 CURVE_POINTS = 400
 # The friction line runs this far past the largest measured normal force.
 LINE_OVERHANG = 1.05
+CONTACT_COLOURS = ('tab:purple', 'tab:orange')
+# Opacity of a confidence band around a fitted curve.
+BAND_ALPHA = 0.2
 
 
 def new_figure(inches, dpi=DPI, **options):
@@ -109,17 +112,41 @@ def draw_forces(axis, t, tangential, limit):
 
 # --- Offline analysis (Figures 6.1, 6.2) and the live demo --------------------
 
-def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX):
+def draw_probability(axis, t, quality, probability):
+    """Q_i with its band of 2 sigma_Q, and P(slip) of each contact on a second axis, against t (T,)."""
+    slip, sigma = probability[:2]
+    chance = axis.twinx()
+    for i, colour in zip(range(quality.shape[1]), CONTACT_COLOURS, strict=False):
+        finite = np.isfinite(quality[:, i])
+        axis.plot(t[finite], quality[finite, i], color=colour, lw=1.0, label=f'$Q_{i + 1}$ and its 2 sigma band')
+        axis.fill_between(t[finite], (quality - 2 * sigma)[finite, i], (quality + 2 * sigma)[finite, i], color=colour,
+                          alpha=BAND_ALPHA, lw=0)
+        chance.plot(t, slip[:, i], color=colour, lw=1.0, ls='--', label=f'P(slip) contact {i + 1}')
+    axis.axhline(1.0, color='k', lw=0.8)
+    chance.set_ylim(-0.02, 1.02)
+    chance.set_ylabel('P(slip) (dashed)')
+    label_axes(axis, 'time since the motion start [s]', 'friction use $Q_i$ (3.22)', legend='upper left',
+               legend_size='small')
+    chance.legend(loc='upper right', fontsize='small')
+
+
+def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX, probability=None):
     """Figure like 6.1 / 6.2 of a LogAnalysis: combined tangential force, friction limit, slip spans.
 
     Green spans: predicted slip; red spans: the observed first slide and the
     window before the observed loss, when comparison (a Comparison) has them.
-    Time axis: seconds since the motion start.
+    Time axis: seconds since the motion start. probability: (P, sigma_Q, sigma_h) of
+    slip_monitor.model.probability, drawn below as Q_i's band and P(slip).
     """
     result, t0 = analysis.result, analysis.motion_start
     t = result.t - t0
-    figure = new_figure(size_in(size_px))
-    axis = figure.add_subplot()
+    if probability is None:
+        figure = new_figure(size_in(size_px))
+        axis = figure.add_subplot()
+    else:
+        figure = new_figure(size_in((size_px[0], 2 * size_px[1])))
+        axis, below = figure.subplots(2, 1, sharex=True)
+        draw_probability(below, t, result.quality_contacts, probability)
     draw_forces(axis, t, result.tangential_force.sum(axis=1), result.f_t_max.sum(axis=1))
     shade_spans(axis, analysis.slip_intervals(), PREDICTED_COLOUR, PREDICTED_ALPHA, 'predicted slip',
                 min_span_width(axis, t))
@@ -138,9 +165,9 @@ def analysis_figure(analysis, comparison=None, size_px=ANALYSIS_SIZE_PX):
     return figure
 
 
-def plot_analysis(analysis, path, comparison=None, size_px=ANALYSIS_SIZE_PX):
-    """Write :func:`analysis_figure` as a PNG of size_px (width, height) to path; returns the Path."""
-    return save(analysis_figure(analysis, comparison, size_px), path)
+def plot_analysis(analysis, path, comparison=None, size_px=ANALYSIS_SIZE_PX, probability=None):
+    """Write :func:`analysis_figure` as a PNG of size_px (width, height; twice as high with probability) to path."""
+    return save(analysis_figure(analysis, comparison, size_px, probability), path)
 
 
 def plot_live_run(path, rows, title):
@@ -238,6 +265,8 @@ def plot_force_poly(path, displacement, force, fit):
     top.plot(dd_mm, force, 'o', ms=3, color=MEASURED_COLOUR, label='measured')
     top.plot(dense * 1e3, polynomial_force(fit.coefficients, dense), color='k',
              label=f'degree {fit.degree} fit, RMS {fit.residual_rms:.3g} N')
+    top.fill_between(dense * 1e3, *force_poly_band(fit, dense), color='k', alpha=BAND_ALPHA, lw=0,
+                     label=f'{fit.confidence:.0%} confidence band of the fit')
     for start, end in fit.decreasing:
         for axis in (top, bottom):
             axis.axvspan(start * 1e3, end * 1e3, color='tab:orange', alpha=0.3)
@@ -263,17 +292,27 @@ def plot_friction(path, slip_load, fits):
         line = np.array([0.0, np.max(normal) * LINE_OVERHANG])
         axis.plot(line, 2.0 * fit.mu * line - fit.weight, color=colour,
                   label=f'{label}: mu = {fit.mu:.3f} [{fit.mu_interval[0]:.3f}, {fit.mu_interval[1]:.3f}]')
+        # The slope's interval as a fan about the mean point, where the line's own intercept error vanishes.
+        centre_n, centre_f = float(np.mean(normal)), float(np.mean(2.0 * fit.mu * normal - fit.weight))
+        axis.fill_between(line, *(centre_f + 2.0 * mu * (line - centre_n) for mu in fit.mu_interval),
+                          color=colour, alpha=BAND_ALPHA, lw=0)
     label_axes(axis, 'normal force N [N]', 'load at slip F_s [N]', 'Static friction, F_s = 2 mu N - G_ob')
     return save(figure, path, PRINT_DPI)
 
 
-def plot_power_law(path, normal, radius, fit):
-    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG."""
+def plot_power_law(path, normal, radius, fit, covariance=None, band_label='least squares'):
+    """Figure 4.8: contact radius [mm] against normal force, with the dashed fit of (3.18), to a PNG.
+
+    The band is the fit's confidence band from covariance (2, 2) of (c, gamma), the fit's own by default.
+    """
     figure = new_figure(CALIBRATION_SIZE_IN, PRINT_DPI, layout='constrained')
     axis = figure.subplots()
     dense = np.linspace(np.min(normal), np.max(normal), CURVE_POINTS)
     axis.plot(normal, np.asarray(radius) * 1e3, 'o', color=MEASURED_COLOUR, label='measured')
     axis.plot(dense, fit.c * dense ** fit.gamma * 1e3, '--', color='k',
               label=f'a = {fit.c * 1e3:.4g} mm x (N / 1 N)^{fit.gamma:.4g}')
+    lo, hi = power_law_band(fit, dense, covariance)
+    axis.fill_between(dense, lo * 1e3, hi * 1e3, color='k', alpha=BAND_ALPHA, lw=0,
+                      label=f'{fit.confidence:.0%} confidence band ({band_label})')
     label_axes(axis, 'normal force N = m_b g + F_s [N]', 'contact radius a [mm]', 'Contact radius power law (3.18)')
     return save(figure, path, PRINT_DPI)
