@@ -131,6 +131,12 @@
       speed: 0.05                       # [m/s] the PG 70 closes about this fast
       close_margin: 0.0005              # [m] past the advised gap
       open_hysteresis: 0.0005           # [m]
+      # Force mode (a force-controlled gripper: gripper.grip_force.source is not
+      # polynomial): the advice is a force, the command a force, held and eased by
+      # the same rules; nominal = gripper.grip_force.force, limit = its max_force.
+      force_margin: 1.0                 # [N] beyond the advised force
+      force_hysteresis: 1.0             # [N]
+      force_rate: 200.0                 # [N/s] a Franka Hand's force builds in about 0.1 s
       hold_time: 1.0                    # [s] a motion's next peak usually comes within a second
       advice_timeout: 0.2               # [s] 10 advice periods of the monitor
       period: 0.01                      # [s]

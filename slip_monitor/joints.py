@@ -163,3 +163,8 @@ def read_joint_velocities(msg, joint_map):
     length_mismatch here: the caller asked for them.
     """
     return _mapped(msg, _as_map(joint_map), 'velocity')
+
+
+def read_joint_efforts(msg, joint_map):
+    """(n,) efforts in joint_map order; JointStateError as read_joint_velocities (an empty effort is a mismatch)."""
+    return _mapped(msg, _as_map(joint_map), 'effort')

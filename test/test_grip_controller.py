@@ -1,14 +1,16 @@
-"""Grip controller logic (slip_monitor.control.grip) on a fake clock: limits, hysteresis, hold time."""
+"""Grip controller logic (slip_monitor.control.grip) on a fake clock: limits, hysteresis, hold time, both modes."""
 
 from dataclasses import replace
 
 import pytest
 
-from slip_monitor.control.grip import GripController, GripSettings, narrowest_gap
+from slip_monitor.control.grip import ForceGripController, GripController, GripSettings, narrowest_gap
 
 SETTINGS = GripSettings(nominal_gap=0.048, min_gap=0.035, max_gap=0.068, max_force=10.0, speed=0.05,
-                        close_margin=0.0005, open_hysteresis=0.0005, hold_time=1.0, advice_timeout=0.2,
-                        period=0.01, gripper_joint='gap')
+                        close_margin=0.0005, open_hysteresis=0.0005, force_margin=1.0, force_hysteresis=2.0,
+                        force_rate=100.0, hold_time=1.0, advice_timeout=0.2, period=0.01, gripper_joint='gap')
+# Force mode: a gripper set to 10 N that can push 60 N.
+NOMINAL_FORCE, GRIPPER_LIMIT = 10.0, 60.0
 
 
 def linear_force(gap):
@@ -100,3 +102,52 @@ def test_a_force_limit_below_the_nominal_grip_is_refused():
 
 def test_package_defaults_are_valid():
     assert GripSettings.defaults().nominal_gap == pytest.approx(0.04765)
+
+
+def force_clock():
+    return FakeClock(ForceGripController(SETTINGS, NOMINAL_FORCE, GRIPPER_LIMIT))
+
+
+def test_force_mode_holds_the_nominal_force_without_advice():
+    assert force_clock().run(2.0) == NOMINAL_FORCE
+
+
+def test_force_mode_raises_at_its_rate_to_the_advice_plus_the_margin():
+    clock = force_clock()
+    # Advice 25 N + 1 N margin = 26 N; from 10 N at 100 N/s: 1 N per 10 ms step, there after 160 ms.
+    assert clock.run(0.01, advice=25.0) == pytest.approx(11.0)
+    assert clock.run(0.10, advice=25.0) == pytest.approx(21.0)
+    assert clock.run(0.10, advice=25.0) == pytest.approx(26.0)
+    # Weak advice never takes it below the nominal force, however long it lasts.
+    assert force_clock().run(3.0, advice=2.0) == NOMINAL_FORCE
+
+
+def test_force_mode_never_past_the_gripper_limit():
+    assert force_clock().run(2.0, advice=100.0) == pytest.approx(GRIPPER_LIMIT)
+    # A gripper that states no limit (0) gets grip_controller.max_force.
+    unlimited = FakeClock(ForceGripController(SETTINGS, NOMINAL_FORCE, 0.0))
+    assert unlimited.run(2.0, advice=100.0) == pytest.approx(SETTINGS.max_force)
+
+
+def test_force_mode_hysteresis_and_hold_time_as_in_gap_mode():
+    clock = force_clock()
+    clock.run(0.3, advice=25.0)                          # target 26 N
+    # 1.5 N less is within the 2 N hysteresis: still needed, for as long as it lasts.
+    assert clock.run(3.0, advice=23.5) == pytest.approx(26.0)
+    # Weak advice: held for hold_time after the last need ...
+    assert clock.run(0.99, advice=12.0) == pytest.approx(26.0)
+    # ... then eased at the rate limit to the advice plus the margin (13 N).
+    assert clock.run(0.03, advice=12.0) == pytest.approx(26.0 - 100.0 * 0.02)
+    assert clock.run(1.0, advice=12.0) == pytest.approx(13.0)
+
+
+def test_force_mode_holds_on_stale_advice():
+    clock = force_clock()
+    clock.run(0.3, advice=25.0)
+    assert clock.run(5.0) == pytest.approx(26.0)
+    assert clock.run(0.5, advice=5.0) == pytest.approx(26.0)
+
+
+def test_a_nominal_force_beyond_the_limit_is_refused():
+    with pytest.raises(ValueError, match='gripper.grip_force.force=70.0'):
+        ForceGripController(SETTINGS, 70.0, GRIPPER_LIMIT)
