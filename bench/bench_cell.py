@@ -51,7 +51,7 @@ def sine_motion():
 
 def real_time_factor():
     t, q = sine_motion()
-    poses = palm_poses(q, PARAMS.robot)
+    poses = palm_poses(q, PARAMS)
     cell = Cell(PARAMS, SETTINGS, poses[0], GAP)
     start = time.perf_counter()
     run = simulate(cell, poses)

@@ -111,6 +111,9 @@
       impratio: 100.0                   # with the no-slip solver: no creep under gravity
       noslip_iterations: 50
       noslip_tolerance: 1.0e-15
+      # Force-controlled grip on a rigid object: the pads' faces give 0.2 mm at 20 N,
+      # so the finger gap sits just inside the object's width (the model sees it held).
+      pad_compliance: 1.0e-5            # [m/N]
       min_gap: 0.0                      # [m] the PG 70's stroke
       max_gap: 0.068
       gripper_speed: 0.05               # [m/s] of the finger gap

@@ -24,7 +24,7 @@ def hand_grip_force(gap):
 
 
 def level_cell(gap, settings=SETTINGS):
-    pose = palm_poses(np.append(LEVEL, gap)[None], PARAMS.robot)[0]
+    pose = palm_poses(np.append(LEVEL, gap)[None], PARAMS)[0]
     return Cell(PARAMS, settings, pose, gap), pose
 
 
@@ -32,10 +32,10 @@ def test_static_hold():
     gap = 0.04765
     cell, pose = level_cell(gap)
     # Level: the closing axis is horizontal, so gravity loads the pads tangentially only.
-    assert abs(pose[2, 2]) < 1e-12
+    assert abs(pose[2, 1]) < 1e-12
     run = simulate(cell, np.repeat(pose[None], int(round(2.0 / SETTINGS.timestep)) + 1, axis=0))
     assert run.t[-1] == pytest.approx(2.0)
-    forces = cell.contact_forces()
+    forces = cell.contact_wrenches()
     np.testing.assert_allclose(forces[:, 0], hand_grip_force(gap), rtol=1e-6)
     np.testing.assert_allclose(forces[:, 1], 0.5 * PARAMS.object.mass * 9.81, rtol=1e-6)
     assert not run.sliding.any() and run.first_slide is None
@@ -95,7 +95,7 @@ def test_slide_onset_matches_the_model_on_a_vertical_sine(gap):
     assert model.slip.any(), 'the motion must make the model predict slip'
     predicted = t[np.argmax(model.slip.any(axis=1))]
     cell, _ = level_cell(gap)
-    run = simulate(cell, palm_poses(q, PARAMS.robot), until=predicted + 0.01)
+    run = simulate(cell, palm_poses(q, PARAMS), until=predicted + 0.01)
     assert run.first_slide is not None
     print(f'q7 = {gap * 1e3:.2f} mm: model first Q_i >= 1 at {predicted:.4f} s, cell slides at '
           f'{run.first_slide:.4f} s, palm tracking error before it {run.tracking_error[run.t < predicted].max():.2e} m')

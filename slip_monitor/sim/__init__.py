@@ -1,4 +1,4 @@
-"""The physics cell: a MuJoCo simulation of the palm, the pads and the ball, free of ROS.
+"""The physics cell: a MuJoCo simulation of the palm, the pads and the held object, free of ROS.
 
 Cell (slip_monitor.sim.cell) steps the physics; simulate and palm_poses
 (slip_monitor.sim.motion) run a commanded joint motion through it;

@@ -1,30 +1,46 @@
-"""The MuJoCo cell: a palm carried along the arm's flange pose, two force-driven pads, the ball.
+"""The MuJoCo cell: a palm carried along the arm's grasp frame, two force-driven pads, the held object.
 
 The arm itself is kinematic: its commanded joints give, through the model's
-forward kinematics, the pose of link frame n - 1 (O_6, the finger axis of
-3.8.2), which the palm, a free body, follows with inverse-dynamics
-feed-forward on the commanded pose's second difference plus a PD on the
-pose error. (A mocap weld would move the palm exactly but reports zero
-velocity at the contacts, so friction would not see the motion.)
+forward kinematics, the grasp frame (the model's grasp_pose: origin at the
+midpoint of the contacts, y the closing axis, z the approach, x = y x z),
+which the palm, a free body, follows with inverse-dynamics feed-forward on
+the commanded pose's second difference plus a PD on the pose error. (A
+mocap weld would move the palm exactly but reports zero velocity at the
+contacts, so friction would not see the motion.)
 
-Palm frame = link frame n - 1: z is the closing axis, pad 1 sits on +z
-(finger 1, frame n), pad 2 on -z, -y is the approach direction, and the
-ball's centre sits between the contacts, d_c along -y.
+Palm frame = grasp frame: pad 1 sits on +y (contact 1, whose normal points
+along -y into the object), pad 2 on -y. The object is a free body whose
+frame starts on the palm's; its centre of mass sits at the parameter file's
+object.com_offset (MJCF ``ipos``) with the full inertia tensor about it
+(``fullinertia``, the model's object inertia in the grasp frame).
 
-Normal force. MuJoCo's contact law is not F_ob(dd) (4.3), so each pad is a
-slide joint pushed by a force actuator with F_ob(q7), q7 the gripper's gap;
-the contact only has to hold. The ball's collision radius follows
-q7 / 2 + F_ob(q7) / k, k the contact's static stiffness measured once at
-start-up, so the pads settle at the gap q7. Squeeze-axis loads: an equality
-constraint keeps the two pad joints equal, as a centring gripper's linkage
-does, so a load L along the closing axis adds +L/2 to one pad's normal
-force and takes L/2 from the other's: the minimum-norm split of the model's
-QP (3.15) while both normals stay positive.
-
-Friction: elliptic cones, condim 4 (two tangential forces and the torsion
+The contacts. Each pad touches the object at one point, a sphere about the
+object frame's origin against the pad's face, with MuJoCo's soft-finger
+contact: elliptic cones, condim 4 (two tangential forces and the torsion
 about the normal, the ellipsoid of 3.22), mu from the parameter file and a
-torsional coefficient m_n,max / N = kappa_k mu a(N) (3.18, 3.20) at the
-pads' normal force, updated as the gap changes.
+torsional coefficient m_n,max / N = kappa_k mu a (3.18, 3.20), a the patch
+radius of the pad model at the pads' force (friction.patch: a = c N^gamma,
+or the fixed pad radius). A box's or a bottle's flat face is not modelled
+as a face: its pressure patch is the pad's, which is what the soft-finger
+model describes, and a face's edge contacts would add torsion the model
+does not have.
+
+The grip force. MuJoCo's contact law is neither F_ob(dd) (4.3) nor a
+force setting, so each pad is a slide joint pushed by a force actuator; the
+contact only has to hold. Position-controlled (grip_force.source
+polynomial, the soft ball): the actuators push with F_ob(q7), q7 the
+gripper's gap, and the ball's collision radius follows q7 / 2 + F_ob(q7) / k,
+k the contact's static stiffness measured once at start-up, so the pads
+settle at the gap q7. Force-controlled (source constant or measured): the
+actuators push with the commanded force (grip_force.force at the start,
+then each command's), the object is rigid and its collision radius is
+half its width + F / k - cell.pad_compliance F, so the pads settle
+2 cell.pad_compliance F inside its width, where rubber pads would; the gap
+q7 is where they are. Squeeze-axis loads: an equality constraint keeps
+the two pad joints equal, as a centring gripper's linkage does, so a load L
+along the closing axis adds +L/2 to one pad's normal force and takes L/2
+from the other's: the minimum-norm split of the model's QP (3.15) while
+both normals stay positive.
 """
 
 from dataclasses import dataclass
@@ -34,51 +50,73 @@ import mujoco
 import numpy as np
 
 from slip_monitor.control.grip import narrowest_gap
-from slip_monitor.model.dynamics import principal_inertia
+from slip_monitor.model.dynamics import object_inertia
 from slip_monitor.model.friction import contact_radius, object_force, torsion_coefficient
+from slip_monitor.model.params import object_width
 
 PADS = ('pad_1', 'pad_2')
-CLOSING_SIGN = (1.0, -1.0)   # pad 1 on +z of the palm, pad 2 on -z
+CLOSING_SIGN = (1.0, -1.0)   # pad 1 on +y of the palm (grasp) frame, pad 2 on -y
 
 
-def cell_xml(params, settings, palm_pose, gap):
-    """MJCF of the cell with the palm at palm_pose (4, 4) and the pads at gap q7 [m]."""
-    s = settings
+def force_controlled(gripper):
+    """Whether the gripper sets its force (grip_force.source constant or measured) rather than its gap."""
+    return gripper.grip_force.source != 'polynomial'
+
+
+def patch_radius(normal_force, friction):
+    """Contact radius a [m] of the pad model at normal force N [N]: c N^gamma (3.18), or the fixed pad radius."""
+    if friction.patch == 'fixed':
+        return friction.pad_radius
+    return float(contact_radius(normal_force, friction.contact_radius_c, friction.contact_radius_gamma))
+
+
+def _vector(values):
+    return ' '.join(repr(float(v)) for v in values)
+
+
+def object_inertial(params, gap):
+    """The object's MJCF <inertial>: mass, centre of mass (grasp frame) and the full tensor about it at gap [m]."""
     obj = params.object
-    offset = params.gripper.contact_offset
-    across, _, squeezed = principal_inertia(gap, obj.diameter, obj.mass)
-    ball_pos = palm_pose[:3, :3] @ np.array([0.0, -offset, 0.0]) + palm_pose[:3, 3]
+    tensor = object_inertia(obj, gap)
+    full = (tensor[0, 0], tensor[1, 1], tensor[2, 2], tensor[0, 1], tensor[0, 2], tensor[1, 2])
+    return f'<inertial pos="{_vector(obj.com_offset)}" mass="{obj.mass!r}" fullinertia="{_vector(full)}"/>'
+
+
+def cell_xml(params, settings, palm_pose, gap, radius):
+    """MJCF of the cell with the palm at palm_pose (4, 4), the pads at gap q7 [m], the contact sphere's radius [m]."""
+    s = settings
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, palm_pose[:3, :3].flatten())
     stroke = 0.5 * (s.max_gap - s.min_gap)
     pads = ''
     for name, sign in zip(PADS, CLOSING_SIGN):
         pads += f'''
-      <body name="{name}" pos="0 {-offset} 0">
-        <joint name="{name}" type="slide" axis="0 0 {-sign}" range="0 {stroke}" limited="true"/>
-        <geom name="{name}" type="box" size="{s.pad_half_size} {s.pad_half_size} {s.pad_half_thickness}"
-              pos="0 0 {sign * (0.5 * s.max_gap + s.pad_half_thickness)}" mass="{s.pad_mass}"
+      <body name="{name}">
+        <joint name="{name}" type="slide" axis="0 {-sign} 0" range="0 {stroke}" limited="true"/>
+        <geom name="{name}" type="box" size="{s.pad_half_size} {s.pad_half_thickness} {s.pad_half_size}"
+              pos="0 {sign * (0.5 * s.max_gap + s.pad_half_thickness)} 0" mass="{s.pad_mass}"
               contype="0" conaffinity="0"/>
       </body>'''
     contact = f'solref="{s.contact_timeconst} {s.contact_dampratio}" ' \
               f'solimp="{s.contact_impedance} {s.contact_impedance} 0.001 0.5 2"'
-    pairs = ''.join(f'\n    <pair geom1="ball" geom2="{name}" condim="4" friction="{params.friction.mu} '
+    pairs = ''.join(f'\n    <pair geom1="object" geom2="{name}" condim="4" friction="{params.friction.mu} '
                     f'{params.friction.mu} 0 0 0" {contact}/>' for name in PADS)
     motors = ''.join(f'\n    <motor name="{name}" joint="{name}" gear="1"/>' for name in PADS)
     g = params.robot.gravity
+    where = f'pos="{_vector(palm_pose[:3, 3])}" quat="{_vector(quat)}"'
     return f'''<mujoco model="slip_cell">
   <option timestep="{s.timestep}" gravity="{g[0]} {g[1]} {g[2]}" cone="elliptic" impratio="{s.impratio}"
           noslip_iterations="{s.noslip_iterations}" noslip_tolerance="{s.noslip_tolerance}"/>
   <worldbody>
-    <body name="palm" pos="{' '.join(map(str, palm_pose[:3, 3]))}" quat="{' '.join(map(str, quat))}">
+    <body name="palm" {where}>
       <freejoint name="palm"/>
       <inertial pos="0 0 0" mass="{s.palm_mass}" diaginertia="{s.palm_inertia} {s.palm_inertia} {s.palm_inertia}"/>
       {pads}
     </body>
-    <body name="ball" pos="{' '.join(map(str, ball_pos))}" quat="{' '.join(map(str, quat))}">
-      <freejoint name="ball"/>
-      <inertial pos="0 0 0" mass="{obj.mass}" diaginertia="{across} {across} {squeezed}"/>
-      <geom name="ball" type="sphere" size="{0.5 * gap}" contype="0" conaffinity="0" mass="0"/>
+    <body name="object" {where}>
+      <freejoint name="object"/>
+      {object_inertial(params, gap)}
+      <geom name="object" type="sphere" size="{radius!r}" contype="0" conaffinity="0" mass="0"/>
     </body>
   </worldbody>
   <equality>
@@ -95,13 +133,14 @@ def cell_xml(params, settings, palm_pose, gap):
 class Truth:
     """Ground truth at one instant, relative to the fingers (the palm frame) since the grasp settled.
 
-    displacement (3,): the ball's centre [m] in the palm frame (z = closing
-    axis); slip_distance: its part across the closing axis [m];
-    rotation: angle of the ball's turn relative to the palm [rad];
-    slip_speed (2,): slip speed at each contact [m/s] (sliding plus the spin
-    about the normal times the contact radius); sliding: either exceeds
-    cell.slide_speed. Cell.first_slide dates the first slide from the last
-    step at or below cell.onset_speed before it.
+    displacement (3,): the object frame's origin (the grasp centre it was
+    held at) [m] in the palm frame (y = closing axis); slip_distance: its
+    part across the closing axis [m]; rotation: angle of the object's turn
+    relative to the palm [rad]; slip_speed (2,): slip speed at each contact
+    [m/s] (sliding plus the spin about the normal times the contact
+    radius); sliding: either exceeds cell.slide_speed. Cell.first_slide
+    dates the first slide from the last step at or below cell.onset_speed
+    before it.
     """
 
     t: float
@@ -129,18 +168,26 @@ def _rotvec(R):
 class Cell:
     """The cell, stepped one physics step at a time.
 
-    params: the model's Params (robot gravity, gripper d_c, object, friction);
-    settings: CellSettings; palm_pose (4, 4): the commanded palm pose at the
-    start; gap: the gripper's finger gap q7 [m] at the start (it closes on the
-    ball there). The cell settles for settings.settle_time with the palm held,
-    then t = 0 and ground truth start.
+    params: the model's Params (robot gravity, gripper and its grip force
+    source, object, friction); settings: CellSettings; palm_pose (4, 4):
+    the commanded grasp frame at the start; gap: the gripper's finger gap
+    q7 [m] at the start (position-controlled: it closes on the ball there;
+    force-controlled: the pads close on the object with
+    gripper.grip_force.force). The cell settles for settings.settle_time
+    with the palm held, then t = 0 and ground truth start.
     """
 
     def __init__(self, params, settings, palm_pose, gap):
         self.params, self.settings = params, settings
+        self.force_controlled = force_controlled(params.gripper)
         self._force_limit = settings.gripper_force
+        self._force = min(float(params.gripper.grip_force.force), settings.gripper_force)
+        self.width = object_width(params.object)
+        if self.force_controlled and not settings.min_gap < self.width < settings.max_gap:
+            raise ValueError(f'object width {self.width!r} m; expected cell.min_gap={settings.min_gap!r} < width < '
+                             f'cell.max_gap={settings.max_gap!r}')
         self.closest_gap = self._closest_gap()
-        self.gap = float(np.clip(gap, self.closest_gap, settings.max_gap))
+        self.gap = self.width if self.force_controlled else float(np.clip(gap, self.closest_gap, settings.max_gap))
         self.gap_target = self.gap
         palm_pose = np.asarray(palm_pose, dtype=float)
         self._stiffness = np.inf
@@ -152,23 +199,32 @@ class Cell:
     # --- construction -----------------------------------------------------------------------------------
     def _closest_gap(self):
         """Smallest gap the gripper reaches: cell.min_gap, or where F_ob meets the force limit."""
+        if self.force_controlled:
+            return self.settings.min_gap
         obj = self.params.object
         return narrowest_gap(lambda gap: float(object_force(gap, obj.diameter, obj.force_poly)),
                              self.settings.min_gap, self.settings.max_gap, self._force_limit)
 
+    def _unloaded_gap(self):
+        """Gap [m] at which the pads touch the object without pressing: the rigid object's width, or q7."""
+        return self.width if self.force_controlled else self.gap
+
     def _build(self, palm_pose):
-        self.model = mujoco.MjModel.from_xml_string(cell_xml(self.params, self.settings, palm_pose, self.gap))
+        xml = cell_xml(self.params, self.settings, palm_pose, self.gap, 0.5 * self._unloaded_gap())
+        self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._palm = m.body('palm').id
-        self._ball = m.body('ball').id
-        self._ball_geom = m.geom('ball').id
+        self._object = m.body('object').id
+        self._object_geom = m.geom('object').id
         self._pad_geoms = [m.geom(name).id for name in PADS]
         self._pad_joints = [m.joint(name).qposadr[0] for name in PADS]
         self._pairs = list(range(m.npair))
         self._palm_dof = int(m.joint('palm').dofadr[0])
-        self._ball_dof = int(m.joint('ball').dofadr[0])
-        self._mass = float(m.body_subtreemass[self._palm] + self.params.object.mass)
+        self._object_dof = int(m.joint('object').dofadr[0])
+        self._object_mass = self.params.object.mass
+        self._com = np.asarray(self.params.object.com_offset, dtype=float)
+        self._mass = float(m.body_subtreemass[self._palm] + self._object_mass)
         self._gravity = np.asarray(self.params.robot.gravity)
         for adr in self._pad_joints:
             self.data.qpos[adr] = 0.5 * (self.settings.max_gap - self.gap)
@@ -183,10 +239,10 @@ class Cell:
         self.first_slide = None
 
     def _measure_stiffness(self, palm_pose):
-        """Static normal stiffness of one contact [N/m], from the pads' gap after settling with radius q7 / 2."""
+        """Static normal stiffness of one contact [N/m], from the pads' gap after settling on the unloaded radius."""
         self._settle(palm_pose)
         separation = self.pad_gap()
-        return self.pad_force() / max(0.5 * (self.gap - separation), np.finfo(float).tiny)
+        return self.pad_force() / max(0.5 * (self._unloaded_gap() - separation), np.finfo(float).tiny)
 
     def _settle(self, palm_pose):
         for _ in range(int(round(self.settings.settle_time / self.settings.timestep))):
@@ -199,10 +255,19 @@ class Cell:
 
     # --- gripper ----------------------------------------------------------------------------------------
     def command_gap(self, gap, max_force=None):
-        """Set the gap the gripper moves to [m] (at cell.gripper_speed, within its stroke and force).
+        """A gripper command: the gap [m] and the force [N] it carries.
 
-        max_force: the command's force limit [N]; never above cell.gripper_force.
+        Position-controlled: the gripper moves to the gap (at
+        cell.gripper_speed, within its stroke) and max_force limits its
+        force. Force-controlled: the pads push with max_force (None: the
+        force they push with now) and stay closed on the object whatever
+        the gap. Either way never above cell.gripper_force.
         """
+        if self.force_controlled:
+            if max_force is not None and min(float(max_force), self.settings.gripper_force) != self._force:
+                self._force = min(max(float(max_force), 0.0), self.settings.gripper_force)
+                self._apply_gripper()
+            return
         self.gap_target = float(gap)
         limit = self.settings.gripper_force if max_force is None else min(float(max_force),
                                                                           self.settings.gripper_force)
@@ -211,7 +276,9 @@ class Cell:
             self.closest_gap = self._closest_gap()
 
     def pad_force(self):
-        """Force each pad pushes with now, F_ob(q7) (4.3) [N]."""
+        """Force each pad pushes with now [N]: F_ob(q7) (4.3), or the commanded force."""
+        if self.force_controlled:
+            return self._force
         obj = self.params.object
         return float(object_force(self.gap, obj.diameter, obj.force_poly))
 
@@ -219,15 +286,21 @@ class Cell:
         force = self.pad_force()
         self.data.ctrl[:] = force
         friction = self.params.friction
-        radius = contact_radius(force, friction.contact_radius_c, friction.contact_radius_gamma)
-        torsion = torsion_coefficient(friction.pressure_exponent) * friction.mu * radius
-        self.model.pair_friction[self._pairs, 2] = torsion
-        self._contact_radius = float(radius)
-        size = 0.5 * self.gap + force / self._stiffness
-        self.model.geom_size[self._ball_geom, 0] = size
-        self.model.geom_rbound[self._ball_geom] = size
+        radius = float(patch_radius(force, friction))
+        kappa = torsion_coefficient(friction.pressure_exponent)
+        self.model.pair_friction[self._pairs, 2] = kappa * friction.mu * radius
+        self._contact_radius = radius
+        # The pads settle where the contact's own compliance is cancelled: at q7, or a rigid object's faces
+        # cell.pad_compliance * F inside the unloaded pads (once k is known: it is measured on the bare radius).
+        measured = math.isfinite(self._stiffness)
+        settled = self.settings.pad_compliance * force if self.force_controlled and measured else 0.0
+        size = 0.5 * self._unloaded_gap() + force / self._stiffness - settled
+        self.model.geom_size[self._object_geom, 0] = size
+        self.model.geom_rbound[self._object_geom] = size
 
     def _move_gripper(self):
+        if self.force_controlled:
+            return
         s = self.settings
         target = min(max(self.gap_target, self.closest_gap), s.max_gap)
         if target != self.gap:
@@ -237,8 +310,8 @@ class Cell:
     def pad_gap(self):
         """Distance between the pad faces [m]."""
         p = self.data.geom_xpos[self._pad_geoms]
-        z = self.data.xmat[self._palm].reshape(3, 3)[:, 2]
-        return float(np.dot(p[0] - p[1], z)) - 2.0 * self.settings.pad_half_thickness
+        y = self.data.xmat[self._palm].reshape(3, 3)[:, 1]
+        return float(np.dot(p[0] - p[1], y)) - 2.0 * self.settings.pad_half_thickness
 
     # --- palm -------------------------------------------------------------------------------------------
     def palm_pose(self):
@@ -257,7 +330,9 @@ class Cell:
 
         With MuJoCo's semi-implicit Euler step, v_k = (p_k - p_{k-1}) / h and
         a_k = (p_{k+1} - 2 p_k + p_{k-1}) / h^2 reproduce the commanded
-        samples exactly when the feed-forward is exact.
+        samples exactly when the feed-forward is exact. The held object
+        counts as a point mass at its centre of mass: its weight and inertial
+        force also turn the palm when the centre of mass is off the palm's origin.
         """
         s, h = self.settings, self.settings.timestep
         before, now = self._poses
@@ -275,8 +350,9 @@ class Cell:
         force = self._mass * (a_cmd - self._gravity + kp * (now[:3, 3] - p) + kd * (v_cmd - v))
         # The palm's inertia is isotropic, so w x I w vanishes.
         torque_body = s.palm_inertia * (alpha + kp * (R.T @ _rotvec(R_now @ R.T)) + kd * (R.T @ R_now @ w_now - w_body))
+        carried = R @ _cross(self._com, R.T @ (self._object_mass * (a_cmd - self._gravity)))
         self.data.xfrc_applied[self._palm, :3] = force
-        self.data.xfrc_applied[self._palm, 3:] = R @ torque_body
+        self.data.xfrc_applied[self._palm, 3:] = R @ torque_body + carried
 
     # --- stepping ---------------------------------------------------------------------------------------
     def step(self, pose_next):
@@ -287,6 +363,8 @@ class Cell:
         self._move_gripper()
         self._drive_palm(np.asarray(pose_next, dtype=float))
         mujoco.mj_step(self.model, self.data)
+        if self.force_controlled:
+            self.gap = self.pad_gap()
         self._poses = [self._poses[1], np.asarray(pose_next, dtype=float)]
         self.t += self.settings.timestep
         if self._reference is None:
@@ -307,24 +385,24 @@ class Cell:
     # --- ground truth -----------------------------------------------------------------------------------
     def _relative_pose(self):
         R_p, p_p = self.data.xmat[self._palm].reshape(3, 3), self.data.xpos[self._palm]
-        R_b, p_b = self.data.xmat[self._ball].reshape(3, 3), self.data.xpos[self._ball]
-        return R_p.T @ (p_b - p_p), R_p.T @ R_b
+        R_o, p_o = self.data.xmat[self._object].reshape(3, 3), self.data.xpos[self._object]
+        return R_p.T @ (p_o - p_p), R_p.T @ R_o
 
     def _slip_speeds(self):
         """Slip speed at each contact (2,) [m/s].
 
-        The ball's point against the pad's, across the normal, plus the spin
-        about the normal times the contact radius.
+        The object's point against the pad's, across the normal, plus the
+        spin about the normal times the contact radius.
         """
         d = self.data
-        R_p, R_b = d.xmat[self._palm].reshape(3, 3), d.xmat[self._ball].reshape(3, 3)
+        R_p, R_o = d.xmat[self._palm].reshape(3, 3), d.xmat[self._object].reshape(3, 3)
         v_p, w_p = self._velocity(self._palm_dof)
-        v_b, w_b = self._velocity(self._ball_dof)
-        w_p, w_b = R_p @ w_p, R_b @ w_b
-        normal = R_p[:, 2]
-        # Ball point minus pad point at c_i = p_b +- (q7 / 2) n: u +- (q7 / 2) (w_b - w_p) x n.
-        u = v_b - v_p - _cross(w_p, d.xpos[self._ball] - d.xpos[self._palm])
-        spin = w_b - w_p
+        v_o, w_o = self._velocity(self._object_dof)
+        w_p, w_o = R_p @ w_p, R_o @ w_o
+        normal = R_p[:, 1]
+        # Object point minus pad point at c_i = p_o +- (q7 / 2) n: u +- (q7 / 2) (w_o - w_p) x n.
+        u = v_o - v_p - _cross(w_p, d.xpos[self._object] - d.xpos[self._palm])
+        spin = w_o - w_p
         turning = 0.5 * self.gap * _cross(spin, normal)
         twist = abs(spin @ normal) * self._contact_radius
         speeds = np.empty(2)
@@ -339,13 +417,16 @@ class Cell:
         offset, turn = self._relative_pose()
         offset0, turn0 = self._reference
         displacement = offset - offset0
-        return Truth(t=self.t, displacement=displacement, slip_distance=math.hypot(displacement[0], displacement[1]),
+        return Truth(t=self.t, displacement=displacement, slip_distance=math.hypot(displacement[0], displacement[2]),
                      rotation=float(np.linalg.norm(_rotvec(turn @ turn0.T))), slip_speed=self.slip_speed.copy(),
                      sliding=self.sliding)
 
-    def contact_forces(self):
-        """Per pad, (normal, tangential) contact force on the ball [N], from MuJoCo's contact solution."""
-        result = np.zeros((2, 2))
+    def contact_wrenches(self):
+        """Per pad (2, 3): normal force, tangential force [N] and torsion about the normal [N m] on the object.
+
+        Magnitudes, from MuJoCo's contact solution in each contact's frame.
+        """
+        result = np.zeros((2, 3))
         wrench = np.zeros(6)
         for i in range(self.data.ncon):
             contact = self.data.contact[i]
@@ -354,5 +435,5 @@ class Cell:
                 continue
             mujoco.mj_contactForce(self.model, self.data, i, wrench)
             k = self._pad_geoms.index(pad[0])
-            result[k] += (wrench[0], np.hypot(wrench[1], wrench[2]))
+            result[k] += (wrench[0], np.hypot(wrench[1], wrench[2]), abs(wrench[3]))
         return result

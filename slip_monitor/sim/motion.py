@@ -4,16 +4,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.params import GripperParams
-from slip_monitor.model.robot import robot_model
+from slip_monitor.model.motion import arm_motion, grasp_poses
 
 
-def palm_poses(q, robot):
-    """Poses T_0,n-1 (T, 4, 4) of the palm (link frame n - 1, the finger axis) for joints q (T, n) (2.20).
+def palm_poses(q, params):
+    """Grasp frames T_w,grasp (T, 4, 4) for joints q (T, n): the palm's commanded poses.
 
-    robot: the DH table (RobotParams), whose pinocchio model names link k's frame link_k.
+    The model's grasp pose (slip_monitor.model.motion.grasp_pose): origin at
+    the midpoint of the contacts, y the closing axis, z the approach; params:
+    the model's Params (robot and gripper), any arm the model takes.
     """
-    return robot_model(robot, GripperParams()).frame_poses(np.asarray(q, dtype=float), f'link_{robot.n_joints - 1}')
+    q = np.asarray(q, dtype=float)
+    still = np.zeros_like(q)
+    p_wo, R_wo = grasp_poses(arm_motion(q, still, still, params.robot, params.gripper).rows)
+    poses = np.zeros((len(q), 4, 4))
+    poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = R_wo, p_wo, 1.0
+    return poses
 
 
 @dataclass(frozen=True)
@@ -21,7 +27,7 @@ class CellRun:
     """What the cell did, one row per physics step after settling (t (T,) [s] from the motion's start).
 
     slip_distance (T,) [m], rotation (T,) [rad], slip_speed (T, 2) [m/s],
-    sliding (T,) bool: the ball against the fingers (cell.Truth);
+    sliding (T,) bool: the object against the fingers (cell.Truth);
     tracking_error (T,): distance between the palm and its commanded
     position [m]; gap (T,): the gripper's finger gap q7 [m], pad_gap (T,):
     the pad faces' distance [m]; first_slide: first t sliding, or None.

@@ -23,7 +23,7 @@ OBJECT_FIELDS = ('slip_distance', 'slip_speed_1', 'slip_speed_2', 'sliding', 'ro
 class Sample:
     """One published instant: t [s], arm joints q (6,) [rad], the ground truth values by OBJECT_FIELDS.
 
-    first_slide is -1 until the ball first slides, then its t [s].
+    first_slide is -1 until the object first slides, then its t [s].
     """
 
     t: float
@@ -48,7 +48,7 @@ class CellPlayer:
         self._next = self._period
 
     def _poses(self, q_arm, gap):
-        return palm_poses(np.column_stack([q_arm, np.full(len(q_arm), gap)]), self.params.robot)
+        return palm_poses(np.column_stack([q_arm, np.full(len(q_arm), gap)]), self.params)
 
     def arm(self, t):
         """Arm joints (T, 6) [rad] at times t (T,) [s]."""

@@ -145,8 +145,8 @@ def score_flags(name, t, sliding, predicted, tolerance, lost_at=None, peak_quali
 
 def score_motion(name, t, q, params, settings, sample_period, tolerance):
     """Run one motion (t (T,), q (T, 7) on the cell's step) through the cell and the online monitor."""
-    cell = Cell(params, settings, palm_poses(q[:1], params.robot)[0], q[0, 6])
-    run = simulate(cell, palm_poses(q, params.robot))
+    cell = Cell(params, settings, palm_poses(q[:1], params)[0], q[0, 6])
+    run = simulate(cell, palm_poses(q, params))
     stride = int(round(sample_period / settings.timestep))
     grid = np.arange(0, len(run.t), stride)
     lost = np.flatnonzero(run.slip_distance > settings.pad_half_size)

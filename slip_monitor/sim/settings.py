@@ -32,6 +32,8 @@ class CellSettings:
     impratio: float = setting('friction-to-normal impedance ratio: high values stop the ball creeping', 1.0, 1e4)
     noslip_iterations: int = setting('iterations of MuJoCo\'s no-slip solver (about 50 hold the ball)', 0, 1000)
     noslip_tolerance: float = setting('no-slip solver tolerance (1e-15: the default leaves um/s creep)', 0.0, 1.0)
+    pad_compliance: float = setting('force-controlled grip: each pad\'s face gives this much [m/N] under the '
+                                    'grip force on a rigid object', 0.0, 1e-3)
     min_gap: float = setting('smallest finger gap the gripper can close to [m]', 0.0, 1.0)
     max_gap: float = setting('widest finger gap the gripper can open to [m]', 0.0, 1.0, lo_open=True)
     gripper_speed: float = setting('fastest change of the finger gap [m/s]', 0.0, 10.0, lo_open=True)
