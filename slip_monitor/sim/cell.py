@@ -51,7 +51,7 @@ import numpy as np
 
 from slip_monitor.control.grip import narrowest_gap
 from slip_monitor.model.dynamics import object_inertia
-from slip_monitor.model.friction import contact_radius, object_force, torsion_coefficient
+from slip_monitor.model.friction import contact_radius, friction_constants, object_force
 from slip_monitor.model.params import object_width
 
 PADS = ('pad_1', 'pad_2')
@@ -61,13 +61,6 @@ CLOSING_SIGN = (1.0, -1.0)   # pad 1 on +y of the palm (grasp) frame, pad 2 on -
 def force_controlled(gripper):
     """Whether the gripper sets its force (grip_force.source constant or measured) rather than its gap."""
     return gripper.grip_force.source != 'polynomial'
-
-
-def patch_radius(normal_force, friction):
-    """Contact radius a [m] of the pad model at normal force N [N]: c N^gamma (3.18), or the fixed pad radius."""
-    if friction.patch == 'fixed':
-        return friction.pad_radius
-    return float(contact_radius(normal_force, friction.contact_radius_c, friction.contact_radius_gamma))
 
 
 def _vector(values):
@@ -285,10 +278,10 @@ class Cell:
     def _apply_gripper(self):
         force = self.pad_force()
         self.data.ctrl[:] = force
-        friction = self.params.friction
-        radius = float(patch_radius(force, friction))
-        kappa = torsion_coefficient(friction.pressure_exponent)
-        self.model.pair_friction[self._pairs, 2] = kappa * friction.mu * radius
+        # The pad model's patch (a fixed pad is the power law with gamma = 0) at the pads' force.
+        mu, c, gamma, kappa, _ = friction_constants(self.params.friction)
+        radius = float(contact_radius(force, c, gamma))
+        self.model.pair_friction[self._pairs, 2] = kappa * mu * radius
         self._contact_radius = radius
         # The pads settle where the contact's own compliance is cancelled: at q7, or a rigid object's faces
         # cell.pad_compliance * F inside the unloaded pads (once k is known: it is measured on the bare radius).

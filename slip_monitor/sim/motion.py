@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from slip_monitor.model.motion import arm_motion, grasp_poses
+from slip_monitor.model.motion import arm_motion, grasp_poses, NO_OFFSET
 
 
 def palm_poses(q, params):
@@ -16,7 +16,8 @@ def palm_poses(q, params):
     """
     q = np.asarray(q, dtype=float)
     still = np.zeros_like(q)
-    p_wo, R_wo = grasp_poses(arm_motion(q, still, still, params.robot, params.gripper).rows)
+    # The grasp centre, not the CoM: the palm carries the pads, and the object's CoM sits off it.
+    p_wo, R_wo = grasp_poses(arm_motion(q, still, still, params.robot, params.gripper).rows, NO_OFFSET)
     poses = np.zeros((len(q), 4, 4))
     poses[:, :3, :3], poses[:, :3, 3], poses[:, 3, 3] = R_wo, p_wo, 1.0
     return poses
