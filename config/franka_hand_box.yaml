@@ -54,3 +54,7 @@
       pad_radius: 0.008                 # m
       pressure_exponent: 4.0
       limit: limit_surface
+    sim_cell:
+      # The physics cell (slip-monitor score --params, closed-loop --params): the
+      # arm's home, the Panda's ready pose with the hand pointing down.
+      initial_joints_deg: [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]

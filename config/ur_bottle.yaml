@@ -59,3 +59,9 @@
       pad_radius: 0.010                 # m
       pressure_exponent: 2.0
       limit: limit_surface
+    sim_cell:
+      # The physics cell (slip-monitor score --params, closed-loop --params): the
+      # arm's home, the gripper pointing down over the table.
+      initial_joints_deg: [0.0, -90.0, 90.0, -90.0, -90.0, 0.0]
+    cell:
+      max_gap: 0.085                    # [m] the 2F-85's stroke: the 70 mm bottle fits

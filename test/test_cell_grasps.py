@@ -7,17 +7,23 @@ level gripper (the closing axis horizontal).
 
 from dataclasses import replace
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from slip_monitor.control.grip import GripSettings
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path, GripForceParams, ObjectParams
+from slip_monitor.model.robot import robot_model
+from slip_monitor.settings import node_defaults
 from slip_monitor.sim.cell import Cell
+from slip_monitor.sim.loop import closed_loop
 from slip_monitor.sim.motion import palm_poses, simulate
-from slip_monitor.sim.settings import CellSettings
+from slip_monitor.sim.settings import CellSettings, home_joints
+from slip_monitor.sim.shake import grasp_shake, Shake
 
 THESIS = load_params(default_params_path())
 SETTINGS = CellSettings.defaults()
@@ -138,3 +144,50 @@ def test_the_bottle_at_the_commanded_force_with_the_power_law_patch():
     np.testing.assert_allclose(wrench[:, 1], 0.5 * BOTTLE.mass * G, rtol=1e-4)
     assert wrench[:, 2].max() < 1e-9
     assert run.first_slide is None
+
+
+FRANKA_BOX = Path(__file__).resolve().parents[1] / 'config' / 'franka_hand_box.yaml'
+
+
+def test_the_shake_moves_the_grasp_frame_along_a_horizontal_sine_and_holds_its_orientation():
+    params = load_params(FRANKA_BOX)
+    robot = robot_model(params.robot, params.gripper)
+    home = home_joints(FRANKA_BOX, robot.n_joints - 1)
+    shake = Shake(frequency=2.0, amplitude=0.03, gap=0.049, ramp=0.5, hold=0.5, rest=0.2)
+    t, q = grasp_shake(params, home, shake, 0.01)
+    # The contacts by pinocchio's frame placements (not the compiled chain the IK iterates on).
+    c1, c2 = robot.frame_poses(q, 'contact_1'), robot.frame_poses(q, 'contact_2')
+    centre = 0.5 * (c1[:, :3, 3] + c2[:, :3, 3])
+    s = np.clip(t - 0.2, 0.0, 1.5)
+    ramp = lambda x: np.clip(x, 0, 1) ** 3 * (10 - 15 * np.clip(x, 0, 1) + 6 * np.clip(x, 0, 1) ** 2)  # noqa: E731
+    expected = 0.03 * ramp(s / 0.5) * ramp((1.5 - s) / 0.5) * np.sin(2 * np.pi * 2.0 * s)
+    moved = centre - centre[0]
+    closing = -c1[0, :3, 0]
+    across = np.cross(closing, [0.0, 0.0, 1.0])
+    across /= np.linalg.norm(across)
+    np.testing.assert_allclose(moved @ across, expected, atol=1e-9)
+    np.testing.assert_allclose(moved - np.outer(moved @ across, across), 0.0, atol=1e-9)
+    np.testing.assert_allclose(c1[:, :3, :3], np.repeat(c1[:1, :3, :3], len(t), axis=0), atol=1e-9)
+
+
+def test_the_force_mode_controller_holds_the_box_that_the_open_loop_drops():
+    """The Franka preset's box at its 40 N, shaken across the closing axis at 2.5 Hz, 30 mm (7.4 m/s^2 peaks)."""
+    params, settings = load_params(FRANKA_BOX), CellSettings.for_file(FRANKA_BOX)
+    home = home_joints(FRANKA_BOX, robot_model(params.robot, params.gripper).n_joints - 1)
+    shake = Shake(frequency=2.5, amplitude=0.03, gap=params.object.width_m, ramp=0.8, hold=0.8, rest=0.2)
+    _, q = grasp_shake(params, home, shake, settings.timestep)
+    poses = palm_poses(q, params)
+    # By hand: the 30 mm across (horizontal, the hand pointing down) and the 40 mm along the approach take
+    # m (g 0.03 + a 0.04) about the closing axis, 0.5 (0.294 + 0.296) = 0.295 N m at the peaks; the pads hold
+    # 2 kappa_4 mu a N = 2 0.635 0.5 0.008 40 = 0.203 N m: open loop, the box turns.
+    open_loop = simulate(Cell(params, settings, poses[0], q[0, -1]), poses)
+    assert open_loop.first_slide is not None and open_loop.rotation.max() > math.radians(2.0)
+    monitor = node_defaults('monitor')
+    run, commands = closed_loop(params, settings, GripSettings.defaults(), q, 0.004, monitor['advice_target'],
+                                monitor['advice_period'])
+    assert run.first_slide is None and run.rotation.max() < 1e-4 and run.slip_distance.max() < 1e-6
+    # The controller raised the force above what the peaks need (0.295 N m over 2 kappa mu a: 58 N), within the
+    # hand's 70 N (the monitor's target, Q_i <= 0.5, asks for 82 N there: infeasible, so no advice, and the
+    # controller holds the last it had).
+    assert 58.0 < commands[:, 1].max() <= params.gripper.grip_force.max_force
+    np.testing.assert_allclose(run.grip_force[-1], commands[-1, 1])

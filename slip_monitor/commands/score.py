@@ -1,8 +1,13 @@
 """``slip-monitor score``: the monitor's online prediction against the physics cell, over a set of motions.
 
-Motions (slip_monitor.sim.score.motions): the vertical sine of the
-thesis's linear experiments at three gaps, a six-joint move at three
-speeds, twists of joint 6 at two frequencies and two throws. Each runs
+Motions for the thesis's set-up (slip_monitor.sim.score.motions): the
+vertical sine of the thesis's linear experiments at three gaps, a six-joint
+move at three speeds, twists of joint 6 at two frequencies and two throws.
+With ``--params`` another set-up (a preset: config/franka_hand_box.yaml,
+config/ur_bottle.yaml): its arm held still at its home
+(sim_cell.initial_joints_deg of that file) and shaken across the closing
+axis (slip_monitor.sim.score.preset_motions), the cell taking the file's
+``cell`` keys over the defaults. Each runs
 through the cell and, at the joint-state rate, through the online model the
 monitor node runs. Prints per motion and overall: onset error, precision
 and recall of slip intervals (within ``--tolerance``), false alarms per
@@ -15,8 +20,9 @@ from pathlib import Path
 
 from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.sim.score import motions, overall, score_motion
-from slip_monitor.sim.settings import CellSettings
+from slip_monitor.model.robot import robot_model
+from slip_monitor.sim.score import motions, overall, preset_motions, score_motion
+from slip_monitor.sim.settings import CellSettings, home_joints
 
 
 def register(subparsers):
@@ -27,6 +33,8 @@ def register(subparsers):
                                                                   '(default 250, as EGM)')
     parser.add_argument('--tolerance', type=float, default=0.02,
                         help='[s] a prediction this close to a slide counts (default 0.02, estimation.delay)')
+    parser.add_argument('--params', type=Path, default=None,
+                        help='parameter file of the set-up (default the thesis\'s, config/irb140_pg70_ball.yaml)')
     parser.add_argument('--json', type=Path, help='write the scores here')
     parser.set_defaults(func=run)
 
@@ -36,11 +44,17 @@ def _fmt(value, scale=1.0, unit=''):
 
 
 def run(args):
-    params = load_params(default_params_path())
-    settings = CellSettings.defaults()
+    path = default_params_path() if args.params is None else args.params
+    params = load_params(path)
+    settings = CellSettings.for_file(path)
     if not 0.0 < args.rate <= 1.0 / settings.timestep:
         raise ValueError(f'--rate={args.rate!r}; expected 0 < rate <= {1.0 / settings.timestep:g} Hz')
-    chosen = {name: motion for name, motion in motions(settings.timestep).items() if args.only in name}
+    if args.params is None:
+        candidates = motions(settings.timestep)
+    else:
+        home = home_joints(path, robot_model(params.robot, params.gripper).n_joints - 1)
+        candidates = preset_motions(params, home, settings.timestep)
+    chosen = {name: motion for name, motion in candidates.items() if args.only in name}
     if not chosen:
         raise ValueError(f'--only={args.only!r} matches no motion')
     print(f'{"motion":28s} {"slide":>8s} {"predicted":>9s} {"onset err":>9s} {"precision":>9s} {"recall":>6s} '

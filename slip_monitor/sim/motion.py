@@ -31,7 +31,8 @@ class CellRun:
     sliding (T,) bool: the object against the fingers (cell.Truth);
     tracking_error (T,): distance between the palm and its commanded
     position [m]; gap (T,): the gripper's finger gap q7 [m], pad_gap (T,):
-    the pad faces' distance [m]; first_slide: first t sliding, or None.
+    the pad faces' distance [m]; grip_force (T,): the force each pad pushes
+    with [N]; first_slide: first t sliding, or None.
     """
 
     t: np.ndarray
@@ -42,28 +43,32 @@ class CellRun:
     tracking_error: np.ndarray
     gap: np.ndarray
     pad_gap: np.ndarray
+    grip_force: np.ndarray
     first_slide: object
 
 
-def simulate(cell, poses, gap_command=None, until=None):
+def simulate(cell, poses, gap_command=None, until=None, before_step=None):
     """Step the cell along commanded palm poses (T, 4, 4), one per physics step from the current one.
 
     poses[0] is the pose now; each step k drives towards poses[k].
     gap_command: optional (T,) finger gap commands [m]; until: stop after
-    this time [s] of the motion. Returns CellRun.
+    this time [s] of the motion; before_step: optional callable(cell, k)
+    run before step k (a controller). Returns CellRun.
     """
     rows = []
     for k in range(1, len(poses)):
         if gap_command is not None:
             cell.command_gap(gap_command[k])
+        if before_step is not None:
+            before_step(cell, k)
         cell.step(poses[k])
         truth = cell.truth()
         rows.append((truth.t, truth.slip_distance, truth.rotation, *truth.slip_speed, truth.sliding,
                      cell.tracking_error(),
-                     cell.gap, cell.pad_gap()))
+                     cell.gap, cell.pad_gap(), cell.pad_force()))
         if until is not None and truth.t >= until:
             break
-    table = np.array(rows, dtype=float).reshape(-1, 9)
+    table = np.array(rows, dtype=float).reshape(-1, 10)
     return CellRun(t=table[:, 0], slip_distance=table[:, 1], rotation=table[:, 2], slip_speed=table[:, 3:5],
                    sliding=table[:, 5] > 0.5, tracking_error=table[:, 6], gap=table[:, 7], pad_gap=table[:, 8],
-                   first_slide=cell.first_slide)
+                   grip_force=table[:, 9], first_slide=cell.first_slide)

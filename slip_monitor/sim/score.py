@@ -20,6 +20,7 @@ from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses, simulate
+from slip_monitor.sim.shake import grasp_shake, Shake
 from slip_monitor.units import NS_PER_S
 
 LEVEL_DEG = (0.0, 0.0, 0.0, 0.0, 0.0, -26.0)     # the level gripper (q6 reads -26 deg at its zero)
@@ -90,6 +91,25 @@ def motions(h):
     return chosen
 
 
+def preset_motions(params, home, h):
+    """A preset's scored motions on any arm: {name: (t (T,), q (T, n + 1))} on the cell's step h [s].
+
+    home (n,): the arm's joints [rad] at rest; the gap is the object's width
+    (a force-controlled gripper closes on it whatever the command). Held
+    still, then horizontal shakes across the closing axis
+    (slip_monitor.sim.shake) at two strengths for each of two frequencies.
+    """
+    gap = params.object.width_m
+    chosen = {}
+    for frequency, amplitudes in ((1.5, (0.02, 0.06)), (2.5, (0.01, 0.03))):
+        for amplitude in amplitudes:
+            shake = Shake(frequency=frequency, amplitude=amplitude, gap=gap)
+            chosen[f'shake {frequency:g} Hz {amplitude * 1e3:g} mm'] = grasp_shake(params, home, shake, h)
+    t = np.arange(0.0, 3.0 + 0.5 * h, h)
+    chosen['held still 3 s'] = t, np.repeat(np.append(home, gap)[None], len(t), axis=0)
+    return chosen
+
+
 def intervals(t, flags):
     """Runs of True in flags (T,) as [(start, end)] of t [s]."""
     flags = np.asarray(flags, dtype=bool)
@@ -144,8 +164,12 @@ def score_flags(name, t, sliding, predicted, tolerance, lost_at=None, peak_quali
 
 
 def score_motion(name, t, q, params, settings, sample_period, tolerance):
-    """Run one motion (t (T,), q (T, 7) on the cell's step) through the cell and the online monitor."""
-    cell = Cell(params, settings, palm_poses(q[:1], params)[0], q[0, 6])
+    """Run one motion (t (T,), q (T, n) on the cell's step, the gap last) through the cell and the online monitor.
+
+    The monitor reads the arm's joints with the cell's finger gap and, for a
+    measured grip, the pads' force, as the cell would publish them.
+    """
+    cell = Cell(params, settings, palm_poses(q[:1], params)[0], q[0, -1])
     run = simulate(cell, palm_poses(q, params))
     stride = int(round(sample_period / settings.timestep))
     grid = np.arange(0, len(run.t), stride)
@@ -156,7 +180,8 @@ def score_motion(name, t, q, params, settings, sample_period, tolerance):
     peak = 0.0
     index = {}
     for k, sample in enumerate(grid[:end]):
-        step = online.push(int(round(run.t[sample] * NS_PER_S)), q[sample + 1])
+        joints = np.append(q[sample + 1, :-1], run.gap[sample])
+        step = online.push(int(round(run.t[sample] * NS_PER_S)), joints, run.grip_force[sample])
         index[int(round(run.t[sample] * NS_PER_S))] = k
         if step.result is not None:
             # The prediction describes its stamp's sample (the newest minus estimation.delay).

@@ -1,10 +1,12 @@
 """Settings of the physics cell (the ``cell`` section of config/nodes.yaml), checked on creation."""
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import yaml
 
-from slip_monitor.model.params import check_vector
+from slip_monitor.model.params import check_vector, ros_parameters
 from slip_monitor.settings import _validate, node_defaults, setting
 
 
@@ -58,6 +60,11 @@ class CellSettings:
         """The package's defaults from config/nodes.yaml."""
         return cls(**node_defaults('cell'))
 
+    @classmethod
+    def for_file(cls, path):
+        """The defaults with a parameter file's own ``cell`` keys over them (a preset's wider gripper)."""
+        return cls(**{**node_defaults('cell'), **file_section(path, 'cell')})
+
 
 @dataclass(frozen=True)
 class SimCellSettings:
@@ -89,3 +96,18 @@ class SimCellSettings:
 def initial_joints(value, count):
     """sim_cell.initial_joints_deg checked: count finite numbers [deg] -> (count,) [rad]."""
     return np.radians(check_vector('sim_cell.initial_joints_deg', value, count))
+
+
+def file_section(path, section):
+    """One node section of a parameter file as a mapping; {} when the file has none."""
+    path = Path(path)
+    found = ros_parameters(yaml.safe_load(path.read_text()), path).get(section, {})
+    if not isinstance(found, dict):
+        raise ValueError(f'{path}: {section}={found!r}; expected a mapping of keys')
+    return found
+
+
+def home_joints(path, count):
+    """The arm's home (count,) [rad]: the file's sim_cell.initial_joints_deg, else the package default's."""
+    value = file_section(path, 'sim_cell').get('initial_joints_deg', node_defaults('sim_cell')['initial_joints_deg'])
+    return initial_joints(value, count)
