@@ -45,7 +45,7 @@ def model_defaults():
     """The held object and the gripper's grip force, from the package's parameter file with every key filled in."""
     path = default_params_path()
     tree = with_defaults(ros_parameters(yaml.safe_load(path.read_text()), path))
-    return {'object': tree['object'], 'gripper': {'grip_force': tree['gripper']['grip_force']}}
+    return {'object': tree['object'], 'gripper': tree['gripper']}
 
 
 class GripControllerNode(Node):

@@ -1,4 +1,4 @@
-r"""The ``sim_cell_node``: the MuJoCo cell as a robot with a gripper and a ball, in time.
+r"""The ``sim_cell_node``: the MuJoCo cell as a robot with a gripper and the object it holds, in time.
 
     sim_cell_node --ros-args -p sim_cell.rate:=1.0 -p sim_cell.initial_gap:=0.04765
 
@@ -7,9 +7,11 @@ trajectory_msgs/JointTrajectory; header stamp 0 starts on arrival) and
 gripper commands on ``gripper/joint_trajectory`` (a JointTrajectory for the
 finger joint; the last point's position is the gap the gripper moves to at
 ``cell.gripper_speed``, its effort, when given, the force limit [N] under
-``cell.gripper_force``). Publishes ``joint_states`` (the six arm joints and
-the finger gap) and ``~/object`` (sensor_msgs/JointState, names
-slip_monitor.sim.player.OBJECT_FIELDS in ``position``: the ball's slip
+``cell.gripper_force``; a force-controlled gripper, gripper.grip_force.source
+constant or measured, pushes with that effort instead, whatever the gap).
+Publishes ``joint_states`` (the arm joints and the finger gap, whose effort
+is the pads' force [N]) and ``~/object`` (sensor_msgs/JointState, names
+slip_monitor.sim.player.OBJECT_FIELDS in ``position``: the object's slip
 against the fingers; first_slide in ROS time [s], -1 before it) every 1 / ``sim_cell.publish_rate`` of simulated time,
 and ``/clock`` when ``sim_cell.publish_clock``. The physics (slip_monitor.sim)
 steps on a wall timer up to ``sim_cell.rate`` times the wall time elapsed.
@@ -31,7 +33,7 @@ from msg_bridge.joint_state import joint_state_from_arrays
 from msg_bridge.parameters import declare_section, declare_tree
 from msg_bridge.trajectory import plan_from_trajectory, read_gripper_command
 from slip_monitor.model import params_from_dict
-from slip_monitor.model.params import default_params_path, ros_parameters
+from slip_monitor.model.params import default_params_path, ros_parameters, with_defaults
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import node_defaults
 from slip_monitor.sim.player import CellPlayer, OBJECT_FIELDS
@@ -47,7 +49,8 @@ MODEL_SECTIONS = ('robot', 'gripper', 'object', 'friction')
 def model_sections():
     """The model's sections the cell needs, from the package's parameter file."""
     path = default_params_path()
-    raw = ros_parameters(yaml.safe_load(path.read_text()), path)
+    # Every key of the schema, so that a preset's (an object's shape, a grip force source) is declared too.
+    raw = with_defaults(ros_parameters(yaml.safe_load(path.read_text()), path))
     return {name: raw[name] for name in MODEL_SECTIONS}
 
 
@@ -80,7 +83,7 @@ class SimCellNode(Node):
                                  QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
         self._wall_start = time.monotonic()
         self.create_timer(s.tick, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(f'cell settled: ball held at q7 = {s.initial_gap:g} m, pads at '
+        self.get_logger().info(f'cell settled: object held at q7 = {self._player.cell.gap:g} m, pads at '
                                f'{self._player.cell.pad_gap():.6f} m; {cell.timestep * 1e3:g} ms steps at '
                                f'{s.rate:g}x real time')
 
@@ -112,7 +115,10 @@ class SimCellNode(Node):
             stamp_ns = self._origin_ns + int(round(sample.t * NS_PER_S))
             if self._clock is not None:
                 self._clock.publish(clock_message(stamp_ns))
-            self._joint_states.publish(joint_state_from_arrays(stamp_ns, self._names, [*sample.q, sample.gap]))
+            # The arm's efforts are not simulated (0); the gripper's is the pads' force, as a gripper reports it.
+            efforts = [0.0] * len(sample.q) + [sample.grip_force]
+            self._joint_states.publish(joint_state_from_arrays(stamp_ns, self._names, [*sample.q, sample.gap],
+                                                               efforts=efforts))
             values = sample.values.copy()
             if values[-1] >= 0.0:
                 values[-1] += self._origin_ns / NS_PER_S      # first_slide as a ROS time, like the stamps

@@ -21,21 +21,23 @@ OBJECT_FIELDS = ('slip_distance', 'slip_speed_1', 'slip_speed_2', 'sliding', 'ro
 
 @dataclass(frozen=True)
 class Sample:
-    """One published instant: t [s], arm joints q (6,) [rad], the ground truth values by OBJECT_FIELDS.
+    """One published instant: t [s], arm joints q (n,) [rad], gap [m], grip_force [N], values by OBJECT_FIELDS.
 
-    first_slide is -1 until the object first slides, then its t [s].
+    grip_force: the force each pad pushes with (what a gripper reports as
+    its effort); values: the ground truth; first_slide is -1 until the object first slides, then its t [s].
     """
 
     t: float
     q: np.ndarray
     gap: float
+    grip_force: float
     values: np.ndarray
 
 
 class CellPlayer:
     """The cell, its arm plan and its sampling.
 
-    params: the model's Params; settings: CellSettings; q_arm (6,) [rad] and
+    params: the model's Params; settings: CellSettings; q_arm (n,) [rad] and
     gap [m] at the start; publish_period: simulated seconds between Samples.
     """
 
@@ -81,5 +83,6 @@ class CellPlayer:
                 values = np.array([truth.slip_distance, *truth.slip_speed, float(truth.sliding), truth.rotation,
                                    *truth.displacement, self.cell.gap, self.cell.pad_gap(),
                                    self.cell.tracking_error(), first])
-                samples.append(Sample(t=truth.t, q=q[k], gap=self.cell.gap, values=values))
+                samples.append(Sample(t=truth.t, q=q[k], gap=self.cell.gap, grip_force=self.cell.pad_force(),
+                                      values=values))
         return samples
