@@ -3,7 +3,8 @@
 What slip-monitor closed-loop runs (b) over DDS, stepped here on one
 clock: the cell steps the motion; at every sample period the online model
 (slip_monitor.model.online, the monitor node's code) takes the arm's joints
-with the cell's finger gap and grip force; every advice period its grip
+with the cell's finger gap (a measured grip's reading is not passed: the
+model takes the set force); every advice period its grip
 advice (slip_monitor.model.advice, at the monitor's target) goes to the grip
 controller (slip_monitor.control.grip, the node's rules: a force for a
 force-controlled gripper, a gap otherwise), whose command the cell takes at
@@ -14,6 +15,7 @@ it shows what the rules do, not what the transport adds.
 import numpy as np
 
 from slip_monitor.control.grip import ForceGripController, GripController
+from slip_monitor.live.samples import Sample
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.friction import object_force
 from slip_monitor.model.online import OnlineGrasp
@@ -49,7 +51,7 @@ def closed_loop(params, settings, grip_settings, q, sample_period, advice_target
         if k % stride:
             return
         joints = np.append(q[k, :-1], cell.gap)
-        step = online.push(int(round(cell.t * NS_PER_S)), joints, cell.pad_force())
+        step = online.push(Sample(stamp_ns=int(round(cell.t * NS_PER_S)), q=joints, grasp=''))
         samples[0] += 1
         if step.result is not None and samples[0] % advice_every == 0:
             advice = grip_advice(step.result.lam[0], params, advice_target)

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
+from slip_monitor.live.samples import Sample
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses, simulate
@@ -166,8 +167,8 @@ def score_flags(name, t, sliding, predicted, tolerance, lost_at=None, peak_quali
 def score_motion(name, t, q, params, settings, sample_period, tolerance):
     """Run one motion (t (T,), q (T, n) on the cell's step, the gap last) through the cell and the online monitor.
 
-    The monitor reads the arm's joints with the cell's finger gap and, for a
-    measured grip, the pads' force, as the cell would publish them.
+    The monitor reads the arm's joints with the cell's finger gap, as the
+    cell would publish them.
     """
     cell = Cell(params, settings, palm_poses(q[:1], params)[0], q[0, -1])
     run = simulate(cell, palm_poses(q, params))
@@ -180,8 +181,10 @@ def score_motion(name, t, q, params, settings, sample_period, tolerance):
     peak = 0.0
     index = {}
     for k, sample in enumerate(grid[:end]):
+        # The cell's gap, as it would publish it. (A measured grip would ride on the Sample too; the cell's
+        # pads push with grip_force.force here, the set force the model takes when no reading comes.)
         joints = np.append(q[sample + 1, :-1], run.gap[sample])
-        step = online.push(int(round(run.t[sample] * NS_PER_S)), joints, run.grip_force[sample])
+        step = online.push(Sample(stamp_ns=int(round(run.t[sample] * NS_PER_S)), q=joints, grasp=''))
         index[int(round(run.t[sample] * NS_PER_S))] = k
         if step.result is not None:
             # The prediction describes its stamp's sample (the newest minus estimation.delay).
