@@ -20,9 +20,16 @@ acts on the guard's early ``~/grip_advice`` (from its forecast) instead of
 the monitor's; in run (d) the plan goes to the guard with ``guard.retime``
 and the cell runs its ``~/plan_safe`` (remapped onto the cell's
 ``joint_trajectory``, as onto a controller), at the nominal grip.
+
+Runs (f) to (i) play a preset instead (every node loads that parameter
+file; slip_monitor.sim.setups): the Franka-like hand's 0.5 kg box (f, g) and
+the UR-like arm's 1 kg bottle (h, i), each shaken across its closing axis
+(``--shake-frequency``, ``--shake-amplitude``, slip_monitor.sim.shake) from
+the preset's home, open loop at the preset's set grip force, and closed loop
+with ``grip_controller_node`` in force mode on the monitor's advice.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import json
 import math
 import os
@@ -42,7 +49,9 @@ from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.plots import plot_closed_loop
 from slip_monitor.settings import node_defaults
+from slip_monitor.share import share_path
 from slip_monitor.sim.settings import CellSettings, SimCellSettings
+from slip_monitor.sim.setups import load_setup, shake_plan
 from slip_monitor.units import NS_PER_S
 from slip_monitor.warm_up import say_if_cold
 
@@ -57,7 +66,8 @@ class Scenario:
     the guard alone with guard.retime, and the cell runs its ~/plan_safe (remapped onto the cell's
     joint_trajectory, as onto a controller); plan_lead: the plan starts this long after it is sent
     [s, sim time], longer than its delivery takes, and, with the guard, than its check (and retiming) take
-    at the default rate.
+    at the default rate; preset: a parameter file under config/ every node loads, its object shaken
+    (slip_monitor.sim.setups), '' for the thesis's ball on the up-down motion.
     """
 
     name: str
@@ -66,6 +76,7 @@ class Scenario:
     advice: str = ''
     guard: bool = False
     retime: bool = False
+    preset: str = ''
 
     def plan_publishers(self, recorder):
         """Where this run's plan is published: the cell's joint_trajectory, the guard's ~/plan, or both."""
@@ -83,7 +94,17 @@ SCENARIOS = {s.name: s for s in (
              advice='slip_guard/grip_advice', guard=True),
     Scenario('d', "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip",
              plan_lead=5.0, guard=True, retime=True),
+    Scenario('f', "Franka box, open loop: the hand's set force throughout", plan_lead=0.5,
+             preset='franka_hand_box.yaml'),
+    Scenario('g', "Franka box, closed loop: grip_controller_node's force mode on the monitor's ~/grip_advice",
+             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='franka_hand_box.yaml'),
+    Scenario('h', "UR bottle, open loop: the gripper's fallback force throughout", plan_lead=0.5,
+             preset='ur_bottle.yaml'),
+    Scenario('i', "UR bottle, closed loop: grip_controller_node's force mode on the monitor's ~/grip_advice",
+             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='ur_bottle.yaml'),
 )}
+# The runs without --runs: the thesis's ball (the presets' runs double the time).
+DEFAULT_RUNS = ''.join(name for name, s in SCENARIOS.items() if not s.preset)
 # Slip bound of the closed loop [m]: a held ball moves < 1e-6 m against the pads (the cell's creep is
 # ~1e-9 m/s); any real slide under a Q_i > 1 peak of this motion moves it by millimetres within one peak.
 SLIP_BOUND = 1e-4
@@ -100,14 +121,18 @@ AFTER = 0.5
 def register(subparsers):
     parser = subparsers.add_parser('closed-loop', help='a ball-dropping motion in the physics cell, open and '
                                    'closed loop (ROS)', description=__doc__.split('\n\n')[0])
-    parser.add_argument('--runs', default=''.join(SCENARIOS),
+    parser.add_argument('--runs', default=DEFAULT_RUNS,
                         help='which runs: ' + '; '.join(f'{s.name} ({s.description})' for s in SCENARIOS.values())
-                             + f'; default {"".join(SCENARIOS)}')
+                             + f'; default {DEFAULT_RUNS}')
     parser.add_argument('--gap', type=float, default=None, help='nominal finger gap [m] (default '
                                                                  'grip_controller.nominal_gap)')
     parser.add_argument('--frequency', type=float, default=2.5, help='up-down frequency [Hz] (default 2.5)')
     parser.add_argument('--amplitude', type=float, default=0.1,
                         help='peak-to-peak height [m] at full amplitude (default 0.1: 12 m/s^2 peaks at 2.5 Hz)')
+    parser.add_argument('--shake-frequency', type=float, default=2.5,
+                        help='runs f-i: frequency [Hz] of the shake across the closing axis (default 2.5)')
+    parser.add_argument('--shake-amplitude', type=float, default=0.03,
+                        help='runs f-i: its amplitude [m] at full strength (default 0.03: 7.4 m/s^2 peaks at 2.5 Hz)')
     parser.add_argument('--rate', type=float, default=0.5,
                         help='cell speed: 1 real time; default 0.5, so that the monitor answers most samples at '
                              '250 Hz on a shared 2-core machine (README "Physics cell and closed loop")')
@@ -183,7 +208,9 @@ class RunResult:
     predicted slip (its sample time) and monitor_first_arrival when it was
     there (the cell's time at arrival); lead_time = first_slide -
     monitor_first_arrival; lost: the ball left the pads; forecast_first_alarm:
-    the guard's first forecast alarm (its joint sample's time), runs c and d.
+    the guard's first forecast alarm (its joint sample's time), runs c and d;
+    grip_force (T,): the pads' force [N], the cell's gripper effort;
+    force_command: (t, force) of each gripper command's effort [N].
     """
 
     name: str
@@ -202,6 +229,8 @@ class RunResult:
     lost: bool
     monitor: list
     forecast_first_alarm: object = None
+    grip_force: list = field(default_factory=list)
+    force_command: list = field(default_factory=list)
 
     def summary(self):
         def fmt(value, unit='s'):
@@ -211,20 +240,57 @@ class RunResult:
                 f'{fmt(self.monitor_first_slip)} (available at {fmt(self.monitor_first_arrival)}); lead time '
                 f'{fmt(self.lead_time)}; forecast first alarm {fmt(self.forecast_first_alarm)}; '
                 f'motion took {self.motion_time:.3f} s; gap '
-                f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm')
+                f'{min(self.gap_actual) * 1e3:.3f}-{max(self.gap_actual) * 1e3:.3f} mm; grip force '
+                f'{min(self.grip_force):.1f}-{max(self.grip_force):.1f} N')
 
 
-def _run_one(scenario, gap, plan_motion, rate, params_path, pad_half_size):
+@dataclass(frozen=True)
+class _Play:
+    """What a run plays: the plan (t, q, qd, qdd), the arm's joint names, the pads' half size [m].
+
+    The object is lost past pad_half_size; cell, monitor, guard, controller:
+    the extra --ros-args of each node.
+    """
+
+    plan: tuple
+    joint_names: tuple
+    pad_half_size: float
+    cell: list
+    monitor: list
+    guard: list
+    controller: list
+
+
+def _thesis_play(gap, frequency, amplitude):
+    """The thesis's ball on the IRB 140, moved up and down at the nominal gap."""
+    joint_names = SimCellSettings(**{k: v for k, v in node_defaults('sim_cell').items()
+                                     if k != 'initial_joints_deg'}).joint_names
+    return _Play(plan=motion(gap, frequency, amplitude), joint_names=joint_names,
+                 pad_half_size=CellSettings.defaults().pad_half_size,
+                 cell=['-p', f'sim_cell.initial_gap:={gap!r}'],
+                 monitor=['--params-file', str(default_params_path()), '-p', f'monitor.finger_gap:={gap!r}'],
+                 guard=['--params-file', str(default_params_path()), '-p', f'guard.finger_gap:={gap!r}'],
+                 controller=['-p', f'grip_controller.nominal_gap:={gap!r}'])
+
+
+def _preset_play(preset, frequency, amplitude):
+    """A preset (config/<preset>), every node loading it, its object shaken across the closing axis."""
+    setup = load_setup(share_path('config', preset))
+    return _Play(plan=shake_plan(setup, frequency, amplitude, PLAN_STEP), joint_names=setup.joint_names,
+                 pad_half_size=setup.cell.pad_half_size, cell=setup.cell_arguments(),
+                 monitor=setup.monitor_arguments(), guard=setup.model_arguments(),
+                 controller=['--params-file', str(setup.path)])
+
+
+def _run_one(scenario, play, rate):
     name = scenario.name
     namespace = f'/closed_loop_{name}_{os.getpid()}'
     ros = ['--ros-args', '-r', f'__ns:={namespace}']
-    cell_defaults = SimCellSettings(**{k: v for k, v in node_defaults('sim_cell').items()
-                                       if k != 'initial_joints_deg'})
+    gripper_joint = node_defaults('sim_cell')['gripper_joint']
     with RosSession('closed_loop_recorder', namespace=namespace, step=SPIN_STEP) as session:
         try:
-            recorder = _Recorder(session.node, cell_defaults.joint_names, cell_defaults.gripper_joint)
-            start, duration = _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path,
-                                     cell_defaults.joint_names)
+            recorder = _Recorder(session.node, play.joint_names, gripper_joint)
+            start, duration = _drive(scenario, session, recorder, ros, play, rate)
             end = start + duration + AFTER
             session.spin_until(lambda: recorder.now() >= end, RUN_MARGIN + duration / rate, 'the motion to end')
         except NoRetimedPlan:
@@ -232,32 +298,32 @@ def _run_one(scenario, gap, plan_motion, rate, params_path, pad_half_size):
         except RuntimeError as err:
             logs = '\n'.join(f'--- {process.args[0]}\n{session.stop(process)}' for process in session.processes)
             raise RuntimeError(f'run ({name}): {err}; the nodes said:\n{logs}') from None
-    return _result(name, recorder, start, plan_motion[1][0], pad_half_size)
+    return _result(name, recorder, start, play.plan[1][0], play.pad_half_size)
 
 
-def _drive(scenario, session, recorder, ros, gap, plan_motion, rate, params_path, joint_names):
+def _drive(scenario, session, recorder, ros, play, rate):
     """Start the scenario's nodes, wait for them, send the plan: (its start [s, sim time], its duration [s])."""
-    session.start(['sim_cell_node', *ros, '-p', f'sim_cell.initial_gap:={gap!r}',
-                   '-p', f'sim_cell.rate:={float(rate)!r}'])
-    session.start(['slip_monitor_node', *ros, '--params-file', str(params_path), '-p', 'use_sim_time:=true',
-                   '-p', f'monitor.finger_gap:={gap!r}'])
+    session.start(['sim_cell_node', *ros, *play.cell, '-p', f'sim_cell.rate:={float(rate)!r}'])
+    session.start(['slip_monitor_node', *ros, *play.monitor, '-p', 'use_sim_time:=true'])
     guard = None
     if scenario.guard:
-        guard = session.start(['slip_guard_node', *ros, '--params-file', str(params_path),
-                               '-p', 'use_sim_time:=true', '-p', f'guard.finger_gap:={gap!r}',
+        guard = session.start(['slip_guard_node', *ros, *play.guard, '-p', 'use_sim_time:=true',
                                '-p', f'guard.retime:={"true" if scenario.retime else "false"}',
                                *(['-r', '~/plan_safe:=joint_trajectory'] if scenario.retime else []),
                                '-p', f'guard.reactive_topic:={session.namespace}/slip_monitor/state'])
     if scenario.advice:
-        session.start(['grip_controller_node', *ros, '-r', f'grip_advice:={scenario.advice}',
-                       '-p', 'use_sim_time:=true', '-p', f'grip_controller.nominal_gap:={gap!r}'])
+        session.start(['grip_controller_node', *ros, '-r', f'grip_advice:={scenario.advice}', *play.controller,
+                       '-p', 'use_sim_time:=true'])
     plans = scenario.plan_publishers(recorder)
-    session.wait_ready(lambda: recorder.states and recorder.monitor and all(p.get_subscription_count() for p in plans)
+    # The recorder's own subscription to joint_trajectory (for ~/plan_safe) counts too: the cell's makes two.
+    wanted = {id(recorder.plan): 2, id(recorder.guard_plan): 1}
+    session.wait_ready(lambda: recorder.states and recorder.monitor
+                       and all(p.get_subscription_count() >= wanted[id(p)] for p in plans)
                        and (not scenario.advice or recorder.commands), 'the nodes')
     # Stamped ahead, as joint_trajectory_controller takes it: the cell starts it at exactly that sim time.
-    t_plan, q_plan, qd_plan, qdd_plan = plan_motion
+    t_plan, q_plan, qd_plan, qdd_plan = play.plan
     start = recorder.now() + scenario.plan_lead
-    message = joint_trajectory_message(int(round(start * NS_PER_S)), joint_names, t_plan[1:], q_plan[1:],
+    message = joint_trajectory_message(int(round(start * NS_PER_S)), play.joint_names, t_plan[1:], q_plan[1:],
                                        qd_plan[1:], qdd_plan[1:])
     for publisher in plans:
         publisher.publish(message)
@@ -281,6 +347,8 @@ def _result(name, recorder, start, q0, pad_half_size):
     t = [s[0] for s in states]
     q = [[s[1][j] for j in recorder.joint_names] for s in states]
     gaps = [s[1][recorder.gap_joint] for s in states]
+    efforts = [m.effort[list(m.name).index(recorder.gap_joint)] if len(m.effort) else math.nan
+               for m in recorder.states if stamp_to_ns(m.header.stamp) / NS_PER_S >= start]
     truth = [(stamp_to_ns(m.header.stamp) / NS_PER_S - start, dict(zip(m.name, m.position)))
              for m in recorder.truth]
     truth = [(tt, values) for tt, values in truth if tt >= 0.0]
@@ -289,6 +357,8 @@ def _result(name, recorder, start, q0, pad_half_size):
     first_slide = None if not first else first[0] - start
     commands = [(stamp_to_ns(c.header.stamp) / NS_PER_S - start, c.points[-1].positions[0])
                 for c in recorder.commands]
+    forces = [(stamp_to_ns(c.header.stamp) / NS_PER_S - start, c.points[-1].effort[0])
+              for c in recorder.commands if len(c.points[-1].effort)]
     predicted = [s[0] - start for s in recorder.monitor if s[1] and s[0] >= start]
     monitor_first = predicted[0] if predicted else None
     arrival = None if recorder.monitor_first_arrival is None else recorder.monitor_first_arrival - start
@@ -303,7 +373,8 @@ def _result(name, recorder, start, q0, pad_half_size):
                      monitor_first_arrival=arrival, lead_time=lead, motion_time=motion_time,
                      lost=bool(max_slip > pad_half_size),
                      monitor=[[row[0] - start, *row[1:]] for row in recorder.monitor if row[0] >= start],
-                     forecast_first_alarm=alarms[0] if alarms else None)
+                     forecast_first_alarm=alarms[0] if alarms else None, grip_force=efforts,
+                     force_command=forces)
 
 
 def run(args):
@@ -311,21 +382,23 @@ def run(args):
     if not runs or len(runs) != len(args.runs):
         raise ValueError(f'--runs={args.runs!r}; expected letters of {"".join(SCENARIOS)}')
     gap = GripSettings.defaults().nominal_gap if args.gap is None else args.gap
-    params_path = default_params_path()
-    diameter = load_params(params_path).object.diameter
+    diameter = load_params(default_params_path()).object.diameter
     if not 0.0 < gap < diameter:
         raise ValueError(f'--gap={gap!r}; expected 0 < gap < d_e = {diameter:g} m')
-    plan = motion(gap, args.frequency, args.amplitude)
-    pad_half_size = CellSettings.defaults().pad_half_size
+    plays = {'': _thesis_play(gap, args.frequency, args.amplitude)}
+    for preset in sorted({s.preset for s in runs if s.preset}):
+        plays[preset] = _preset_play(preset, args.shake_frequency, args.shake_amplitude)
     print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
-          f'{plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm')
+          f'{plays[""].plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm'
+          + ''.join(f'; {preset}: shaken at {args.shake_frequency:g} Hz, {args.shake_amplitude:g} m'
+                    for preset in plays if preset))
     say_if_cold('slip-monitor closed-loop', '; each run waits for its nodes to be ready')
     results, not_run = [], {}
     for scenario in runs:
         name = scenario.name
         print(f'run ({name}): {scenario.description} ...', flush=True)
         try:
-            results.append(_run_one(scenario, gap, plan, args.rate, params_path, pad_half_size))
+            results.append(_run_one(scenario, plays[scenario.preset], args.rate))
         except NoRetimedPlan as err:
             not_run[name] = f'slip_guard_node published no retimed plan: {err}'
             print(f'  ({name}) not run: {not_run[name]}', flush=True)
