@@ -47,7 +47,6 @@
       inertia: box
       size: [0.10, 0.05, 0.15]          # m; size[1] = 50 mm is the width the fingers close on
       com_offset: [0.03, 0.0, 0.04]     # m, grasp frame
-      force_poly: []                    # unused: the grip force is the set force
     friction:
       mu: 0.5
       patch: fixed                      # a rigid pad: the contact radius does not grow with N

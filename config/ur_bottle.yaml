@@ -52,7 +52,6 @@
       length: 0.25
       axis: z
       com_offset: [0.0, 0.0, 0.06]      # m: the CoM 60 mm further along the approach, below the grasp
-      force_poly: []
     friction:
       mu: 0.6
       patch: fixed

@@ -248,9 +248,8 @@ def limit_table(translation, torsion, points=LIMIT_TABLE_POINTS):
 @lru_cache(maxsize=8)
 def limit_surface_table(k):
     """limit_table of the power-law profile (3.19) with exponent k, computed once per k (under a second)."""
-    table = limit_table(*limit_surface_curve(power_law_pressure(k)))
-    table.flags.writeable = False
-    return table
+    # Writeable, as every other array the compiled model takes: numba compiles a read-only one apart.
+    return limit_table(*limit_surface_curve(power_law_pressure(k)))
 
 
 @compiled
