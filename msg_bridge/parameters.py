@@ -105,12 +105,13 @@ def nest(flat):
     return tree
 
 
-def declare_tree(node, tree, description):
-    """Declare every leaf of a nested dict read-only with its YAML type; returns the values, nested."""
+def declare_tree(node, tree, description, dynamic=()):
+    """Declare every leaf of a nested dict with its YAML type, read-only unless named in dynamic; returns the values."""
     values = {}
     for name, default in flatten(tree).items():
         kind = value_type(default)
-        descriptor = ParameterDescriptor(name=name, type=kind, description=description, read_only=True)
+        descriptor = ParameterDescriptor(name=name, type=kind, description=description,
+                                         read_only=name not in dynamic)
         values[name] = _declare(node, name, default, descriptor)
     return nest(values)
 

@@ -28,7 +28,7 @@ FINGER = 0.02  # each Franka finger's joint [m]: the gap is 40 mm
 
 def franka_params_file(tmp_path, timeout, guard=None):
     gripper = {key: list(value) if isinstance(value, tuple) else value
-               for key, value in vars(FRANKA_GRIPPER).items()}
+               for key, value in vars(FRANKA_GRIPPER).items() if key != 'grip_force'}   # the default grip
     document = {'/**': {'ros__parameters': {
         'robot': {'source': 'robot_description', 'description_timeout': timeout, 'frame_prefix': 'arm/'},
         'gripper': gripper,

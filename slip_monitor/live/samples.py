@@ -14,25 +14,67 @@ monitor counts. Reasons, besides those of :func:`~slip_monitor.joints.read_joint
 - ``malformed``: fields of the wrong type (a message built by hand).
 
 A usable sample also says which grasp state its gap means: ``closed`` (gap
-<= gap_min: an empty gripper, nothing to model), ``open`` (gap >= d_e: the
-object is not squeezed), or '' (held). Those are states, not errors; a
-negative gap reads as 0 (closed).
+<= gap_min: an empty gripper, nothing to model), ``open`` (gap >= the
+object's width: the object is not squeezed), or '' (held). Those are
+states, not errors; a negative gap reads as 0 (closed).
+
+With a :class:`GripReading` (gripper.grip_force.source 'measured') the
+reader also takes the grip force from the finger joint's ``effort``:
+scale * effort + offset [N] into :attr:`Sample.grip_force`. A message
+without that effort (or a non-finite or negative one) keeps the last
+reading while it is younger than stale_after; past that the reading is
+stale: the sample's ``grip_state`` says so (``grip_stale``, counted by the
+monitor) and grip_force is NaN, so the model uses the configured force, or
+with on_stale 'skip' the sample is refused as ``grip_stale``. Never a
+silent zero.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from slip_monitor.joints import JointNameMap, JointStateError, read_joint_state, stamp_to_ns
+from slip_monitor.units import NS_PER_S
 
 
 @dataclass(frozen=True)
 class Sample:
-    """stamp_ns [ns]; q (n + 1,): the arm joints [rad] and the finger gap [m]; grasp: '', 'closed' or 'open'."""
+    """stamp_ns [ns]; q (n + 1,): the arm joints [rad] and the finger gap [m]; grasp: '', 'closed' or 'open'.
+
+    grip_force [N]: the measured grip (NaN: none read, or stale); grip_state:
+    '' or 'grip_stale' (no fresh reading within stale_after).
+    """
 
     stamp_ns: int
     q: np.ndarray
     grasp: str
+    grip_force: float = math.nan
+    grip_state: str = ''
+
+
+@dataclass(frozen=True)
+class GripReading:
+    """How a measured grip force is read: joint's effort * scale + offset [N], stale after stale_after [s].
+
+    on_stale: 'fallback' (grip_force NaN: the model's set force) or 'skip'
+    (the sample is refused, reason ``grip_stale``).
+    """
+
+    joint: str
+    scale: float = 1.0
+    offset: float = 0.0
+    stale_after: float = 0.1
+    on_stale: str = 'fallback'
+
+    @classmethod
+    def from_params(cls, params):
+        """The reading of Params' gripper.grip_force when its source is 'measured', else None."""
+        grip = params.gripper.grip_force
+        if grip.source != 'measured':
+            return None
+        return cls(params.gripper.effort_joint, grip.effort_scale, grip.effort_offset, grip.stale_after,
+                   grip.on_stale)
 
 
 class SampleReader:
@@ -43,12 +85,13 @@ class SampleReader:
     :param joint_bound: largest believable |q_i| of an arm joint [rad].
     :param gap_min: gap [m] at or below which the gripper is closed.
     :param gap_bound: largest believable gap [m].
-    :param diameter: the object's diameter d_e [m].
+    :param diameter: the object's width along the closing axis [m] (d_e for the thesis's ball).
     :param robot: the model's Robot, whose finger joints give the gap when
         the message has no ``gripper_joint`` (a URDF gripper); None: never.
+    :param grip: GripReading, to read a measured grip force; None: never.
     """
 
-    def __init__(self, joint_names, gripper_joint, joint_bound, gap_min, gap_bound, diameter, robot=None):
+    def __init__(self, joint_names, gripper_joint, joint_bound, gap_min, gap_bound, diameter, robot=None, grip=None):
         self._arm = JointNameMap(joint_names)
         self._gripper_joint = gripper_joint
         self._gap = JointNameMap([gripper_joint]) if gripper_joint else None
@@ -58,6 +101,8 @@ class SampleReader:
         self.diameter = diameter
         self._robot = robot
         self._finger_joints = frozenset(robot.finger_joints) if robot is not None else frozenset()
+        self.grip = grip
+        self._last_grip = None   # (stamp_ns, force [N]) of the newest usable effort reading
 
     def read(self, msg, finger_gap):
         """:class:`Sample` of msg; the gap from its gripper joint, else its finger joints, else finger_gap [m].
@@ -92,5 +137,23 @@ class SampleReader:
         if gap > self.gap_bound:
             raise JointStateError('out_of_range', f'finger gap {gap:g} m; expected <= gap_bound={self.gap_bound:g}')
         grasp = 'closed' if gap <= self.gap_min else 'open' if gap >= self.diameter else ''
+        grip_force, grip_state = self._grip(msg, stamp_ns) if self.grip is not None else (math.nan, '')
         # A negative reading is a closed gripper too; the estimator sees it closed, not beyond.
-        return Sample(stamp_ns=stamp_ns, q=np.append(q_arm, max(gap, 0.0)), grasp=grasp)
+        return Sample(stamp_ns=stamp_ns, q=np.append(q_arm, max(gap, 0.0)), grasp=grasp, grip_force=grip_force,
+                      grip_state=grip_state)
+
+    def _grip(self, msg, stamp_ns):
+        """(grip force [N] or NaN, grip_state) of a message: its effort reading, else the last one while fresh."""
+        grip = self.grip
+        if grip.joint in msg.name and len(msg.effort) == len(msg.name):
+            force = grip.scale * float(msg.effort[list(msg.name).index(grip.joint)]) + grip.offset
+            if math.isfinite(force) and force >= 0.0:
+                self._last_grip = (stamp_ns, force)
+        if self._last_grip is not None and (stamp_ns - self._last_grip[0]) <= grip.stale_after * NS_PER_S:
+            return self._last_grip[1], ''
+        if grip.on_stale == 'skip':
+            age = 'none yet' if self._last_grip is None else \
+                f'the last is {(stamp_ns - self._last_grip[0]) / NS_PER_S:.3g} s old'
+            raise JointStateError('grip_stale', f'no grip reading from {grip.joint!r} effort within stale_after='
+                                  f'{grip.stale_after:g} s ({age})')
+        return math.nan, 'grip_stale'

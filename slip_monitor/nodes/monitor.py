@@ -39,11 +39,11 @@ from msg_bridge.robot_description import params_with_robot_description
 from slip_monitor.joints import JointStateError
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
 from slip_monitor.live.pipeline import Arrival, describe_event, SamplePipeline
-from slip_monitor.live.samples import SampleReader
+from slip_monitor.live.samples import GripReading, SampleReader
 from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.online import OnlineGrasp
-from slip_monitor.model.params import default_params_path, ros_parameters
+from slip_monitor.model.params import default_params_path, ros_parameters, with_defaults
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
 
@@ -58,10 +58,14 @@ QUIET_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 REGIONS_KEPT = 100
 
 
+# Model parameters a running monitor takes changes of: a force-controlled gripper's set force.
+DYNAMIC_MODEL_PARAMETERS = ('gripper.grip_force.force',)
+
+
 def model_defaults():
-    """The model's sections of the package's parameter file, as declaration defaults."""
+    """The model's sections of the package's parameter file, every other model key at its default."""
     path = default_params_path()
-    return ros_parameters(yaml.safe_load(path.read_text()), path)
+    return with_defaults(ros_parameters(yaml.safe_load(path.read_text()), path))
 
 
 class SlipMonitorNode(Node):
@@ -73,7 +77,8 @@ class SlipMonitorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__(NODE_NAME, **kwargs)
-        tree = declare_tree(self, model_defaults(), 'model parameter, checked at start-up (see config file)')
+        tree = declare_tree(self, model_defaults(), 'model parameter, checked at start-up (see config file)',
+                            dynamic=DYNAMIC_MODEL_PARAMETERS)
         tree['monitor'] = declare_section(self, 'monitor', MonitorSettings, node_defaults('monitor'))
         try:
             self._params = params_from_dict(tree)
@@ -90,8 +95,8 @@ class SlipMonitorNode(Node):
         self._online = OnlineGrasp(self._params, span=settings.window_span, capacity=settings.window_capacity,
                                    gap_min=settings.gap_min, regions_kept=REGIONS_KEPT)
         self._reader = SampleReader(settings.joint_names, settings.gripper_joint, settings.joint_bound,
-                                    settings.gap_min, settings.gap_bound, self._params.object.diameter,
-                                    robot=self._robot)
+                                    settings.gap_min, settings.gap_bound, self._params.object.width_m,
+                                    robot=self._robot, grip=GripReading.from_params(self._params))
         self._gap = settings.finger_gap
         expected = 1.0 / settings.expected_rate if settings.expected_rate > 0 else 0.0
         self._stats = InputStats(time.monotonic(), expected_period=expected)
@@ -134,12 +139,13 @@ class SlipMonitorNode(Node):
 
     def _check_against_model(self, settings):
         """The settings that depend on the model's parameters; ValueError naming key, value and range."""
-        diameter, delay = self._params.object.diameter, self._params.estimation.delay
+        diameter, delay = self._params.object.width_m, self._params.estimation.delay
         if not settings.gap_min < settings.finger_gap < diameter:
             raise ValueError(f'monitor.finger_gap={settings.finger_gap!r}; expected monitor.gap_min='
-                             f'{settings.gap_min:g} < finger_gap < object.diameter={diameter:g}')
+                             f'{settings.gap_min:g} < finger_gap < the object\'s width={diameter:g}')
         if not settings.gap_min < diameter:
-            raise ValueError(f'monitor.gap_min={settings.gap_min!r}; expected gap_min < object.diameter={diameter:g}')
+            raise ValueError(f'monitor.gap_min={settings.gap_min!r}; expected gap_min < the object\'s width '
+                             f'{diameter:g}')
         if not settings.window_span > delay:
             raise ValueError(f'monitor.window_span={settings.window_span!r}; expected window_span > '
                              f'estimation.delay={delay:g} (the estimate is taken that far back in the window)')
@@ -147,8 +153,23 @@ class SlipMonitorNode(Node):
             raise ValueError(f'monitor.window_capacity={settings.window_capacity!r}; expected window_capacity >= '
                              f'estimation.window={self._params.estimation.window}')
 
+    def _set_grip_force(self, force):
+        """A new set grip force [N] (a grasp action changed it): the model's params everywhere; the refusal's reason."""
+        try:
+            grip = replace(self._params.gripper.grip_force, force=force)
+        except (ValueError, TypeError) as err:
+            return str(err)
+        self._params = replace(self._params, gripper=replace(self._params.gripper, grip_force=grip))
+        self._online.params = self._params
+        self.get_logger().info(f'grip force set to {grip.force:g} N')
+        return ''
+
     def _on_set_parameters(self, parameters):
         for parameter in parameters:
+            if parameter.name == 'gripper.grip_force.force':
+                refused = self._set_grip_force(parameter.value)
+                if refused:
+                    return SetParametersResult(successful=False, reason=refused)
             if parameter.name == 'monitor.finger_gap':
                 try:
                     settings = replace(self._settings, finger_gap=parameter.value)
@@ -178,7 +199,10 @@ class SlipMonitorNode(Node):
     def _arrival(self, msg, info):
         sequence = info.get('publication_sequence_number')
         try:
-            return Arrival(sequence, sample=self._reader.read(msg, self._gap))
+            sample = self._reader.read(msg, self._gap)
+            if sample.grip_state:
+                self._stats.state(sample.grip_state)
+            return Arrival(sequence, sample=sample)
         except JointStateError as err:
             return Arrival(sequence, refused=err)
 
