@@ -163,8 +163,12 @@ def friction_markers(stamp_ns, result, frame_id, force_scale, torque_scale, warn
 def grip_advice_message(stamp_ns, joint_name, advice):
     """JointState of the gripper joint: position [advice.gap] [m], effort [advice.grip_force] [N].
 
-    None when the advice is not feasible (no gap meets the target): a
-    controller gets no message rather than a number it must not use.
+    A position-controlled soft object's advice is the widest gap (position)
+    with F_ob there (effort); a force-controlled gripper's is the least grip
+    force (effort), with position NaN: there is no gap to command. None
+    when the advice is not feasible (no gap, or no force up to max_force,
+    meets the target): a controller gets no message rather than a number it
+    must not use.
     """
     if not advice.feasible:
         return None
