@@ -167,4 +167,6 @@ def grip_advice_message(stamp_ns, joint_name, advice):
     """
     if not advice.feasible:
         return None
-    return joint_state_from_arrays(stamp_ns, [joint_name], [advice.gap], efforts=[advice.grip_force])
+    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0], efforts=[advice.grip_force])
+    msg.position = [float(advice.gap)]    # NaN in force mode, which the builder (finite values only) refuses
+    return msg

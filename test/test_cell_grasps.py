@@ -171,14 +171,14 @@ def test_the_shake_moves_the_grasp_frame_along_a_horizontal_sine_and_holds_its_o
 
 
 def test_the_force_mode_controller_holds_the_box_that_the_open_loop_drops():
-    """The Franka preset's box at its 40 N, shaken across the closing axis at 2.5 Hz, 30 mm (7.4 m/s^2 peaks)."""
+    """The Franka preset's box at its 40 N, shaken across the closing axis at 2.5 Hz, 16 mm (3.95 m/s^2 peaks)."""
     params, settings = load_params(FRANKA_BOX), CellSettings.for_file(FRANKA_BOX)
     home = home_joints(FRANKA_BOX, robot_model(params.robot, params.gripper).n_joints - 1)
-    shake = Shake(frequency=2.5, amplitude=0.03, gap=params.object.width_m, ramp=0.8, hold=0.8, rest=0.2)
+    shake = Shake(frequency=2.5, amplitude=0.016, gap=params.object.width_m, ramp=0.8, hold=1.5, rest=0.2)
     _, q = grasp_shake(params, home, shake, settings.timestep)
     poses = palm_poses(q, params)
     # By hand: the 30 mm across (horizontal, the hand pointing down) and the 40 mm along the approach take
-    # m (g 0.03 + a 0.04) about the closing axis, 0.5 (0.294 + 0.296) = 0.295 N m at the peaks; the pads hold
+    # m (g 0.03 + a 0.04) about the closing axis, 0.5 (0.294 + 0.158) = 0.226 N m at the peaks; the pads hold
     # 2 kappa_4 mu a N = 2 0.635 0.5 0.008 40 = 0.203 N m: open loop, the box turns.
     open_loop = simulate(Cell(params, settings, poses[0], q[0, -1]), poses)
     assert open_loop.first_slide is not None and open_loop.rotation.max() > math.radians(2.0)
@@ -186,8 +186,8 @@ def test_the_force_mode_controller_holds_the_box_that_the_open_loop_drops():
     run, commands = closed_loop(params, settings, GripSettings.defaults(), q, 0.004, monitor['advice_target'],
                                 monitor['advice_period'])
     assert run.first_slide is None and run.rotation.max() < 1e-4 and run.slip_distance.max() < 1e-6
-    # The controller raised the force above what the peaks need (0.295 N m over 2 kappa mu a: 58 N), within the
-    # hand's 70 N (the monitor's target, Q_i <= 0.5, asks for 82 N there: infeasible, so no advice, and the
-    # controller holds the last it had).
-    assert 58.0 < commands[:, 1].max() <= params.gripper.grip_force.max_force
+    # The controller raised the force above what the peaks need (0.226 N m over 2 kappa mu a: 44.5 N), to about
+    # what the monitor's target asks there (Q_i <= 0.5: 62.9 N, + 1 N margin), within the hand's 70 N. The hold
+    # (1.5 s) outlasts hold_time (1 s): the advice at each peak renews the need.
+    assert 44.5 < commands[:, 1].max() <= params.gripper.grip_force.max_force
     np.testing.assert_allclose(run.grip_force[-1], commands[-1, 1])

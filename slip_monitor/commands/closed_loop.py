@@ -24,9 +24,9 @@ and the cell runs its ``~/plan_safe`` (remapped onto the cell's
 Runs (f) to (i) play a preset instead (every node loads that parameter
 file; slip_monitor.sim.setups): the Franka-like hand's 0.5 kg box (f, g) and
 the UR-like arm's 1 kg bottle (h, i), each shaken across its closing axis
-(``--shake-frequency``, ``--shake-amplitude``, slip_monitor.sim.shake) from
-the preset's home, open loop at the preset's set grip force, and closed loop
-with ``grip_controller_node`` in force mode on the monitor's advice.
+(its record's shake, slip_monitor.sim.shake) from the preset's home, open
+loop at the preset's set grip force, and closed loop with
+``grip_controller_node`` in force mode on the monitor's advice.
 """
 
 from dataclasses import dataclass, field
@@ -67,7 +67,8 @@ class Scenario:
     joint_trajectory, as onto a controller); plan_lead: the plan starts this long after it is sent
     [s, sim time], longer than its delivery takes, and, with the guard, than its check (and retiming) take
     at the default rate; preset: a parameter file under config/ every node loads, its object shaken
-    (slip_monitor.sim.setups), '' for the thesis's ball on the up-down motion.
+    (slip_monitor.sim.setups) at shake = (frequency [Hz], amplitude [m]), '' for the thesis's ball on the
+    up-down motion.
     """
 
     name: str
@@ -77,6 +78,7 @@ class Scenario:
     guard: bool = False
     retime: bool = False
     preset: str = ''
+    shake: tuple = ()
 
     def plan_publishers(self, recorder):
         """Where this run's plan is published: the cell's joint_trajectory, the guard's ~/plan, or both."""
@@ -94,14 +96,17 @@ SCENARIOS = {s.name: s for s in (
              advice='slip_guard/grip_advice', guard=True),
     Scenario('d', "slip-safe retimed plan: the cell runs slip_guard_node's ~/plan_safe at the nominal grip",
              plan_lead=5.0, guard=True, retime=True),
+    # The shakes: past what the set force holds (the box at 40 N turns past 2.8 m/s^2, the bottle at 60 N
+    # past 7.1 m/s^2), within what the monitor's advice can ask for at its target (Q_i <= 0.5) below the
+    # gripper's max_force (70 N: 4.9 m/s^2; 235 N: 19 m/s^2), so the advice reaches the peaks.
     Scenario('f', "Franka box, open loop: the hand's set force throughout", plan_lead=0.5,
-             preset='franka_hand_box.yaml'),
+             preset='franka_hand_box.yaml', shake=(2.5, 0.016)),
     Scenario('g', "Franka box, closed loop: grip_controller_node's force mode on the monitor's ~/grip_advice",
-             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='franka_hand_box.yaml'),
+             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='franka_hand_box.yaml', shake=(2.5, 0.016)),
     Scenario('h', "UR bottle, open loop: the gripper's fallback force throughout", plan_lead=0.5,
-             preset='ur_bottle.yaml'),
+             preset='ur_bottle.yaml', shake=(2.5, 0.03)),
     Scenario('i', "UR bottle, closed loop: grip_controller_node's force mode on the monitor's ~/grip_advice",
-             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='ur_bottle.yaml'),
+             plan_lead=0.5, advice='slip_monitor/grip_advice', preset='ur_bottle.yaml', shake=(2.5, 0.03)),
 )}
 # The runs without --runs: the thesis's ball (the presets' runs double the time).
 DEFAULT_RUNS = ''.join(name for name, s in SCENARIOS.items() if not s.preset)
@@ -129,10 +134,6 @@ def register(subparsers):
     parser.add_argument('--frequency', type=float, default=2.5, help='up-down frequency [Hz] (default 2.5)')
     parser.add_argument('--amplitude', type=float, default=0.1,
                         help='peak-to-peak height [m] at full amplitude (default 0.1: 12 m/s^2 peaks at 2.5 Hz)')
-    parser.add_argument('--shake-frequency', type=float, default=2.5,
-                        help='runs f-i: frequency [Hz] of the shake across the closing axis (default 2.5)')
-    parser.add_argument('--shake-amplitude', type=float, default=0.03,
-                        help='runs f-i: its amplitude [m] at full strength (default 0.03: 7.4 m/s^2 peaks at 2.5 Hz)')
     parser.add_argument('--rate', type=float, default=0.5,
                         help='cell speed: 1 real time; default 0.5, so that the monitor answers most samples at '
                              '250 Hz on a shared 2-core machine (doc/cell.md)')
@@ -385,20 +386,20 @@ def run(args):
     diameter = load_params(default_params_path()).object.diameter
     if not 0.0 < gap < diameter:
         raise ValueError(f'--gap={gap!r}; expected 0 < gap < d_e = {diameter:g} m')
-    plays = {'': _thesis_play(gap, args.frequency, args.amplitude)}
-    for preset in sorted({s.preset for s in runs if s.preset}):
-        plays[preset] = _preset_play(preset, args.shake_frequency, args.shake_amplitude)
+    plays = {('', ()): _thesis_play(gap, args.frequency, args.amplitude)}
+    for scenario in runs:
+        if scenario.preset and (scenario.preset, scenario.shake) not in plays:
+            plays[scenario.preset, scenario.shake] = _preset_play(scenario.preset, *scenario.shake)
     print(f'slip-monitor closed-loop: up-down {args.frequency:g} Hz, {args.amplitude:g} m peak to peak, '
-          f'{plays[""].plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm'
-          + ''.join(f'; {preset}: shaken at {args.shake_frequency:g} Hz, {args.shake_amplitude:g} m'
-                    for preset in plays if preset))
+          f'{plays["", ()].plan[0][-1]:.1f} s, nominal gap {gap * 1e3:.2f} mm; slip bound {SLIP_BOUND * 1e3:g} mm'
+          + ''.join(f'; {preset}: shaken at {shake[0]:g} Hz, {shake[1]:g} m' for preset, shake in plays if preset))
     say_if_cold('slip-monitor closed-loop', '; each run waits for its nodes to be ready')
     results, not_run = [], {}
     for scenario in runs:
         name = scenario.name
         print(f'run ({name}): {scenario.description} ...', flush=True)
         try:
-            results.append(_run_one(scenario, plays[scenario.preset], args.rate))
+            results.append(_run_one(scenario, plays[scenario.preset, scenario.shake], args.rate))
         except NoRetimedPlan as err:
             not_run[name] = f'slip_guard_node published no retimed plan: {err}'
             print(f'  ({name}) not run: {not_run[name]}', flush=True)
