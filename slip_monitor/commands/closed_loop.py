@@ -211,7 +211,9 @@ class RunResult:
     monitor_first_arrival; lost: the ball left the pads; forecast_first_alarm:
     the guard's first forecast alarm (its joint sample's time), runs c and d;
     grip_force (T,): the pads' force [N], the cell's gripper effort;
-    force_command: (t, force) of each gripper command's effort [N].
+    force_command: (t, force) of each gripper command's effort [N];
+    max_rotation: the object's largest turn against the fingers [rad] (a
+    torsional slip turns it more than it moves its grasp centre).
     """
 
     name: str
@@ -232,11 +234,13 @@ class RunResult:
     forecast_first_alarm: object = None
     grip_force: list = field(default_factory=list)
     force_command: list = field(default_factory=list)
+    max_rotation: float = math.nan
 
     def summary(self):
         def fmt(value, unit='s'):
             return 'none' if value is None else f'{value:.3f} {unit}'
-        return (f'  ({self.name}) max slip {self.max_slip * 1e3:.4g} mm{" (ball lost)" if self.lost else ""}; '
+        return (f'  ({self.name}) max slip {self.max_slip * 1e3:.4g} mm{" (ball lost)" if self.lost else ""}, '
+                f'turn {math.degrees(self.max_rotation):.3g} deg; '
                 f'cell first slide {fmt(self.first_slide)}; monitor first predicted slip '
                 f'{fmt(self.monitor_first_slip)} (available at {fmt(self.monitor_first_arrival)}); lead time '
                 f'{fmt(self.lead_time)}; forecast first alarm {fmt(self.forecast_first_alarm)}; '
@@ -375,7 +379,8 @@ def _result(name, recorder, start, q0, pad_half_size):
                      lost=bool(max_slip > pad_half_size),
                      monitor=[[row[0] - start, *row[1:]] for row in recorder.monitor if row[0] >= start],
                      forecast_first_alarm=alarms[0] if alarms else None, grip_force=efforts,
-                     force_command=forces)
+                     force_command=forces,
+                     max_rotation=max((values['rotation'] for _, values in truth), default=math.nan))
 
 
 def run(args):
