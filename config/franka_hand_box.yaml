@@ -47,10 +47,13 @@
       inertia: box
       size: [0.10, 0.05, 0.15]          # m; size[1] = 50 mm is the width the fingers close on
       com_offset: [0.03, 0.0, 0.04]     # m, grasp frame
-      force_poly: []                    # unused: the grip force is the set force
     friction:
       mu: 0.5
       patch: fixed                      # a rigid pad: the contact radius does not grow with N
       pad_radius: 0.008                 # m
       pressure_exponent: 4.0
       limit: limit_surface
+    sim_cell:
+      # The physics cell (slip-monitor score --params, closed-loop --params): the
+      # arm's home, the Panda's ready pose with the hand pointing down.
+      initial_joints_deg: [0.0, -45.0, 0.0, -135.0, 0.0, 90.0, 45.0]

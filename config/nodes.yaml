@@ -118,6 +118,9 @@
       impratio: 100.0                   # with the no-slip solver: no creep under gravity
       noslip_iterations: 50
       noslip_tolerance: 1.0e-15
+      # Force-controlled grip on a rigid object: the pads' faces give 0.2 mm at 20 N,
+      # so the finger gap sits just inside the object's width (the model sees it held).
+      pad_compliance: 1.0e-5            # [m/N]
       min_gap: 0.0                      # [m] the PG 70's stroke
       max_gap: 0.068
       gripper_speed: 0.05               # [m/s] of the finger gap
@@ -138,6 +141,12 @@
       speed: 0.05                       # [m/s] the PG 70 closes about this fast
       close_margin: 0.0005              # [m] past the advised gap
       open_hysteresis: 0.0005           # [m]
+      # Force mode (a force-controlled gripper: gripper.grip_force.source is not
+      # polynomial): the advice is a force, the command a force, held and eased by
+      # the same rules; nominal = gripper.grip_force.force, limit = its max_force.
+      force_margin: 1.0                 # [N] beyond the advised force
+      force_hysteresis: 1.0             # [N]
+      force_rate: 200.0                 # [N/s] a Franka Hand's force builds in about 0.1 s
       hold_time: 1.0                    # [s] a motion's next peak usually comes within a second
       advice_timeout: 0.2               # [s] 10 advice periods of the monitor
       period: 0.01                      # [s]

@@ -21,21 +21,23 @@ OBJECT_FIELDS = ('slip_distance', 'slip_speed_1', 'slip_speed_2', 'sliding', 'ro
 
 @dataclass(frozen=True)
 class Sample:
-    """One published instant: t [s], arm joints q (6,) [rad], the ground truth values by OBJECT_FIELDS.
+    """One published instant: t [s], arm joints q (n,) [rad], gap [m], grip_force [N], values by OBJECT_FIELDS.
 
-    first_slide is -1 until the ball first slides, then its t [s].
+    grip_force: the force each pad pushes with (what a gripper reports as
+    its effort); values: the ground truth; first_slide is -1 until the object first slides, then its t [s].
     """
 
     t: float
     q: np.ndarray
     gap: float
+    grip_force: float
     values: np.ndarray
 
 
 class CellPlayer:
     """The cell, its arm plan and its sampling.
 
-    params: the model's Params; settings: CellSettings; q_arm (6,) [rad] and
+    params: the model's Params; settings: CellSettings; q_arm (n,) [rad] and
     gap [m] at the start; publish_period: simulated seconds between Samples.
     """
 
@@ -48,7 +50,7 @@ class CellPlayer:
         self._next = self._period
 
     def _poses(self, q_arm, gap):
-        return palm_poses(np.column_stack([q_arm, np.full(len(q_arm), gap)]), self.params.robot)
+        return palm_poses(np.column_stack([q_arm, np.full(len(q_arm), gap)]), self.params)
 
     def arm(self, t):
         """Arm joints (T, 6) [rad] at times t (T,) [s]."""
@@ -91,5 +93,6 @@ class CellPlayer:
                 values = np.array([truth.slip_distance, *truth.slip_speed, float(truth.sliding), truth.rotation,
                                    *truth.displacement, self.cell.gap, self.cell.pad_gap(),
                                    self.cell.tracking_error(), first])
-                samples.append(Sample(t=truth.t, q=q[k], gap=self.cell.gap, values=values))
+                samples.append(Sample(t=truth.t, q=q[k], gap=self.cell.gap, grip_force=self.cell.pad_force(),
+                                      values=values))
         return samples
