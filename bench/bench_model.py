@@ -1,6 +1,6 @@
 """Benchmark of the grasp model, on one core, this tree against an earlier commit in the same run.
 
-    taskset -c 0 .venv/bin/python bench/bench_model.py [--before REV]
+    taskset -c 0 .venv/bin/python bench/bench_model.py [--before REV] [--objects]
 
 Targets for a 20 s, 1 kHz multi-joint motion: direct mode >= 500x real time
 (<= 40 ms), reference mode at h = 1 ms >= 10x real time (<= 2 s); one sample
@@ -8,7 +8,8 @@ Targets for a 20 s, 1 kHz multi-joint motion: direct mode >= 500x real time
 wrench solver >= 20x faster per solve than OSQP. "before" runs the same
 public calls (load_params, analyze) on REV's slip_monitor (git archive into a
 temporary directory, a subprocess with that on PYTHONPATH), so both columns
-see the same machine load.
+see the same machine load. --objects: only the thesis's ball against a rigid box held off
+its CoM (full tensor, set force, exact limit), measured in turn; the box must stay within 10 %.
 """
 
 import argparse
@@ -132,6 +133,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--before', default=BEFORE_REV, help=f'commit to compare with (default {BEFORE_REV})')
     parser.add_argument('--measure-only', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--objects', action='store_true',
+                        help='only the ball against the off-centre box, interleaved (target: within 10 %%)')
     args = parser.parse_args()
     if args.measure_only:
         print(json.dumps(measure_thesis_setup()))
@@ -140,16 +143,8 @@ def main():
 
     from slip_monitor.model import analyze_sample, load_params, robot_model
     from slip_monitor.model.analysis import warm_up
-    from slip_monitor.model.params import default_params_path, GripperParams, RobotParams
+    from slip_monitor.model.params import default_params_path, GripForceParams, GripperParams, ObjectParams, RobotParams
 
-    print(f'motion: {DURATION:g} s at {RATE:g} Hz = {int(DURATION * RATE)} samples; one sample = analyze, T = 1 '
-          '(before) or analyze_sample (after), direct mode, exact solver')
-    print(f'{"":24s} {"direct mode":>18s}   {"reference mode":>18s}   {"one sample [us]":>24s}')
-    print(f'{"":24s} {"(>= 500x)":>18s}   {"(>= 10x, h = 1 ms)":>18s}   {"p50":>7s} {"p99":>7s} {"max":>8s}'
-          '  (p99 <= 100)')
-    before = measure_before(args.before)
-    if before is not None:
-        print(row(f'IRB 140 DH, {args.before}', before))
     thesis = load_params(default_params_path())
     franka = dataclasses.replace(
         thesis, robot=RobotParams(source='urdf_file', urdf_file=str(ROOT / 'urdf' / 'franka_like.urdf')),
@@ -160,7 +155,25 @@ def main():
     urdf = dataclasses.replace(thesis, robot=RobotParams(source='urdf_file',
                                                          urdf_file=str(ROOT / 'urdf' / 'irb140_pg70.urdf')))
     franka_rest = np.array([0.0, 0.0, 0.0, -np.pi / 2, 0.0, np.pi / 2, np.pi / 4])
+    # The thesis's arm holding a rigid box off its CoM: full tensor, lever arm, set force, exact limit.
+    box = dataclasses.replace(
+        thesis, object=ObjectParams(mass=0.5, inertia='tensor', tensor=(4e-3, 3e-3, 2.5e-3, 4e-4, -3e-4, 2e-4),
+                                    width=0.05, com_offset=(0.03, 0.0, 0.04)),
+        gripper=dataclasses.replace(thesis.gripper, grip_force=GripForceParams(source='constant', force=40.0)),
+        friction=dataclasses.replace(thesis.friction, limit='limit_surface'))
+    if args.objects:
+        object_comparison(thesis, box)
+        return
+    print(f'motion: {DURATION:g} s at {RATE:g} Hz = {int(DURATION * RATE)} samples; one sample = analyze, T = 1 '
+          '(before) or analyze_sample (after), direct mode, exact solver')
+    print(f'{"":24s} {"direct mode":>18s}   {"reference mode":>18s}   {"one sample [us]":>24s}')
+    print(f'{"":24s} {"(>= 500x)":>18s}   {"(>= 10x, h = 1 ms)":>18s}   {"p50":>7s} {"p99":>7s} {"max":>8s}'
+          '  (p99 <= 100)')
+    before = measure_before(args.before)
+    if before is not None:
+        print(row(f'IRB 140 DH, {args.before}', before))
     for label, params, setup in (('IRB 140 DH, this tree', thesis, motion()),
+                                 ('IRB 140 DH, box off CoM', box, motion()),
                                  ('IRB 140 URDF', urdf, motion()),
                                  ('Franka-like URDF', franka, motion(7, level_q6=False, rest=franka_rest))):
         t, q, qd, qdd = setup
@@ -169,6 +182,35 @@ def main():
         print(row(label, measure(params, t, q, qd, qdd, one_sample(analyze_sample, params, t, q, qd, qdd))))
     online_reference_line(thesis)
     solver_lines()
+
+
+def object_comparison(ball, box, rounds=5):
+    """The thesis's ball against the off-centre box on the same motion, the two measured in turn each round.
+
+    Per object the best direct-mode run over the motion and the median one-sample time of each round;
+    the best round of each is printed, and the box's ratio to the ball (target <= 1.1).
+    """
+    from slip_monitor.model import analyze, analyze_sample
+    from slip_monitor.model.analysis import warm_up
+    t, q, qd, qdd = motion()
+    batch, single = {'ball': [], 'box': []}, {'ball': [], 'box': []}
+    for params in (ball, box):
+        warm_up(params)
+    for _ in range(rounds):
+        for name, params in (('ball', ball), ('box', box)):
+            batch[name].append(best_of(3, lambda params=params: analyze(t, q, qd, qdd, params, mode='direct')))
+            sample = one_sample(analyze_sample, params, t, q, qd, qdd)
+            latencies = []
+            for k in range(SINGLE_SAMPLES // 4):
+                start = time.perf_counter()
+                sample(k)
+                latencies.append(time.perf_counter() - start)
+            single[name].append(float(np.median(latencies)))
+    for name in ('ball', 'box'):
+        print(f'{name:5s} direct mode {min(batch[name]) * 1e3:7.1f} ms   one sample p50 '
+              f'{min(single[name]) * 1e6:6.1f} us')
+    print(f'box / ball: direct {min(batch["box"]) / min(batch["ball"]):.3f}, one sample '
+          f'{min(single["box"]) / min(single["ball"]):.3f} (target <= 1.1)')
 
 
 def online_reference_line(params):
