@@ -21,6 +21,7 @@ COMMANDS = {
     'score': ('score', 'score the monitor against the physics cell over a set of motions'),
     'animate': ('animate', 'animate the gripper, the ball and the friction ellipsoids (Figure 3.6)'),
     'check-plan': ('check_plan', 'check a planned trajectory before it runs: slip, grip needed, slip-safe retiming'),
+    'warm-up': ('warm_up', 'compile the model into its cache (once after an install)'),
 }
 
 
@@ -51,7 +52,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         parser = build_parser(argv)
-    except ModuleNotFoundError as err:  # an optional package (README, "Optional packages")
+    except ModuleNotFoundError as err:  # an optional package (doc/development.md, "Optional packages")
         print(f'slip-monitor {_chosen(argv)}: needs the {err.name} package: pip install {err.name}', file=sys.stderr)
         return 2
     args = parser.parse_args(argv)
