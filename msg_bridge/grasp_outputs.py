@@ -23,6 +23,7 @@ One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 Units SI; stamps are integer ns of ROS time.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,11 +161,16 @@ def grip_advice_message(stamp_ns, joint_name, advice):
 
     A position-controlled soft object's advice is the widest gap (position)
     with F_ob there (effort); a force-controlled gripper's is the least grip
-    force (effort), with position NaN: there is no gap to command. None
-    when the advice is not feasible (no gap, or no force up to max_force,
-    meets the target): a controller gets no message rather than a number it
-    must not use.
+    force (effort) with position empty, as JointState allows: there is no
+    gap to command (advice.gap is NaN). None when the advice is not feasible
+    (no gap, or no force up to max_force, meets the target): a controller
+    gets no message rather than a number it must not use.
     """
     if not advice.feasible:
         return None
-    return joint_state_from_arrays(stamp_ns, [joint_name], [advice.gap], efforts=[advice.grip_force])
+    force_mode = math.isnan(advice.gap)
+    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0 if force_mode else advice.gap],
+                                  efforts=[advice.grip_force])
+    if force_mode:
+        msg.position = []
+    return msg

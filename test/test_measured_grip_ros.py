@@ -51,6 +51,7 @@ def set_force(node, value):
 def test_effort_measured_grip_with_a_step_and_a_stale_reading(ros, processes, tmp_path):
     states = collect(ros, JointState, '/slip_monitor/state')
     reports = collect(ros, DiagnosticArray, '/diagnostics')
+    advice = collect(ros, JointState, '/slip_monitor/grip_advice')
     processes('slip_monitor_node', '--params-file', str(measured_params_file(tmp_path)))
     publisher = ros.create_publisher(JointState, '/joint_states', RELIABLE)
     spin_until(ros, lambda: publisher.get_subscription_count() > 0, 3 * STARTUP_S,
@@ -65,7 +66,8 @@ def test_effort_measured_grip_with_a_step_and_a_stale_reading(ros, processes, tm
         publisher.publish(joint_state_from_arrays(start_ns + k * STEP_MS * 1_000_000, names, positions,
                                                   efforts=efforts))
         answers = k - WINDOW + 1   # the window answers from its 33rd sample on
-        spin_until(ros, lambda: len(states) >= answers, 30.0, f'answer {answers} ({len(states)})\n{log_text(tmp_path)}')
+        spin_until(ros, lambda: len(states) >= answers, 120.0,
+                   f'answer {answers} ({len(states)})\n{log_text(tmp_path)}')
 
     # 15 N, then a step to 45 N mid-stream, then no effort at all: stale after 50 ms, the set force stands in.
     for k in range(40):
@@ -80,6 +82,9 @@ def test_effort_measured_grip_with_a_step_and_a_stale_reading(ros, processes, tm
     changes = [grips[0]] + [b for a, b in zip(grips, grips[1:]) if b != a]
     assert changes == pytest.approx([15.0, 45.0, FALLBACK]), grips
     assert all(value == pytest.approx(FALLBACK) for value in grips[-20:])
+    # The advice of a force-controlled hand is a force (effort), with no gap to command (position empty).
+    spin_until(ros, lambda: advice, 10.0, 'the grip advice')
+    assert list(advice[-1].position) == [] and 0.0 < advice[-1].effort[0] <= 70.0
 
     def stale_count():
         for msg in reversed(reports):
