@@ -23,6 +23,7 @@ One sample k of a :class:`slip_monitor.model.GraspResult` becomes:
 Units SI; stamps are integer ns of ROS time.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,11 +35,10 @@ from msg_bridge.joint_state import joint_state_from_arrays, ns_to_stamp, read_re
 from slip_monitor.model.rotations import rot_to_quat
 
 CONTACT_FRAMES = ('contact_1', 'contact_2')
-# grasp_margin = Q (7.1) [N]; friction_use_i = Q_i (3.22), 1 = slip; no_object: the gripper is closed;
-# slip_probability_i = P(Q_i >= 1) under the calibrated uncertainty (doc/uncertainty.md), the slip flag without.
+# grasp_margin = Q (7.1) [N]; friction_use_i = Q_i (3.22), 1 = slip; no_object: the gripper is closed.
 STATE_FIELDS = ('grasp_margin', 'friction_use_1', 'friction_use_2', 'slip', 'slip_1', 'slip_2', 'grasp_lost',
                 'no_object', 'grip_force', 'normal_1', 'normal_2', 'tangential_1', 'tangential_2', 'f_t_max_1',
-                'f_t_max_2', 'slip_probability_1', 'slip_probability_2')
+                'f_t_max_2')
 FLAG_FIELDS = ('slip', 'slip_1', 'slip_2', 'grasp_lost', 'no_object')
 # RGBA of the markers: holding well, near the limit (above warn_quality), slipping.
 COLOR_OK = (0.1, 0.8, 0.1, 0.6)
@@ -68,17 +68,12 @@ def _wrench(stamp, frame_id, force, torque):
     return msg
 
 
-def sample_messages(stamp_ns, result, k=0, slip_probability=None):
-    """(state JointState, slip Bool) for sample k of a GraspResult, stamped stamp_ns [ns].
-
-    slip_probability: (2,) P(slip) of the sample's contacts (slip_monitor.model.probability); None: the slip flags.
-    """
+def sample_messages(stamp_ns, result, k=0):
+    """(state JointState, slip Bool) for sample k of a GraspResult, stamped stamp_ns [ns]."""
     normal, f_t_max, slip = result.normal_force[k], result.f_t_max[k], result.slip[k]
-    chance = slip if slip_probability is None else slip_probability
     numbers = (result.quality[k], result.quality_contacts[k, 0], result.quality_contacts[k, 1], bool(slip.any()),
                slip[0], slip[1], result.grasp_lost[k], result.mode == 'no_object', result.grip_force[k], normal[0],
-               normal[1], result.tangential_force[k, 0], result.tangential_force[k, 1], f_t_max[0], f_t_max[1],
-               chance[0], chance[1])
+               normal[1], result.tangential_force[k, 0], result.tangential_force[k, 1], f_t_max[0], f_t_max[1])
     state = record_message(stamp_ns, STATE_FIELDS, dict(zip(STATE_FIELDS, numbers)))
     return state, Bool(data=bool(slip.any()))
 
@@ -166,13 +161,16 @@ def grip_advice_message(stamp_ns, joint_name, advice):
 
     A position-controlled soft object's advice is the widest gap (position)
     with F_ob there (effort); a force-controlled gripper's is the least grip
-    force (effort), with position NaN: there is no gap to command. None
-    when the advice is not feasible (no gap, or no force up to max_force,
-    meets the target): a controller gets no message rather than a number it
-    must not use.
+    force (effort) with position empty, as JointState allows: there is no
+    gap to command (advice.gap is NaN). None when the advice is not feasible
+    (no gap, or no force up to max_force, meets the target): a controller
+    gets no message rather than a number it must not use.
     """
     if not advice.feasible:
         return None
-    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0], efforts=[advice.grip_force])
-    msg.position = [float(advice.gap)]    # NaN in force mode, which the builder (finite values only) refuses
+    force_mode = math.isnan(advice.gap)
+    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0 if force_mode else advice.gap],
+                                  efforts=[advice.grip_force])
+    if force_mode:
+        msg.position = []
     return msg
