@@ -93,7 +93,7 @@ def main():
         t, q, qd, qdd = motion(amplitude, h)
         predicted.append(float(np.max(probability(analyze(t, q, qd, qdd, params))[0])))
         truth = drawn_params(params, keys, rng.multivariate_normal(theta, uncertainty.covariance(keys)))
-        pose = palm_poses(q, truth.robot)
+        pose = palm_poses(q, truth)
         cell = Cell(truth, settings, pose[0], GAP)
         observed.append(simulate(cell, pose).first_slide is not None)
         print(f'run {run}: amplitude {amplitude * 1e3:.2f} mm, P(slip) {predicted[-1]:.3f}, '

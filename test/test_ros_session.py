@@ -46,7 +46,7 @@ def test_a_closed_loop_run_whose_recorder_fails_raises_the_recorders_error(monke
         raise OSError('the recorder could not start')
     monkeypatch.setattr(closed_loop, '_Recorder', failing_recorder)
     with pytest.raises(OSError, match='the recorder could not start'):
-        closed_loop._run_one(closed_loop.SCENARIOS['a'], 0.04765, None, 0.5, None, 0.01)
+        closed_loop._run_one(closed_loop.SCENARIOS['a'], closed_loop._thesis_play(0.04765, 2.5, 0.1), 0.5)
     assert not rclpy.ok()
 
 
