@@ -19,7 +19,6 @@ from test_planning import swing_plan
 
 from msg_bridge.trajectory import trajectory_from_plan
 from slip_monitor.commands.closed_loop import SLIP_BOUND
-from slip_monitor.nodes.sim_cell import PREEMPTED
 from slip_monitor.joints import stamp_to_ns
 from slip_monitor.planning.plan import evaluate_plan, make_plan
 from slip_monitor.sim.player import OBJECT_FIELDS
@@ -151,7 +150,9 @@ def test_goals_through_the_guard_to_the_cell(ros, processes, tmp_path):
     spin_until(ros, lambda: np.max(np.abs(positions(states[-1]) - held)) > 1e-3, GOAL_S, 'the first goal moving')
     second = send(ros, guard, goal_of(make_plan(ARM, [1.0], [home], [np.zeros(6)])))
     status, result = outcome(ros, first)
-    assert status == GoalStatus.STATUS_ABORTED and result.error_string == PREEMPTED
+    # Jazzy's joint_trajectory_controller ends a preempted goal so (its preempt_active_goal)
+    assert status == GoalStatus.STATUS_ABORTED and result.error_code == FollowJointTrajectory.Result.INVALID_GOAL
+    assert result.error_string == 'Current goal preempted by new incoming action.'
     status, _ = outcome(ros, second)
     assert status == GoalStatus.STATUS_SUCCEEDED
     np.testing.assert_allclose(positions(states[-1]), home, atol=1e-9)

@@ -57,8 +57,9 @@ MODEL_SECTIONS = ('robot', 'gripper', 'object', 'friction')
 FEEDBACK_PERIOD = 0.05
 # [s] of simulated time one tick steps at most.
 MAX_TICK_STEP = 0.02
-# What joint_trajectory_controller answers a goal that a newer one preempts.
-PREEMPTED = 'Current goal cancelled due to new incoming action.'
+# What Jazzy's joint_trajectory_controller answers (ABORTED, INVALID_GOAL) a goal that a newer one preempts;
+# Humble's ended it CANCELED with 'Current goal cancelled due to new incoming action.'.
+PREEMPTED = 'Current goal preempted by new incoming action.'
 
 
 def model_sections():
