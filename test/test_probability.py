@@ -243,15 +243,26 @@ def _analyze(capsys, *argv):
 
 
 def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(calibrated, tmp_path, capsys):
+    import json
+
     import matplotlib.image
     plain = tmp_path / 'plain.yaml'
     plain.write_text(calibrated.read_text().partition('    uncertainty:\n')[0])   # the same values, no uncertainty
-    without, with_ = (_analyze(capsys, '--params', path, '--plot', tmp_path / f'{path.stem}.png')
-                      for path in (plain, calibrated))
-    assert with_[:len(without) - 1] == without[:-1]               # all but the 'wrote PNG' line
-    assert [line.split(':')[0] for line in with_[len(without) - 1:-1]] == ['P(slip) contact 1', 'P(slip) contact 2']
+    without, with_ = (_analyze(capsys, '--params', path, '--json', tmp_path / f'{path.stem}.json',
+                               '--plot', tmp_path / f'{path.stem}.png') for path in (plain, calibrated))
+    assert with_[:len(without) - 2] == without[:-2]               # all but the 'wrote JSON', 'wrote PNG' lines
+    assert [line.split(':')[0] for line in with_[len(without) - 2:-2]] == ['P(slip) contact 1', 'P(slip) contact 2']
     heights = [matplotlib.image.imread(lines[-1].split()[-1]).shape[0] for lines in (without, with_)]
     assert heights[1] == 2 * heights[0]                        # the Q_i band and P(slip) panel below
+    documents = [json.loads((tmp_path / f'{path.stem}.json').read_text()) for path in (plain, calibrated)]
+    assert 'slip_probability' not in documents[0]
+    chance, result = documents[1]['slip_probability'], documents[1]['result']
+    p = np.array(chance['p'], dtype=float)
+    quality = np.array(result['quality_contacts'], dtype=float)
+    assert p.shape == quality.shape == np.array(chance['sigma_quality'], dtype=float).shape
+    assert np.all((p >= 0.0) & (p <= 1.0))
+    # P = Phi((sqrt(Q_i) - 1) / sigma_h): at least a half exactly where the point model slips (Q_i >= 1).
+    assert np.array_equal(p >= 0.5, quality >= 1.0) and 0 < np.count_nonzero(quality >= 1.0) < quality.size
 
 
 # --- decisions by probability ---------------------------------------------------

@@ -95,7 +95,7 @@ def run(args):
     if probability is not None:
         print('\n'.join(probability_lines(analysis, probability)))
     if args.json:
-        args.json.write_text(json.dumps(result_json(analysis, comparison), allow_nan=False))
+        args.json.write_text(json.dumps(result_json(analysis, comparison, probability), allow_nan=False))
         print(f'wrote {args.json}')
     if args.plot:
         plot_analysis(analysis, args.plot, comparison, probability=probability)

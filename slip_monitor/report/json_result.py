@@ -22,11 +22,14 @@ def _jsonable(value):
     return value
 
 
-def result_json(analysis, comparison=None):
+def result_json(analysis, comparison=None, probability=None):
     """Everything of a LogAnalysis as JSON-ready dicts; non-finite numbers (a lost grasp's Q_i) become null.
 
     ``joints``: the splines' q, q_d, q_dd on the model's grid and, per joint,
     their smoothing weight, achieved error and error bound (3.8.1).
+    ``slip_probability`` (only with probability, the (P, sigma_Q, sigma_h)
+    of log_slip_probability): per sample and contact, as ``result``'s
+    ``quality_contacts``.
     """
     fit = analysis.fit
     document = {
@@ -40,6 +43,8 @@ def result_json(analysis, comparison=None):
         'joints': _jsonable(dict(zip(('q', 'qd', 'qdd'), fit(analysis.result.t)), spline_lam=fit.smoothing_lam,
                                      spline_error=fit.error, spline_bound=fit.bound)),
     }
+    if probability is not None:
+        document['slip_probability'] = _jsonable(dict(zip(('p', 'sigma_quality', 'sigma_h'), probability)))
     if comparison is not None:
         document['comparison'] = {
             'first_slip_since_start_s': comparison.first_slip,
