@@ -71,6 +71,7 @@
       gripper_joint: gripper_finger_gap
       finger_gap: 0.0457                # q7 [m], as monitor.finger_gap
       target: 0.5                       # as monitor.advice_target: half the friction limit
+      max_probability: 0.0              # e.g. 1e-3 with a calibrated uncertainty section; 0 = target
       min_gap: 0.0264                   # [m] half the ball's 52.7 mm: squeezing harder crushes it
       retime: false
       # IRB 140 axis speeds (datasheet: 200, 200, 260, 360, 360, 450 deg/s) and a PG 70 finger speed.

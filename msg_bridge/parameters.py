@@ -19,6 +19,7 @@ from dataclasses import fields
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException, ParameterException
 
+from slip_monitor.model.uncertainty import uncertainty_from_dict
 from slip_monitor.settings import allowed, package_sections
 
 _TYPE_NAMES = {ParameterType.PARAMETER_BOOL: 'a bool', ParameterType.PARAMETER_INTEGER: 'an integer',
@@ -130,6 +131,18 @@ def declare_given(node, section, description):
         descriptor = ParameterDescriptor(name=name, type=value_type(value), description=description, read_only=True)
         values[name] = _declare(node, name, value, descriptor)
     return nest(values)
+
+
+def declare_uncertainty(node, params):
+    """The Uncertainty given to node under ``uncertainty.`` (read-only; unknown when none was given).
+
+    ValueError naming the parameter when the section does not fit params.
+    """
+    try:
+        return uncertainty_from_dict(declare_given(node, 'uncertainty', 'calibrated uncertainty (doc/uncertainty.md)'),
+                                     params)
+    except ValueError as err:
+        raise ValueError(f'parameter {err}') from None
 
 
 def unknown_parameters(node, foreign_sections=()):

@@ -248,6 +248,9 @@ class GuardSettings:
                                 'changeable at run time', 0.0, 0.5, lo_open=True, dynamic=True)
     target: float = setting('Q_i target: verdict, grip needed, retiming and grip advice keep every Q_i at or '
                             'below it', 0.0, 1.0, lo_open=True, hi_open=True)
+    max_probability: float = setting('P(slip) target instead of target: each plan and goal is held to the Q_i '
+                                     'at which P(slip) is this at its widest spread; needs the parameter file\'s '
+                                     'uncertainty section; 0 = use target', 0.0, 1.0, hi_open=True)
     min_gap: float = setting('tightest finger gap the gripper may close to [m]', 0.0, 0.5, lo_open=True)
     retime: bool = setting('publish the slip-safe time-optimal retiming of every plan on ~/plan_safe')
     velocity_limits: list = setting('joint speed limits [rad/s or m/s], one per arm joint, then the finger gap\'s '

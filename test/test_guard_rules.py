@@ -10,6 +10,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from scipy import stats
 from model_cases import THESIS
 from test_planning import NAMES, swing_plan, swing_samples
 
@@ -17,6 +18,7 @@ from slip_monitor.model import analyze
 from slip_monitor.planning.check import check_plan
 from slip_monitor.planning.guard import (check_joint_names, check_with_grip, decide_goal, GoalRefused, Refusal,
                                          unsafe_description)
+from slip_monitor.model.uncertainty import CovarianceGroup, Uncertainty
 from slip_monitor.planning.plan import make_plan
 from slip_monitor.settings import GuardSettings, node_defaults
 
@@ -104,3 +106,24 @@ def test_unknown_repeated_or_no_joints_are_invalid_joints(names):
 
 def test_arm_joints_in_any_order_and_the_gripper_joint_are_known():
     check_joint_names(list(reversed(NAMES)) + [SETTINGS.gripper_joint], SETTINGS)
+
+
+def test_a_probability_target_holds_the_goal_to_the_q_i_of_that_p_slip():
+    # With mu alone uncertain (sigma), Q_i >= 1 <=> mu' <= mu sqrt(Q_i): P(slip) = Phi((mu sqrt(Q_i) - mu) / sigma),
+    # so P(slip) <= p <=> Q_i <= (1 + z_p sigma / mu)^2. Sigma is chosen to put that below the safe swing's peak.
+    p, mu = 1e-3, THESIS.friction.mu
+    peak = checked(SAFE_S).assessment.check.peak_quality
+    wanted = 0.8 * peak
+    sigma = mu * (1.0 - np.sqrt(wanted)) / -stats.norm.ppf(p)
+    uncertainty = Uncertainty((CovarianceGroup('friction', ('friction.mu',), (mu,), (sigma ** 2,), 'least_squares',
+                                               12, 'SYNTHETIC test', '2026-12-22'),))
+    chance = settings(max_probability=p, on_unsafe='retime')
+    held = check_with_grip(swing_plan(SAFE_S), THESIS, chance, GAP, {}, uncertainty)
+    assert held.target == pytest.approx(wanted, rel=1e-9)
+    assert held.assessment.check.verdict == 'over target'
+    retiming = decide_goal(held, THESIS, chance).retiming
+    assert retiming.verified and retiming.duration > SAFE_S
+    finer = check_plan(retiming.plan, THESIS, gap=GAP, target=wanted, step=2.5e-4)
+    assert stats.norm.cdf((mu * np.sqrt(finer.peak_quality) - mu) / sigma) <= p * (1 + 1e-6)
+    with pytest.raises(ValueError, match='uncertainty section'):
+        check_with_grip(swing_plan(SAFE_S), THESIS, chance, GAP, {})

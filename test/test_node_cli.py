@@ -85,3 +85,9 @@ def test_ctrl_c_while_the_monitor_starts_ends_it_quietly():
     process.send_signal(signal.SIGINT)
     output = process.communicate(timeout=30)[0]
     assert process.returncode == 0 and 'Traceback' not in output, output
+
+
+@pytest.mark.ros
+def test_a_probability_target_without_an_uncertainty_section_gets_one_line():
+    line = run_node('slip_monitor.nodes.guard', '-p', 'guard.max_probability:=0.001')
+    assert 'guard.max_probability=0.001' in line and 'uncertainty section' in line

@@ -41,7 +41,7 @@ from trajectory_msgs.msg import JointTrajectory
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.follow_joint_trajectory import plan_from_goal, refusal_result, retimed_goal
 from msg_bridge.joint_state import joint_state_from_arrays
-from msg_bridge.parameters import declare_section, declare_tree
+from msg_bridge.parameters import declare_section, declare_tree, declare_uncertainty
 from msg_bridge.robot_description import params_with_robot_description
 from msg_bridge.trajectory import forecast_record, plan_from_trajectory, plan_record, trajectory_from_plan
 from slip_monitor.joints import stamp_to_ns
@@ -92,6 +92,10 @@ class SlipGuardNode(Node):
                 joint_limits(self._settings)
         except ValueError as err:
             raise ValueError(f'parameter {err}') from None
+        self._uncertainty = declare_uncertainty(self, self._params)
+        if self._settings.max_probability > 0.0 and not self._uncertainty.known:
+            raise ValueError(f'parameter guard.max_probability={self._settings.max_probability:g}: needs the '
+                             'parameter file\'s uncertainty section (slip-monitor calibrate writes it)')
         settings = self._settings
         self._gap = settings.finger_gap
         self._latest = {}
@@ -131,7 +135,9 @@ class SlipGuardNode(Node):
                          cancel_callback=lambda request: CancelResponse.ACCEPT)
         action = (f'; goals on ~/follow_joint_trajectory go to {settings.controller_action} '
                   f'(on_unsafe {settings.on_unsafe})' if settings.controller_action else '')
-        self.get_logger().info(f'target Q_i <= {settings.target:g}, horizon {settings.forecast_horizon:g} s, '
+        target = (f'P(slip) <= {settings.max_probability:g} (its Q_i target per plan)' if settings.max_probability
+                  else f'target Q_i <= {settings.target:g}')
+        self.get_logger().info(f'{target}, horizon {settings.forecast_horizon:g} s, '
                                f'retime {settings.retime}; joints {list(settings.joint_names)}{action}')
 
     def _on_set_parameters(self, parameters):
@@ -155,7 +161,8 @@ class SlipGuardNode(Node):
             self._plan_token += 1
             token = self._plan_token
         try:
-            checked = check_with_grip(plan_from_trajectory(msg), self._params, self._settings, self._gap, self._latest)
+            checked = check_with_grip(plan_from_trajectory(msg), self._params, self._settings, self._gap, self._latest,
+                                      self._uncertainty)
             checked = with_forecast(checked, self._params, self._settings)
         except ValueError as err:
             self._counts['rejected'] += 1
@@ -165,7 +172,7 @@ class SlipGuardNode(Node):
             return
         self._announce(checked, checked.forecaster, time.perf_counter() - began)
         if self._retimer is not None:
-            self._retimer.submit(partial(self._retime, checked.plan, checked.hold, checked.gap, token))
+            self._retimer.submit(partial(self._retime, checked, token))
 
     def _announce(self, checked, forecaster, seconds):
         """Publish a checked plan's verdict and grip, and forecast it while it runs (forecaster None: not)."""
@@ -199,7 +206,7 @@ class SlipGuardNode(Node):
             if not await self._controller_ready(settings.controller_wait):
                 raise GoalRefused(f'no controller: {settings.controller_action} did not answer within '
                                   f'guard.controller_wait={settings.controller_wait:g} s')
-            checked = check_with_grip(plan, self._params, settings, self._gap, self._latest)
+            checked = check_with_grip(plan, self._params, settings, self._gap, self._latest, self._uncertainty)
             decision = decide_goal(checked, self._params, settings)
         except GoalRefused as refused:
             return self._refuse(goal_handle, refused)
@@ -267,11 +274,13 @@ class SlipGuardNode(Node):
         goal_handle.abort()
         return refusal_result(refused)
 
-    def _retime(self, plan, hold, gap, token):
-        """Retime a plan (on the retiming thread) and publish it if no newer plan came meanwhile."""
+    def _retime(self, checked, token):
+        """Retime a CheckedPlan (on the retiming thread) and publish it if no newer plan came meanwhile."""
         began = time.perf_counter()
+        plan = checked.plan
         try:
-            retiming = retime_with_settings(plan, self._params, self._settings, gap, self._settings.target, hold)
+            retiming = retime_with_settings(plan, self._params, self._settings, checked.gap, checked.target,
+                                            checked.hold)
         except ValueError as err:
             self.get_logger().error(f'plan not retimed: {err}')
             return

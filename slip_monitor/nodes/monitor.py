@@ -34,7 +34,7 @@ from visualization_msgs.msg import MarkerArray
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.grasp_outputs import (CONTACT_FRAMES, contact_messages, friction_markers, grip_advice_message,
                                       sample_messages)
-from msg_bridge.parameters import declare_given, declare_section, declare_tree
+from msg_bridge.parameters import declare_section, declare_tree, declare_uncertainty
 from msg_bridge.robot_description import params_with_robot_description
 from slip_monitor.joints import JointStateError
 from slip_monitor.live.input_stats import ContactReport, InputStats, SampleThrottle
@@ -46,7 +46,6 @@ from slip_monitor.model.advice import grip_advice, probability_advice
 from slip_monitor.model.online import OnlineGrasp
 from slip_monitor.model.params import default_params_path, ros_parameters, with_defaults
 from slip_monitor.model.probability import SlipProbability
-from slip_monitor.model.uncertainty import uncertainty_from_dict
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
 
@@ -92,11 +91,7 @@ class SlipMonitorNode(Node):
         # The robot model (a URDF from /robot_description, when robot.source says so) names and counts the joints.
         self._params = params_with_robot_description(self, self._params)
         self._robot = robot_model(self._params.robot, self._params.gripper)
-        try:
-            self._uncertainty = uncertainty_from_dict(
-                declare_given(self, 'uncertainty', 'calibrated uncertainty (doc/uncertainty.md)'), self._params)
-        except ValueError as err:
-            raise ValueError(f'parameter {err}') from None
+        self._uncertainty = declare_uncertainty(self, self._params)
         self._probability = SlipProbability(self._params, self._uncertainty)
         self._probability.warm_up()
         self._chance = (None, None)   # (result, its P(slip)): a batch's steps share one result

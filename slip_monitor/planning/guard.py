@@ -19,7 +19,7 @@ from enum import Enum
 import numpy as np
 
 from slip_monitor.planning.assess import assess_plan, joint_map, retime_with_settings
-from slip_monitor.planning.check import grip_from_gaps
+from slip_monitor.planning.check import grip_from_gaps, plan_motion, probability_target
 from slip_monitor.planning.forecast import PlanForecaster
 from slip_monitor.planning.plan import with_start_state
 
@@ -45,14 +45,16 @@ class CheckedPlan:
 
     plan: the JointPlan as the controller runs it from the current joints;
     hold: {name: value} of the arm joints it omits; gap: finger gap [m];
-    assessment: PlanAssessment (check and grip; no scaling, no retiming);
-    forecaster: its PlanForecaster (None and grip None until
-    :func:`with_forecast`).
+    target: the Q_i target it is held to (guard.target, or the one
+    guard.max_probability gives); assessment: PlanAssessment (check and
+    grip; no scaling, no retiming); forecaster: its PlanForecaster (None and
+    grip None until :func:`with_forecast`).
     """
 
     plan: object
     hold: dict
     gap: float
+    target: float
     assessment: object
     forecaster: object
 
@@ -72,31 +74,40 @@ class GoalDecision:
     reason: str
 
 
-def check_with_grip(plan, params, settings, gap, latest):
+def check_with_grip(plan, params, settings, gap, latest, uncertainty=None):
     """CheckedPlan of a JointPlan, without its forecaster and grip (None: :func:`with_forecast` adds them).
 
     PlanError (a ValueError) naming what cannot be checked. settings:
     GuardSettings; gap: finger gap [m] when latest has none; latest: {joint
     name: position} last measured (the arm joints the plan omits are held
     there; the plan starts from them when its first point is later than 0;
-    the gripper joint, when there, is the finger gap).
+    the gripper joint, when there, is the finger gap); uncertainty: the
+    parameter file's Uncertainty, which settings.max_probability > 0 needs
+    (ValueError without it).
     """
     gap = latest.get(settings.gripper_joint, gap)
     hold = {name: value for name, value in latest.items() if name in settings.joint_names}
     current = [latest.get(name) for name in plan.joint_names]
     if all(value is not None for value in current):
         plan = with_start_state(plan, current)
-    assessment = assess_plan(plan, params, settings, gap=gap, scaling=False, retime=False, hold=hold, grip=False)
-    return CheckedPlan(plan, hold, gap, assessment, None)
+    target = settings.target
+    if settings.max_probability > 0.0:
+        if uncertainty is None:
+            raise ValueError('guard.max_probability needs the parameter file\'s uncertainty section')
+        target = probability_target(plan_motion(plan, joint_map(settings), gap, hold), params, uncertainty,
+                                    settings.max_probability)
+    assessment = assess_plan(plan, params, settings, gap=gap, target=target, scaling=False, retime=False, hold=hold,
+                             grip=False)
+    return CheckedPlan(plan, hold, gap, target, assessment, None)
 
 
 def with_forecast(checked, params, settings):
     """The CheckedPlan with its PlanForecaster and the grip it needs (the slow part: after the decision)."""
-    forecaster = PlanForecaster(checked.plan, params, joint_map(settings), checked.gap, settings.target,
+    forecaster = PlanForecaster(checked.plan, params, joint_map(settings), checked.gap, checked.target,
                                 settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
                                 settings.tracking_tolerance, hold=checked.hold, check=checked.assessment.check)
     # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them.
-    grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, settings.target, settings.min_gap)
+    grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, checked.target, settings.min_gap)
     return replace(checked, assessment=replace(checked.assessment, grip=grip), forecaster=forecaster)
 
 
@@ -138,7 +149,7 @@ def decide_goal(checked, params, settings):
     if settings.on_unsafe == 'reject':
         raise GoalRefused(f'{unsafe}; refused (guard.on_unsafe=reject)')
     try:
-        retiming = retime_with_settings(checked.plan, params, settings, checked.gap, settings.target, checked.hold)
+        retiming = retime_with_settings(checked.plan, params, settings, checked.gap, checked.target, checked.hold)
     except ValueError as err:
         raise GoalRefused(f'{unsafe}; cannot retime it: {err}') from None
     if retiming.plan is None or not retiming.verified:
