@@ -110,20 +110,21 @@ def test_arm_joints_in_any_order_and_the_gripper_joint_are_known():
 
 def test_a_probability_target_holds_the_goal_to_the_q_i_of_that_p_slip():
     # With mu alone uncertain (sigma), Q_i >= 1 <=> mu' <= mu sqrt(Q_i): P(slip) = Phi((mu sqrt(Q_i) - mu) / sigma),
-    # so P(slip) <= p <=> Q_i <= (1 + z_p sigma / mu)^2. Sigma is chosen to put that below the safe swing's peak.
+    # so P(slip) <= p <=> Q_i <= (1 + z_p sigma / mu)^2. Sigma puts that between the swing's Q_i at rest and
+    # guard.target, so the goal must be retimed slower than guard.target alone would.
     p, mu = 1e-3, THESIS.friction.mu
-    peak = checked(SAFE_S).assessment.check.peak_quality
-    wanted = 0.8 * peak
+    at_rest = checked(UNSAFE_S).assessment.check.quality_contacts[0].max()
+    wanted = 0.5 * (at_rest + SETTINGS.target)
     sigma = mu * (1.0 - np.sqrt(wanted)) / -stats.norm.ppf(p)
     uncertainty = Uncertainty((CovarianceGroup('friction', ('friction.mu',), (mu,), (sigma ** 2,), 'least_squares',
                                                12, 'SYNTHETIC test', '2026-12-22'),))
     chance = settings(max_probability=p, on_unsafe='retime')
-    held = check_with_grip(swing_plan(SAFE_S), THESIS, chance, GAP, {}, uncertainty)
+    held = check_with_grip(swing_plan(UNSAFE_S), THESIS, chance, GAP, {}, uncertainty)
     assert held.target == pytest.approx(wanted, rel=1e-9)
-    assert held.assessment.check.verdict == 'over target'
     retiming = decide_goal(held, THESIS, chance).retiming
-    assert retiming.verified and retiming.duration > SAFE_S
+    by_target = decide_goal(checked(UNSAFE_S), THESIS, settings(on_unsafe='retime')).retiming
+    assert retiming.verified and retiming.duration > by_target.duration
     finer = check_plan(retiming.plan, THESIS, gap=GAP, target=wanted, step=2.5e-4)
     assert stats.norm.cdf((mu * np.sqrt(finer.peak_quality) - mu) / sigma) <= p * (1 + 1e-6)
     with pytest.raises(ValueError, match='uncertainty section'):
-        check_with_grip(swing_plan(SAFE_S), THESIS, chance, GAP, {})
+        check_with_grip(swing_plan(UNSAFE_S), THESIS, chance, GAP, {})

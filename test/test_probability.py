@@ -246,6 +246,7 @@ def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(c
     import json
 
     import matplotlib.image
+    from scipy import stats
     plain = tmp_path / 'plain.yaml'
     plain.write_text(calibrated.read_text().partition('    uncertainty:\n')[0])   # the same values, no uncertainty
     without, with_ = (_analyze(capsys, '--params', path, '--json', tmp_path / f'{path.stem}.json',
@@ -261,8 +262,10 @@ def test_analyze_adds_the_probability_only_when_the_file_knows_its_uncertainty(c
     quality = np.array(result['quality_contacts'], dtype=float)
     assert p.shape == quality.shape == np.array(chance['sigma_quality'], dtype=float).shape
     assert np.all((p >= 0.0) & (p <= 1.0))
-    # P = Phi((sqrt(Q_i) - 1) / sigma_h): at least a half exactly where the point model slips (Q_i >= 1).
-    assert np.array_equal(p >= 0.5, quality >= 1.0) and 0 < np.count_nonzero(quality >= 1.0) < quality.size
+    # P = Phi((sqrt(Q_i) - 1) / sigma_h), the section's definition, from the document's own Q_i and sigma_h.
+    spread = np.array(chance['sigma_h'], dtype=float)
+    assert np.all(spread > 0.0)
+    np.testing.assert_allclose(p, stats.norm.cdf((np.sqrt(quality) - 1.0) / spread), rtol=1e-9, atol=1e-12)
 
 
 # --- decisions by probability ---------------------------------------------------
