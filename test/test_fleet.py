@@ -36,6 +36,7 @@ from slip_monitor.logs.joint_log import write_joint_log
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.log_analysis import LogOptions
+from slip_monitor.share import executable
 
 BIN = Path(sys.executable).parent
 # Above the made bags' 500 messages and 2001 model points (2 s at 250 Hz, 1 ms steps), below the big bag's.
@@ -166,7 +167,7 @@ def _parts(out):
 
 
 def _fleet_argv(root, out, *extra):
-    return [str(BIN / 'slip-monitor'), 'fleet', str(root), '--out', str(out), '--max-samples', str(MAX_SAMPLES),
+    return [executable('slip-monitor'), 'fleet', str(root), '--out', str(out), '--max-samples', str(MAX_SAMPLES),
             '--logs-per-task', '1', '--no-progress', *extra]
 
 

@@ -278,3 +278,26 @@ def test_online_grasp_never_raises_on_a_backlog(start_ns, samples, size):
         if step is not None and step.result is not None:
             assert step.stamp_ns is not None and not np.isnan(step.result.quality_contacts[step.index]).any()
     online.finish()
+
+
+def test_a_measured_grip_is_the_newest_reading_at_the_estimate_and_a_reset_forgets_the_old_ones():
+    from slip_monitor.model.params import GripForceParams
+    force = 30.0
+    params = dataclasses.replace(PARAMS, gripper=dataclasses.replace(
+        PARAMS.gripper, grip_force=GripForceParams(source='measured', force=force)))
+    t, q = short_chirp()
+    online = OnlineGrasp(params)
+    sent, checked = [], 0
+    # 200 samples, then the stamps jump back to the start (a reset) and 100 more, each with a reading of its own.
+    for k, (j, reading) in enumerate([(j, 10.0 + 0.1 * j) for j in range(200)] +
+                                     [(j, 50.0 + 0.1 * j) for j in range(100)]):
+        stamp = round(t[j] * NS)
+        step = online.push(Sample(stamp_ns=stamp, q=q[j], grasp='', grip_force=reading))
+        if step.reset:
+            sent = []
+        sent.append((stamp, reading))
+        if step.result is not None:
+            newest = max((s, r) for s, r in sent if s <= step.stamp_ns)
+            assert step.result.grip_force[step.index] == pytest.approx(newest[1], rel=1e-12), k
+            checked += 1
+    assert online.window.resets == 1 and checked > 200

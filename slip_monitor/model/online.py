@@ -41,7 +41,7 @@ from slip_monitor.model.analysis import (MODES, GraspResult, analyze_sample, dir
 from slip_monitor.model.motion import ReferenceMotion, arm_motion
 from slip_monitor.model.robot import robot_model
 from slip_monitor.model.slip import SlipRegion
-from slip_monitor.model.smoothing import JointStateWindow, SampleOutcome
+from slip_monitor.model.smoothing import JointStateWindow, MIN_STEP, SampleOutcome
 from slip_monitor.units import NS_PER_S
 
 
@@ -230,6 +230,9 @@ class OnlineGrasp:
             self._grips.append((t, float(getattr(sample, 'grip_force', math.nan))))
         if self.window.resets != self._resets_seen:
             self._resets_seen = self.window.resets
+            # The readings before a reset are of the closed window (a stamp jumped back: later times than the new).
+            kept = [self._grips[-1]] if outcome.taken else []
+            self._grips = deque(kept, maxlen=self.window.capacity)
             self._pending_reset = self.window.last_reset_reason
             self._pending_events += self.tracker.close()
             self._reference = None
@@ -322,12 +325,12 @@ class OnlineGrasp:
 
     def grip_at(self, t):
         """The grip reading [N] of the newest sample at or before t [s] (seconds since the origin), NaN if none."""
-        reading = math.nan
-        for sample_t, grip in self._grips:
-            if sample_t > t:
-                break
-            reading = grip
-        return reading
+        # From the newest: an estimate lags the newest sample by the delay, a few samples. A sample stamped at
+        # the estimate's time counts though the seconds differ in the last bits (newest - delay).
+        for sample_t, grip in reversed(self._grips):
+            if sample_t <= t + MIN_STEP:
+                return grip
+        return math.nan
 
     def _model(self, t, estimate):
         grip = self.grip_at(estimate.t)
