@@ -174,9 +174,14 @@ def grip_advice_message(stamp_ns, joint_name, advice):
     """
     if not advice.feasible:
         return None
-    force_mode = math.isnan(advice.gap)
-    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0 if force_mode else advice.gap],
-                                  efforts=[advice.grip_force])
-    if force_mode:
+    return grip_message(stamp_ns, joint_name, advice.gap, advice.grip_force)
+
+
+def grip_message(stamp_ns, joint_name, gap, force, frame_id=''):
+    """JointState of a grip to command: position [gap] [m], empty when gap is NaN (a set force); effort [force] [N]."""
+    set_force = math.isnan(gap)
+    msg = joint_state_from_arrays(stamp_ns, [joint_name], [0.0 if set_force else gap], efforts=[force],
+                                  frame_id=frame_id)
+    if set_force:
         msg.position = []
     return msg

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from scipy import stats
 from model_cases import THESIS
-from test_planning import NAMES, swing_plan, swing_samples
+from test_planning import COLUMN, G, lift_plan, NAMES, quintic, swing_plan, swing_samples
 
 from slip_monitor.model import analyze
 from slip_monitor.planning.check import check_plan
 from slip_monitor.planning.guard import (check_joint_names, check_with_grip, decide_goal, GoalRefused, Refusal,
-                                         unsafe_description)
+                                         unsafe_description, with_forecast)
 from slip_monitor.model.uncertainty import CovarianceGroup, Uncertainty
 from slip_monitor.planning.plan import make_plan
 from slip_monitor.settings import GuardSettings, node_defaults
@@ -128,3 +128,24 @@ def test_a_probability_target_holds_the_goal_to_the_q_i_of_that_p_slip():
     assert stats.norm.cdf((mu * np.sqrt(finer.peak_quality) - mu) / sigma) <= p * (1 + 1e-6)
     with pytest.raises(ValueError, match='uncertainty section'):
         check_with_grip(swing_plan(UNSAFE_S), THESIS, chance, GAP, {})
+
+
+def test_a_force_controlled_gripper_needs_the_least_force_of_the_whole_plan_and_no_gap():
+    # The lift held by a set force: F* = m |g + a| / (2 mu sqrt(target)) at each instant (test_planning), the
+    # plan's grip the largest of them; its advice message carries that force and no position.
+    import math
+
+    from msg_bridge.grasp_outputs import grip_message
+    from slip_monitor.model.params import GripForceParams
+    L, T0 = 0.3, 0.25
+    column = replace(COLUMN, gripper=replace(COLUMN.gripper, grip_force=GripForceParams(source='constant', force=0.01)))
+    held = with_forecast(check_with_grip(lift_plan(L, T0), column, SETTINGS, GAP, {}), column, SETTINGS)
+    t = np.arange(0.0, T0 + 1e-9, 1e-4)
+    mu, m = column.friction.mu, column.object.mass
+    least = m * np.abs(G + quintic(L, T0, t)[2]) / (2 * mu * math.sqrt(SETTINGS.target))
+    grip = held.assessment.grip
+    assert held.forecaster.force_controlled and grip.feasible
+    assert grip.grip_force == pytest.approx(least.max(), rel=1e-3) and grip.max_quality <= SETTINGS.target + 1e-6
+    message = grip_message(0, 'finger', math.nan, grip.grip_force, 'plan')
+    assert list(message.position) == [] and list(message.effort) == [grip.grip_force]
+    assert message.header.frame_id == 'plan'

@@ -334,6 +334,33 @@ def test_forecast_window_and_early_advice_on_the_lift_by_hand():
     assert not off.on_plan and off.source == 'reactive' and off.max_quality == 0.7 and not off.alarm
 
 
+def test_a_force_controlled_gripper_is_advised_the_largest_least_force_ahead_by_hand():
+    # The same lift held by a set force F: N_i = F (the closing axis is horizontal, lambda_n = 0), so
+    # Q_i = (m (g + a) / (2 mu F))^2 and the least force at an instant is F* = m |g + a| / (2 mu sqrt(target)).
+    from slip_monitor.model.params import GripForceParams
+    from slip_monitor.planning.forecast import PlanForecaster
+    L, T0, target, horizon = 0.3, 0.25, 0.5, 0.1
+    column = dataclasses.replace(COLUMN, gripper=dataclasses.replace(
+        COLUMN.gripper, grip_force=GripForceParams(source='constant', force=5.0)))
+    plan = lift_plan(L, T0)
+    forecaster = PlanForecaster(plan, column, DEFAULT_JOINTS, GAP, target, 0.03, horizon, 0.05, 1e-3)
+    mu, m = THESIS.friction.mu, THESIS.object.mass
+    t = np.arange(0.0, T0 + 1e-9, 1e-3)
+    least = m * np.abs(G + quintic(L, T0, t)[2]) / (2 * mu * math.sqrt(target))
+    for tau in (0.0, 0.03, 0.06, 0.12, 0.2):
+        on = DEFAULT_JOINTS.model_joints(plan, evaluate_plan(plan, [tau])[0], GAP)[0, :6]
+        forecast = forecaster.at(tau, on)
+        window = (t >= tau - 1e-12) & (t <= tau + horizon + 1e-12)
+        assert forecast.advice_feasible and math.isnan(forecast.advice_gap)
+        assert forecast.advice_force == pytest.approx(least[window].max(), rel=1e-4)
+    capped = dataclasses.replace(column, gripper=dataclasses.replace(
+        column.gripper, grip_force=GripForceParams(source='constant', force=0.01, max_force=0.5 * least.max())))
+    # The window at tau = 0 holds the acceleration's peak (t = 0.053 s), where F* is largest.
+    refused = PlanForecaster(plan, capped, DEFAULT_JOINTS, GAP, target, 0.03, horizon, 0.05, 1e-3).at(
+        0.0, DEFAULT_JOINTS.model_joints(plan, evaluate_plan(plan, [0.0])[0], GAP)[0, :6])
+    assert not refused.advice_feasible and math.isnan(refused.advice_force)
+
+
 def test_adaptive_grid_gives_the_full_grids_answer():
     from slip_monitor.planning.check import check_motion
     for T0, gap in ((0.45, 0.0475), (0.9, GAP)):

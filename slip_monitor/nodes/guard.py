@@ -40,7 +40,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from msg_bridge.diagnostics import diagnostic_array, diagnostic_status
 from msg_bridge.follow_joint_trajectory import plan_from_goal, refusal_result, retimed_goal
-from msg_bridge.joint_state import joint_state_from_arrays
+from msg_bridge.grasp_outputs import grip_message
 from msg_bridge.parameters import declare_section, declare_tree, declare_uncertainty
 from msg_bridge.robot_description import params_with_robot_description
 from msg_bridge.trajectory import forecast_record, plan_from_trajectory, plan_record, trajectory_from_plan
@@ -183,8 +183,9 @@ class SlipGuardNode(Node):
         check, grip = assessment.check, assessment.grip
         self._plan_check.publish(plan_record(start_ns, assessment, seconds))
         if grip.feasible:
-            self._grip_advice.publish(joint_state_from_arrays(start_ns, [settings.gripper_joint], [grip.gap],
-                                                              efforts=[grip.grip_force], frame_id='plan'))
+            # A force-controlled gripper is told its force alone: the gap is the plan's, not one to command.
+            gap = math.nan if assessment.force_controlled else grip.gap
+            self._grip_advice.publish(grip_message(start_ns, settings.gripper_joint, gap, grip.grip_force, 'plan'))
         values = {'first_slip_s': check.first_slip if check.first_slip is not None else math.nan,
                   'peak_quality': check.peak_quality, 'peak_time_s': check.peak_time, 'margin': check.margin,
                   'grip_gap_m': grip.gap, 'grip_force_N': grip.grip_force, 'check_s': seconds,
@@ -321,9 +322,9 @@ class SlipGuardNode(Node):
         self._counts['forecasts'] += 1
         self._counts['off_plan'] += not forecast.on_plan
         self._forecast.publish(forecast_record(stamp_ns, forecast, settings.forecast_horizon))
-        if math.isfinite(forecast.advice_gap):
-            self._grip_advice.publish(joint_state_from_arrays(stamp_ns, [settings.gripper_joint], [forecast.advice_gap],
-                                                              efforts=[forecast.advice_force], frame_id='forecast'))
+        if math.isfinite(forecast.advice_gap) or math.isfinite(forecast.advice_force):
+            self._grip_advice.publish(grip_message(stamp_ns, settings.gripper_joint, forecast.advice_gap,
+                                                   forecast.advice_force, 'forecast'))
         if forecast.alarm and not self._alarm:
             self.get_logger().warning(f'forecast: slip in {forecast.time_to_slip:.3f} s (plan time {tau:.3f} s, '
                                       f'max Q_i {forecast.max_quality:.3g}, source {forecast.source})')

@@ -10,7 +10,11 @@ advice is the gap the gripper must be at now so that, closing at
 
 with g*(t') the widest gap keeping both Q_i <= target at t'
 (:func:`~slip_monitor.planning.check.widest_gaps`) and H_a the horizon
-plus the time to close from d_e to the tightest allowed gap. When the
+plus the time to close from d_e to the tightest allowed gap. A
+force-controlled gripper (grip source constant or measured) is advised in
+force instead: the largest of the per-sample least forces F*(t')
+(:func:`~slip_monitor.model.advice.least_force`) over [tau, tau + horizon],
+with no gap (its force is set, not reached by closing). When the
 measured joints leave the plan by more than ``tracking_tolerance`` the
 forecast says so and carries the reactive estimate instead.
 """
@@ -20,8 +24,9 @@ import math
 
 import numpy as np
 
+from slip_monitor.model.advice import least_force
 from slip_monitor.model.friction import object_force
-from slip_monitor.planning.check import check_motion, DEFAULT_STEP, plan_motion, widest_gaps
+from slip_monitor.planning.check import analyze_motion, check_motion, DEFAULT_STEP, plan_motion, widest_gaps
 from slip_monitor.planning.plan import evaluate_plan
 
 # A change of the finger gap smaller than this does not re-run the plan's check [m].
@@ -41,8 +46,9 @@ class Forecast:
     time_to_slip: [s] until the first predicted Q_i >= 1 (0 = slipping now,
     inf = none within the horizon, nan = unknown); alarm: slip within the
     horizon; advice_gap [m], advice_force [N]: the grip to be at now
-    (advice_feasible False: even the tightest gap is not enough, advice_gap is
-    then that gap); source: 'plan' or 'reactive'.
+    (advice_feasible False: even the tightest gap, or max_force, is not
+    enough, advice_gap is then that gap; a force-controlled gripper's
+    advice_gap is nan); source: 'plan' or 'reactive'.
     """
 
     plan_time: float
@@ -78,8 +84,15 @@ class PlanForecaster:
             self.check = check_motion(self.motion, params, target)
         else:
             self.motion, self.check = check.motion, check
-        self.needed, _ = widest_gaps(self.motion, params, target, min_gap, ADVICE_GAP_TOLERANCE)
-        self.advice_horizon = horizon + (params.object.diameter - min_gap) / gripper_speed
+        self.force_controlled = params.gripper.grip_force.source != 'polynomial'
+        if self.force_controlled:
+            # The wrenches do not depend on the set force, so one run gives every sample's least force.
+            lam = analyze_motion(self.motion, params, mode='direct').lam
+            self.needed = np.array([least_force(lam[k:k + 1], params, target)[0] for k in range(len(lam))])
+            self.advice_horizon = horizon
+        else:
+            self.needed, _ = widest_gaps(self.motion, params, target, min_gap, ADVICE_GAP_TOLERANCE)
+            self.advice_horizon = horizon + (params.object.diameter - min_gap) / gripper_speed
 
     @property
     def duration(self):
@@ -97,15 +110,19 @@ class PlanForecaster:
         return np.flatnonzero((t >= start) & (t <= start + length))
 
     def advice(self, tau):
-        """(gap [m], feasible) the gripper should be at now, at plan time tau (module doc)."""
+        """(gap [m], force [N], feasible): the grip to be at now, at plan time tau (module doc)."""
         window = self._window(tau, self.advice_horizon)
         if not window.size:
-            return math.nan, False
+            return math.nan, math.nan, False
         needed = self.needed[window]
+        if self.force_controlled:
+            return (math.nan, math.nan, False) if np.any(np.isnan(needed)) else (math.nan, float(np.max(needed)), True)
         if np.any(np.isnan(needed)):
-            return self.min_gap, False
-        ahead = np.maximum(self.motion.t[window] - tau, 0.0)
-        return float(min(np.min(needed + self.speed * ahead), self.params.object.diameter)), True
+            gap, feasible = self.min_gap, False
+        else:
+            ahead = np.maximum(self.motion.t[window] - tau, 0.0)
+            gap, feasible = float(min(np.min(needed + self.speed * ahead), self.params.object.diameter)), True
+        return gap, float(object_force([gap], self.params.object.diameter, self.params.object.force_poly)[0]), feasible
 
     def at(self, tau, measured, reactive=None):
         """Forecast at plan time tau [s] for measured joints (n,) in plan order (nan = not measured).
@@ -116,10 +133,7 @@ class PlanForecaster:
         planned = evaluate_plan(self.plan, [min(max(tau, 0.0), self.duration)])[0][0]
         deviation = np.abs(np.asarray(measured, dtype=float) - planned)
         error = float(np.nanmax(deviation)) if np.any(np.isfinite(deviation)) else math.nan
-        gap, feasible = self.advice(tau)
-        force = math.nan
-        if math.isfinite(gap):
-            force = float(object_force([gap], self.params.object.diameter, self.params.object.force_poly)[0])
+        gap, force, feasible = self.advice(tau)
         if not error <= self.tolerance:
             if reactive is None:
                 return Forecast(tau, False, error, math.nan, math.nan, False, gap, force, feasible, SOURCE_REACTIVE)

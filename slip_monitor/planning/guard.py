@@ -19,7 +19,7 @@ from enum import Enum
 import numpy as np
 
 from slip_monitor.planning.assess import assess_plan, joint_map, retime_with_settings
-from slip_monitor.planning.check import grip_from_gaps, plan_motion, probability_target
+from slip_monitor.planning.check import force_needed, grip_from_gaps, plan_motion, probability_target
 from slip_monitor.planning.forecast import PlanForecaster
 from slip_monitor.planning.plan import with_start_state
 
@@ -106,8 +106,12 @@ def with_forecast(checked, params, settings):
     forecaster = PlanForecaster(checked.plan, params, joint_map(settings), checked.gap, checked.target,
                                 settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
                                 settings.tracking_tolerance, hold=checked.hold, check=checked.assessment.check)
-    # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them.
-    grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, checked.target, settings.min_gap)
+    # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them. A force-controlled
+    # gripper's is the least force over the whole plan.
+    if forecaster.force_controlled:
+        grip = force_needed(forecaster.motion, params, checked.target)
+    else:
+        grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, checked.target, settings.min_gap)
     return replace(checked, assessment=replace(checked.assessment, grip=grip), forecaster=forecaster)
 
 
