@@ -33,6 +33,8 @@ ARM = [f'joint_{i}' for i in range(1, 7)]
 GAP_JOINT = 'gripper_finger_gap'
 LEVEL = np.array([0.0, 0.0, 0.0, 0.0, 0.0, np.radians(-26.0)])
 NS = 1_000_000_000
+# An answer describes its sample through float seconds since the stream's first stamp: equal to within this [ns].
+STAMP_SLACK_NS = 1000
 UD_LOG = Path(__file__).resolve().parents[1] / 'data' / 'experiments' / 'UD-7.csv'
 # [s] The replays' first stamp with /clock: not the default, so that the parameter is seen to act.
 CLOCK_START_S = 2.5
@@ -215,7 +217,7 @@ class Feeder:
                 self.last_good = (self.send(names=ARM + [GAP_JOINT], positions=np.r_[LEVEL, gap]), np.r_[LEVEL, gap])
         if wait:
             stamp = self.last_good[0]
-            spin_until(self.node, lambda: any(described(m) >= stamp for m in self.states), 10.0,
+            spin_until(self.node, lambda: any(answers(m, stamp) for m in self.states), 10.0,
                        f'the answer to the sample stamped {stamp}')
         return self.last_good[0]
 
@@ -223,6 +225,11 @@ class Feeder:
 def described(state):
     """The stamp of the input sample a ~/state answers (its stamp + estimation.delay) [ns]."""
     return stamp_to_ns(state.header.stamp) + round(PARAMS.estimation.delay * NS)
+
+
+def answers(state, stamp_ns):
+    """The ~/state answers the sample stamped stamp_ns: its stamp went through float seconds (the node's t)."""
+    return abs(described(state) - stamp_ns) <= STAMP_SLACK_NS
 
 
 def _set_gap(node, client, value):
@@ -270,7 +277,7 @@ def test_bad_samples_are_counted_by_reason_and_the_node_answers_after_each(ros, 
         feed.send(**sample)
         expected[reason] = expected.get(reason, 0) + 1
         after = feed.good(2)
-        assert any(described(m) == after for m in states), f'no answer after a {reason} sample'
+        assert any(answers(m, after) for m in states), f'no answer after a {reason} sample'
     stamp, positions = feed.last_good
     feed.send(stamp_ns=stamp, positions=positions)                                  # an exact repeat: dropped
     feed.send(stamp_ns=stamp, positions=_with_joint(1e-4, joint=0))                 # a correction: kept
@@ -341,23 +348,27 @@ def test_a_burst_queued_behind_a_callback_is_taken_and_answered_in_one_model_run
     feed = Feeder(ros, states)
     feed.wait_for_monitor()
     warm_up = PARAMS.estimation.window + 5
-    for _ in range(warm_up):
-        feed.send(stamp_ns=time.time_ns())
-        time.sleep(0.005)
+
+    def fill_window():
+        for _ in range(warm_up):
+            feed.send(stamp_ns=time.time_ns())
+            time.sleep(0.005)
+    fill_window()
     spin_until(ros, lambda: states, 10.0, 'the first answer')
+    # That wait may outlast estimation.max_gap, and a burst after such a gap would reset the window and find
+    # it too short to answer: a fresh run of samples right before the burst keeps it whole.
+    fill_window()
     last = time.time_ns()
     stamps = []
     for _ in range(burst):
         last = max(time.time_ns(), last + 1)
         stamps.append(feed.send(stamp_ns=last, spin=False))
-    spin_until(ros, lambda: any(described(m) >= stamps[-1] for m in states), 10.0, 'the answer to the burst')
-    # An answer's stamp is its sample's less the delay, through float seconds: equal to within a microsecond.
-    described_ns = np.array([described(m) for m in states])
-    answered = [s for s in stamps if np.min(np.abs(described_ns - s)) <= 1000]
+    spin_until(ros, lambda: any(answers(m, stamps[-1]) for m in states), 10.0, 'the answer to the burst')
+    answered = [s for s in stamps if any(answers(m, s) for m in states)]
 
     def reported():
         status = input_status(reports)
-        return status and int(status[2]['received']) >= warm_up + burst
+        return status and int(status[2]['received']) >= 2 * warm_up + burst
     spin_until(ros, reported, 5.0, 'the burst reported')
     values = input_status(reports)[2]
     assert accounted(values) and answered == stamps and int(values['decimated']) == 0
