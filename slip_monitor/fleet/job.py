@@ -49,8 +49,6 @@ class FleetJob:
 
 
 @lru_cache(maxsize=16)
-# A worker reads each parameter file once: most logs of a fleet share one.
-@lru_cache(maxsize=16)
 def _params(path):
     return load_params(path)
 
