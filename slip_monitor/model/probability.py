@@ -25,6 +25,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy import special
 
+from slip_monitor.model.friction import _polynomial_force
 from slip_monitor.model.params import object_width
 from slip_monitor.model.uncertainty import force_poly_key
 from slip_monitor.model.vectors import compiled
@@ -61,7 +62,10 @@ class SlipProbability:
         self._force_poly = np.asarray(params.object.force_poly, dtype=float)
         self._covariance = parameter_covariance(params, uncertainty)
         power_law = friction.patch == 'power_law'
-        polynomial = params.gripper.grip_force.source == 'polynomial'
+        # The squeeze behind a polynomial grip enters only p_ob's terms: without their covariance it is not sought.
+        degree = len(params.object.force_poly)
+        polynomial = (params.gripper.grip_force.source == 'polynomial'
+                      and bool(np.any(self._covariance[1:1 + degree])))
         # One array of scalars: each argument of a compiled call costs the live path a microsecond.
         self._scalars = np.array([friction.mu, friction.contact_radius_c if power_law else 0.0,
                                   friction.contact_radius_gamma if power_law else 0.0, params.object.mass,
@@ -72,6 +76,11 @@ class SlipProbability:
 
         sigma_h: the spread of h / mu_0 = sqrt(Q_i) - mu / mu_0, so that P = Phi((sqrt(Q_i) - 1) / sigma_h).
         """
+        if not self.known:
+            # What the core gives without a covariance: the slip flag, a lost grasp (non-finite Q_i) slipping.
+            quality = np.asarray(result.quality_contacts, dtype=float)
+            zeros = np.zeros(quality.shape)
+            return np.where(~np.isfinite(quality) | (quality >= 1.0), 1.0, 0.0), zeros, zeros.copy()
         # Contiguous float arrays always: one compiled signature, loaded by warm_up, never compiled in the sample path.
         fields = (result.grip_force, result.normal_force, result.tangential_force, result.torsion, result.f_t_max,
                   result.m_n_max, result.quality_contacts)
@@ -124,10 +133,7 @@ def _squeeze_of(force, force_poly, width):
     lo, hi = 0.0, width
     for _ in range(SQUEEZE_BISECTIONS):
         middle = 0.5 * (lo + hi)
-        value = 0.0
-        for coefficient in force_poly:   # Horner, as friction's F_ob
-            value = (value + coefficient) * middle
-        if value < force:
+        if _polynomial_force(middle, force_poly) < force:
             lo = middle
         else:
             hi = middle
