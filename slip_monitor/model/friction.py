@@ -72,9 +72,9 @@ def grip_force(gap, params, measured=None):
 
 @compiled
 def _grip_forces(gap, measured, source, width, force_poly, force):
-    squeeze = width - gap
     if source == 0:
-        return np.where(squeeze > 0.0, _polynomial_force(squeeze, force_poly), 0.0)
+        return _object_force(gap, width, force_poly)
+    squeeze = width - gap
     held = np.where(np.isnan(measured), force, measured) if source == 2 else np.full(gap.size, force)
     return np.where(squeeze > 0.0, held, 0.0)
 
