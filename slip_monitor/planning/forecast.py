@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from slip_monitor.model.advice import least_force
-from slip_monitor.model.friction import object_force
+from slip_monitor.model.friction import grip_force
 from slip_monitor.planning.check import analyze_motion, check_motion, DEFAULT_STEP, plan_motion, widest_gaps
 from slip_monitor.planning.plan import evaluate_plan
 
@@ -92,7 +92,7 @@ class PlanForecaster:
             self.advice_horizon = horizon
         else:
             self.needed, _ = widest_gaps(self.motion, params, target, min_gap, ADVICE_GAP_TOLERANCE)
-            self.advice_horizon = horizon + (params.object.diameter - min_gap) / gripper_speed
+            self.advice_horizon = horizon + (params.object.width_m - min_gap) / gripper_speed
 
     @property
     def duration(self):
@@ -121,8 +121,8 @@ class PlanForecaster:
             gap, feasible = self.min_gap, False
         else:
             ahead = np.maximum(self.motion.t[window] - tau, 0.0)
-            gap, feasible = float(min(np.min(needed + self.speed * ahead), self.params.object.diameter)), True
-        return gap, float(object_force([gap], self.params.object.diameter, self.params.object.force_poly)[0]), feasible
+            gap, feasible = float(min(np.min(needed + self.speed * ahead), self.params.object.width_m)), True
+        return gap, float(grip_force([gap], self.params)[0]), feasible
 
     def at(self, tau, measured, reactive=None):
         """Forecast at plan time tau [s] for measured joints (n,) in plan order (nan = not measured).
