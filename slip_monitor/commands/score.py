@@ -18,11 +18,9 @@ import json
 from dataclasses import asdict
 from pathlib import Path
 
-from slip_monitor.model import load_params
 from slip_monitor.model.params import default_params_path
-from slip_monitor.model.robot import robot_model
 from slip_monitor.sim.score import motions, overall, preset_motions, score_motion
-from slip_monitor.sim.settings import CellSettings, home_joints
+from slip_monitor.sim.setups import load_setup
 from slip_monitor.warm_up import say_if_cold
 
 
@@ -46,15 +44,14 @@ def _fmt(value, scale=1.0, unit=''):
 
 def run(args):
     path = default_params_path() if args.params is None else args.params
-    params = load_params(path)
-    settings = CellSettings.for_file(path)
+    setup = load_setup(path)
+    params, settings = setup.params, setup.cell
     if not 0.0 < args.rate <= 1.0 / settings.timestep:
         raise ValueError(f'--rate={args.rate!r}; expected 0 < rate <= {1.0 / settings.timestep:g} Hz')
     if args.params is None:
         candidates = motions(settings.timestep)
     else:
-        home = home_joints(path, robot_model(params.robot, params.gripper).n_joints - 1)
-        candidates = preset_motions(params, home, settings.timestep)
+        candidates = preset_motions(params, setup.home, settings.timestep)
     chosen = {name: motion for name, motion in candidates.items() if args.only in name}
     if not chosen:
         raise ValueError(f'--only={args.only!r} matches no motion')

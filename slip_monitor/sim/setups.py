@@ -35,11 +35,6 @@ class Setup:
     joint_names: tuple
     home: np.ndarray
 
-    @property
-    def force_controlled(self):
-        """The gripper sets its force (grip_force.source constant or measured), not its gap."""
-        return self.params.gripper.grip_force.source != 'polynomial'
-
     def model_arguments(self):
         """--ros-args arguments every node of the run takes: the file, and its URDF by absolute path."""
         arguments = ['--params-file', str(self.path)]
