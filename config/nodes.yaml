@@ -167,7 +167,7 @@
       # slip-monitor fleet / fleet-report (slip_monitor/fleet/settings.py).
       warn_quality: 0.8                 # as monitor.warn_quality
       max_samples: 1000000              # model grid points peak at ~1.8 kB each: ~1.8 GB a worker; 1000 s at 1 ms steps
-      logs_per_task: 16                 # short logs take ~10 ms of CPU each: Dask's cost per task spread over 16
+      logs_per_task: 16                 # short logs take ~10 ms of CPU each: a task's Dask and part-file cost spread over 16
       top_logs: 10
       histogram_step: 0.1
       histogram_top: 2.0

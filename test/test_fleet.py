@@ -88,10 +88,10 @@ def analyzed(fleet, tmp_path_factory):
     return documents
 
 
-def _job(out):
+def _job(out, logs_per_task=1):
     return FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(max_samples=MAX_SAMPLES),
                     observations=None,
-                    settings=replace(FleetSettings.defaults(), max_samples=MAX_SAMPLES, logs_per_task=1))
+                    settings=replace(FleetSettings.defaults(), max_samples=MAX_SAMPLES, logs_per_task=logs_per_task))
 
 
 def _check_tables(out, fleet, analyzed):
@@ -166,9 +166,14 @@ def _parts(out):
     return sorted(part_folder(out, LOGS).glob('*.parquet'))
 
 
+def _stored_ids(out):
+    """[[log ids] of each logs part under out]."""
+    return [pq.read_table(path, columns=['log_id'])['log_id'].to_pylist() for path in _parts(out)]
+
+
 def _fleet_argv(root, out, *extra):
     return [executable('slip-monitor'), 'fleet', str(root), '--out', str(out), '--max-samples', str(MAX_SAMPLES),
-            '--logs-per-task', '1', '--no-progress', *extra]
+            '--no-progress', *extra]
 
 
 @contextmanager
@@ -203,29 +208,35 @@ def _check_report(out, logs, capsys):
 
 
 def test_a_killed_local_run_resumed_on_a_dask_cluster_ends_with_one_row_per_log(fleet, analyzed, tmp_path, capsys):
-    # The LocalCluster run (one worker) is killed part-way: its worker, then the client before the
-    # worker's nanny has brought it back. --resume then runs on a dask scheduler + worker started here.
+    # The LocalCluster run (one worker, two logs a task) is killed part-way: its worker, then the client
+    # before the worker's nanny has brought it back. --resume then runs on a dask scheduler + worker
+    # started here, three logs a task.
     root, kinds = fleet
     out = tmp_path / 'out'
     with _dask_cluster(tmp_path) as address:
-        with _started(*_fleet_argv(root, out, '--workers', '1')) as client:
-            _wait_for(lambda: len(_parts(out)) >= 2, RUN_TIMEOUT, 'two finished logs')
+        with _started(*_fleet_argv(root, out, '--workers', '1', '--logs-per-task', '2')) as client:
+            _wait_for(lambda: len(_parts(out)) >= 1, RUN_TIMEOUT, 'a finished task')
             workers = [pid for pid in _children(client.pid)
                        if b'spawn_main' in Path(f'/proc/{pid}/cmdline').read_bytes()]
             assert len(workers) == 1, 'the LocalCluster should run its worker as a process'
             os.kill(workers[0], signal.SIGKILL)
             client.send_signal(signal.SIGKILL)
             client.wait(timeout=START_TIMEOUT)
-        done = {path.stem: path.stat().st_mtime_ns for path in _parts(out)}
+        parts = {path.stem: path.stat().st_mtime_ns for path in _parts(out)}
+        stored = _stored_ids(out)
+        assert max(map(len, stored)) == 2 and min(map(len, stored)) >= 1, 'a task stores its logs together'
+        done = {log_id for ids in stored for log_id in ids}
         assert 0 < len(done) < len(kinds), 'the run should have been killed part-way'
         for path in _parts(out) + sorted(part_folder(out, EVENTS).glob('*.parquet')):
             pq.read_table(path)  # every part file is a whole Parquet file
         assert not table_path(out, LOGS).exists()
 
-        summary = run_fleet([root], _job(out), scheduler=address, resume=True, progress=False)
+        summary = run_fleet([root], _job(out, logs_per_task=3), scheduler=address, resume=True, progress=False)
     assert (summary.found, summary.skipped, summary.analysed) == (len(kinds), len(done), len(kinds) - len(done))
     assert summary.log_rows == len(kinds)
-    assert {path.stem: path.stat().st_mtime_ns for path in _parts(out) if path.stem in done} == done
+    stored_once = sorted(log_id for ids in _stored_ids(out) for log_id in ids)
+    assert stored_once == sorted(log.log_id for log in discover_logs([root])), 'every log in one part, once'
+    assert {path.stem: path.stat().st_mtime_ns for path in _parts(out) if path.stem in parts} == parts
     logs = _check_tables(out, fleet, analyzed)
     assert not list(part_folder(out, LOGS).glob('.*'))
     # Rows of the killed run stay as they were; the rest came from the cluster's worker.

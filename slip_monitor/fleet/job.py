@@ -2,7 +2,8 @@
 
 A worker needs the logs and DIR at the same paths as the client (one
 machine, or a shared file system). Each worker loads the compiled model
-once, when it joins (:class:`WarmUp`), not per task. A task that dies with
+once, when it joins (:class:`WarmUp`), not per task. A task analyses its
+logs in turn and stores them together (fleet.parts). A task that dies with
 its worker is run again by Dask; one that keeps killing workers, or fails
 outside the per-log analysis, is stored by the client as an error row of
 each of its logs, so every log ends as one row.
@@ -22,7 +23,7 @@ from tqdm import tqdm
 from slip_monitor.experiments.observations import observations_or_default
 from slip_monitor.fleet.discover import discover_logs
 from slip_monitor.fleet.overrides import log_metadata, log_options, params_file
-from slip_monitor.fleet.parts import compact, done_ids, prepare, store_log
+from slip_monitor.fleet.parts import compact, done_ids, prepare, store_task, task_id, task_statuses
 from slip_monitor.fleet.tables import EVENTS_SCHEMA, LOGS_SCHEMA, error_row, event_rows, log_row, table
 from slip_monitor.model import load_params
 from slip_monitor.model.analysis import warm_up
@@ -70,7 +71,8 @@ def analyze_one(found, job):
         meta = log_metadata(found)
         params_path = params_file(meta, found, job.params)
         options = log_options(meta, found, job.options)
-        analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations))
+        analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations),
+                                   custom_data=None if found.kind == 'csv' else meta)
         row = log_row(found, analysis, params_path, job.settings.warn_quality, time.perf_counter() - begin,
                       _worker_name())
         events = event_rows(found, analysis, row['start_time'])
@@ -80,19 +82,17 @@ def analyze_one(found, job):
     return row, events
 
 
-def store(out, row, events):
-    """Store one log's row and events as its part files."""
-    store_log(out, row['log_id'], table([row], LOGS_SCHEMA), table(events, EVENTS_SCHEMA))
+def store(out, logs, results):
+    """Store a task's results [(logs row, [events rows])] as its parts; returns [(log_id, status)]."""
+    rows = [row for row, _ in results]
+    events = [event for _, log_events in results for event in log_events]
+    store_task(out, task_id(found.log_id for found in logs), table(rows, LOGS_SCHEMA), table(events, EVENTS_SCHEMA))
+    return [(row['log_id'], row['status']) for row in rows]
 
 
 def analyze_and_store(logs, job):
-    """A task: analyse and store each FoundLog in turn; returns [(log_id, status)]."""
-    done = []
-    for found in logs:
-        row, events = analyze_one(found, job)
-        store(job.out, row, events)
-        done.append((found.log_id, row['status']))
-    return done
+    """A task: analyse each FoundLog in turn, then store them together; returns [(log_id, status)]."""
+    return store(job.out, logs, [analyze_one(found, job) for found in logs])
 
 
 class WarmUp(WorkerPlugin):
@@ -113,14 +113,11 @@ def _batches(logs, size):
 
 
 def _store_failed_task(job, batch, err):
-    """Error rows for the logs of a task that failed as a whole (e.g. it killed its workers), unless stored."""
-    stored = done_ids(job.out)
-    failed = []
-    for found in batch:
-        if found.log_id not in stored:
-            store(job.out, error_row(found, {}, None, err, 0.0, 'client'), [])
-            failed.append((found.log_id, 'error'))
-    return failed
+    """Error rows for the logs of a task that failed as a whole (e.g. it killed its workers), unless it stored them."""
+    stored = task_statuses(job.out, task_id(found.log_id for found in batch))
+    if stored is not None:
+        return stored
+    return store(job.out, batch, [(error_row(found, {}, None, err, 0.0, 'client'), []) for found in batch])
 
 
 @dataclass(frozen=True)

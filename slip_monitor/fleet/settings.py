@@ -14,8 +14,9 @@ class FleetSettings:
     max_samples: int = setting('most samples (bag messages, CSV lines) and model grid points of one log; a '
                                'longer log is a row with its error, so a worker\'s memory stays bounded', 10,
                                10 ** 9)
-    logs_per_task: int = setting('logs one Dask task analyses in turn, each stored as it finishes: more per task '
-                                 'spreads the scheduling cost over more analysis time', 1, 10000)
+    logs_per_task: int = setting('logs one Dask task analyses in turn and stores together: more per task '
+                                 'spreads the scheduling and storing cost over more analysis time; a killed '
+                                 'task\'s logs are all analysed again', 1, 10000)
     top_logs: int = setting('rows of fleet-report\'s table of logs by peak Q_i', 1, 10000)
     histogram_step: float = setting('bin width of fleet-report\'s peak Q_i histogram', 0.0, 10.0, lo_open=True)
     histogram_top: float = setting('peak Q_i at which the histogram\'s last bin starts (it holds all above, '

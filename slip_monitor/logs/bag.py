@@ -106,7 +106,7 @@ def write_joint_bag(path, stamps_ns, names, positions, topic='/joint_states', st
     return path
 
 
-def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_messages=None):
+def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_messages=None, custom_data=None):
     """Read the JointState messages of ``topic`` into arrays, one message at a time.
 
     joint_names: joints every message must have; optional: joints taken
@@ -149,7 +149,8 @@ def read_joint_bag(path, joint_names, topic='/joint_states', optional=(), max_me
     first = _decode(path, topic, 1, records[0])
     names = tuple(joint_names) + tuple(n for n in optional if n in first.name)
     stamps, positions = _uniform_positions(first, records, names) or _each_position(path, topic, records, names)
-    return JointBag(stamps_ns=stamps, names=names, positions=positions, path=str(path), meta=read_custom_data(path))
+    meta = read_custom_data(path) if custom_data is None else dict(custom_data)
+    return JointBag(stamps_ns=stamps, names=names, positions=positions, path=str(path), meta=meta)
 
 
 def _decode(path, topic, record, data):

@@ -21,7 +21,7 @@ GRID_SLACK = 1e-9
 
 
 def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, joint_names=BAG_JOINT_NAMES,
-                    gripper_joint=BAG_GRIPPER_JOINT, finger_gap_mm=None, max_samples=None):
+                    gripper_joint=BAG_GRIPPER_JOINT, finger_gap_mm=None, max_samples=None, custom_data=None):
     """A CSV joint log or a rosbag2 bag as a JointLog in SI.
 
     max_samples: a bag with more messages on the topic, or a CSV file of
@@ -32,11 +32,12 @@ def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, jo
     Bag (a folder with metadata.yaml, or a .mcap / .db3 file): JointState on
     ``topic``, arm joints by name, the gap from ``gripper_joint`` [m] when the
     messages carry it, else ``finger_gap_mm``; times from the header stamps,
-    relative to the first; metadata from the bag's rosbag2 ``custom_data``.
+    relative to the first; metadata from the bag's rosbag2 ``custom_data``
+    (custom_data: that, when the caller has read it already).
     """
     path = Path(path)
     if path.is_dir() or path.suffix in ('.mcap', '.db3'):
-        return _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples)
+        return _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples, custom_data)
     if max_samples is not None:
         _check_line_count(path, max_samples)
     log = read_joint_log(path, angle_unit=angle_unit, length_unit=length_unit)
@@ -65,10 +66,11 @@ def _check_line_count(path, max_lines):
                 raise ValueError(f'{path}: more than {max_lines} lines; more samples than the limit of {max_lines}')
 
 
-def _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples=None):
+def _read_bag_log(path, topic, joint_names, gripper_joint, finger_gap_mm, max_samples=None, custom_data=None):
     # rosbags is only needed for bags.
     from slip_monitor.logs.bag import read_joint_bag
-    bag = read_joint_bag(path, joint_names, topic=topic, optional=(gripper_joint,), max_messages=max_samples)
+    bag = read_joint_bag(path, joint_names, topic=topic, optional=(gripper_joint,), max_messages=max_samples,
+                         custom_data=custom_data)
     q = np.empty((bag.positions.shape[0], len(joint_names) + 1))
     q[:, :len(joint_names)] = bag.positions[:, :len(joint_names)]
     if gripper_joint in bag.names and finger_gap_mm is None:

@@ -86,17 +86,19 @@ def log_slip_probability(analysis, params, uncertainty):
     return slip_probability(analysis.result, params, uncertainty)
 
 
-def analyze_file(path, params, options=LogOptions(), observations=None):
+def analyze_file(path, params, options=LogOptions(), observations=None, custom_data=None):
     """``slip-monitor analyze`` on one log file or bag: (LogAnalysis, Comparison or None).
 
     options: LogOptions; observations: {experiment: Observation} (default
     none), which give the motion kind of a log whose metadata and options
-    name none, and the comparison.
+    name none, and the comparison; custom_data: a bag's, when the caller
+    has read it already.
     """
     observations = observations or {}
     log = read_motion_log(path, angle_unit=options.angle_unit, length_unit=options.length_unit, topic=options.topic,
                           joint_names=options.joint_names, gripper_joint=options.gripper_joint,
-                          finger_gap_mm=options.finger_gap_mm, max_samples=options.max_samples)
+                          finger_gap_mm=options.finger_gap_mm, max_samples=options.max_samples,
+                          custom_data=custom_data)
     experiment = options.experiment or log.meta.get('experiment')
     motion = options.motion or log.meta.get('motion')
     if motion is None and experiment in observations:
