@@ -14,9 +14,10 @@ by CPU, (CPU of every process of the run, less that of a run over one log
 (cluster start and warm-up), per log - the mean analysis_cpu_s) / that mean,
 which a machine shared with other work disturbs less. Both count Dask's and
 the part files' cost. Targets: 2 workers >= 1.8x the loop; overhead <= 5 %.
-Then the per-log rate against real time, on the short bags and on 20 s
-bags, direct mode (bench_model.py: 418x real time for the model alone on a
-20 s log).
+Then the rate against real time, per log in its worker and for the whole
+run, on the fleet's bags (``--duration``), and per log on 20 s bags in this
+process, direct mode (bench_model.py: 418x real time for the model alone
+on a 20 s log).
 """
 
 import argparse
@@ -41,7 +42,7 @@ from slip_monitor.model.analysis import warm_up
 from slip_monitor.model.params import default_params_path
 from slip_monitor.report.log_analysis import LogOptions, analyze_file
 
-LONG_DURATION, LONG_LOGS = 20.0, 4
+LONG_DURATION, LONG_LOGS = 20.0, 8
 
 
 def cpu_seconds():
@@ -104,14 +105,16 @@ def main(argv=None):
                   f'{rates[workers]:.1f} logs/s, {megabytes / summary.analysis_seconds:.2f} MB/s, '
                   f'{rates[workers] * loop / len(logs):.2f}x the loop; whole run {summary.seconds:.1f} s; '
                   f'{summary.log_rows} rows, {summary.failed} failed, {summary.event_rows} slip events')
+            ok = [row for row in rows if row['status'] == 'ok']
+            realtime = statistics.mean(row['duration_s'] / row['analysis_s'] for row in ok)
+            throughput = sum(row['duration_s'] for row in ok) / summary.analysis_seconds
+            print(f'  {realtime:.0f}x real time per log in its worker, {throughput:.0f}x for the run '
+                  f'({args.duration:g} s bags: seconds of log analysed per second of the analysis phase)')
             if workers == 1:
                 inside = statistics.mean(row['analysis_s'] for row in rows)
                 per_log = summary.analysis_seconds / len(logs)
-                ok = [row for row in rows if row['status'] == 'ok']
-                realtime = statistics.mean(row['duration_s'] / row['analysis_s'] for row in ok)
                 print(f'  per log: {1e3 * per_log:.1f} ms in the phase, {1e3 * inside:.1f} ms analysing '
-                      f'(analysis_s): scheduling overhead {100 * (per_log - inside) / inside:.1f} % by wall time; '
-                      f'{realtime:.0f}x real time per log ({args.duration:g} s bags)')
+                      f'(analysis_s): scheduling overhead {100 * (per_log - inside) / inside:.1f} % by wall time')
             inside_cpu = statistics.mean(row['analysis_cpu_s'] for row in rows)
             per_log_cpu = (run_cpu - start_cpu) / (len(logs) - 1)
             print(f'  CPU per log: {1e3 * per_log_cpu:.1f} ms for the run (all processes, less a 1-log run\'s '
@@ -127,8 +130,8 @@ def main(argv=None):
             analysis, _ = analyze_file(log.path, params, LogOptions())
             times.append((time.perf_counter() - begin, analysis.log.t[-1] - analysis.log.t[0]))
         print(f'{LONG_LOGS} bags of {LONG_DURATION:g} s, analyze_file in this process: '
-              f'{statistics.mean(d / s for s, d in times):.0f}x real time per log '
-              f'({1e3 * statistics.mean(s for s, _ in times):.0f} ms each)')
+              f'{statistics.median(d / s for s, d in times):.0f}x real time per log, median '
+              f'({1e3 * statistics.median(s for s, _ in times):.0f} ms each)')
     return 0
 
 

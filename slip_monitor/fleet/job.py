@@ -30,7 +30,8 @@ from slip_monitor.model.analysis import warm_up
 from slip_monitor.report.log_analysis import LogOptions, analyze_file
 
 WARM_UP_PLUGIN = 'slip-monitor-warm-up'
-LOCAL_WORKER_CONFIG = {'distributed.worker.profile.enabled': False, 'distributed.admin.tick.interval': '1s'}
+LOCAL_WORKER_CONFIG = {'distributed.worker.profile.enabled': False, 'distributed.admin.tick.interval': '1s',
+                       'distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_': None}
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,11 @@ def _worker_name():
 
 
 def analyze_one(found, job):
-    """One FoundLog through ``analyze``'s function: (logs row, [events rows]); an error is a row with its text."""
+    """One FoundLog through ``analyze``'s function: (logs row, [events rows]); an error is a row with its text.
+
+    The row's analysis_s and analysis_cpu_s time all of it, from reading the
+    log's metadata to its rows.
+    """
     begin, cpu = time.perf_counter(), time.process_time()
     meta, params_path = {}, None
     try:
@@ -73,12 +78,11 @@ def analyze_one(found, job):
         options = log_options(meta, found, job.options)
         analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations),
                                    custom_data=None if found.kind == 'csv' else meta)
-        row = log_row(found, analysis, params_path, job.settings.warn_quality, time.perf_counter() - begin,
-                      _worker_name())
+        row = log_row(found, analysis, params_path, job.settings.warn_quality, _worker_name())
         events = event_rows(found, analysis, row['start_time'])
     except Exception as err:  # any failure of one log is that log's row; the run goes on
-        row, events = error_row(found, meta, params_path, err, time.perf_counter() - begin, _worker_name()), []
-    row['analysis_cpu_s'] = time.process_time() - cpu
+        row, events = error_row(found, meta, params_path, err, _worker_name()), []
+    row.update(analysis_s=time.perf_counter() - begin, analysis_cpu_s=time.process_time() - cpu)
     return row, events
 
 
@@ -117,7 +121,8 @@ def _store_failed_task(job, batch, err):
     stored = task_statuses(job.out, task_id(found.log_id for found in batch))
     if stored is not None:
         return stored
-    return store(job.out, batch, [(error_row(found, {}, None, err, 0.0, 'client'), []) for found in batch])
+    rows = [dict(error_row(found, {}, None, err, 'client'), analysis_s=0.0) for found in batch]
+    return store(job.out, batch, [(row, []) for row in rows])
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,8 @@ def _cluster(workers, scheduler):
         return Client(scheduler), None
     # The workers' config comes from here: no statistical profiler taking the GIL every 10 ms from a
     # compute thread, no event-loop health tick every 20 ms; on a busy machine each costs a wait for a core.
+    # Nor Dask's MALLOC_TRIM_THRESHOLD_ (64 KiB): it turns off glibc's adaptive mmap threshold, so each of
+    # the model's large temporary arrays is mapped and faulted in anew, ~15 % of a 20 s log's analysis.
     with dask.config.set(LOCAL_WORKER_CONFIG):
         cluster = LocalCluster(n_workers=workers or os.cpu_count(), threads_per_worker=1, processes=True,
                                host='127.0.0.1', dashboard_address=None)

@@ -58,17 +58,17 @@ def start_time(path, meta):
     return datetime.fromtimestamp(path.stat().st_mtime, tz=timezone.utc) if path.exists() else None
 
 
-def _base_row(found, meta, params_path, elapsed, worker):
+def _base_row(found, meta, params_path, worker):
     labels = {key: meta.get(key) for key in LABEL_KEYS}
     return dict(log_id=found.log_id, path=found.path, kind=found.kind, size_bytes=size_bytes(found.path), **labels,
                 params=str(params_path) if params_path else None, experiment=meta.get('experiment'),
-                motion=meta.get('motion'), analysis_s=elapsed, analyzed_at=datetime.now(timezone.utc),
+                motion=meta.get('motion'), analyzed_at=datetime.now(timezone.utc),
                 worker=worker, meta_json=json.dumps(meta, sort_keys=True))
 
 
-def error_row(found, meta, params_path, err, elapsed, worker):
+def error_row(found, meta, params_path, err, worker):
     """The logs row of a log that could not be analysed: status 'error', the exception's type and one-line text."""
-    return dict(_base_row(found, meta, params_path, elapsed, worker), status=STATUS_ERROR,
+    return dict(_base_row(found, meta, params_path, worker), status=STATUS_ERROR,
                 error_type=type(err).__name__, error=' '.join(str(err).split()) or repr(err))
 
 
@@ -78,13 +78,13 @@ def _time_above(t, quality, warn_quality):
     return step * int(np.count_nonzero(np.max(quality, axis=1) > warn_quality))
 
 
-def log_row(found, analysis, params_path, warn_quality, elapsed, worker):
+def log_row(found, analysis, params_path, warn_quality, worker):
     """The logs row of an analysed log (LogAnalysis)."""
     log, result = analysis.log, analysis.result
     peaks = np.max(result.quality_contacts, axis=0)
     meta = dict(log.meta)
     first = min((r.start for r in result.regions), default=None)
-    return dict(_base_row(found, meta, params_path, elapsed, worker), experiment=analysis.experiment,
+    return dict(_base_row(found, meta, params_path, worker), experiment=analysis.experiment,
                 motion=analysis.motion, start_time=start_time(found.path, meta),
                 duration_s=float(log.t[-1] - log.t[0]), samples=int(log.t.size), model_points=int(result.t.size),
                 tolerance_pct=float(analysis.tolerance_pct), peak_q1=float(peaks[0]), peak_q2=float(peaks[1]),
