@@ -2,9 +2,11 @@
 
     .venv/bin/python bench/bench_fleet.py [--logs 1000] [--duration 1.0]
 
-Makes a SYNTHETIC fleet (make-fleet: short bags, both storages, a few
-broken), then times (a) a sequential loop of analyze's function
-(report.log_analysis.analyze_file) over it in this process, (b) the fleet
+Makes a SYNTHETIC fleet (make-fleet: short bags of five robots, both
+storages, a few broken), then times (a) a sequential loop of analyze's
+function (report.log_analysis.analyze_file, each log with the parameter
+file and options its metadata names, as the fleet reads them) over it in
+this process, (b) the fleet
 on 1 worker, (c) on 2 workers. Rates count the analysis phase (tasks
 submitted to the last one done, the cluster up and warmed); the whole
 run's wall time, cluster start and compaction included, is printed too.
@@ -34,6 +36,7 @@ import pyarrow.parquet as pq
 
 from slip_monitor.fleet.discover import discover_logs
 from slip_monitor.fleet.job import FleetJob, _params, run_fleet
+from slip_monitor.fleet.overrides import log_metadata, log_options, params_file
 from slip_monitor.fleet.make import make_fleet
 from slip_monitor.fleet.parts import LOGS, table_path
 from slip_monitor.fleet.settings import FleetSettings
@@ -51,12 +54,20 @@ def cpu_seconds():
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def sequential(logs, params):
-    """(wall, CPU) seconds of analyze_file over logs in this process (a failed log: analyze's error exit)."""
+def analyze_log_file(found):
+    """analyze's function on a FoundLog with the parameter file and options its metadata names, as fleet does."""
+    meta = log_metadata(found)
+    params = _params(str(params_file(meta, found, default_params_path())))
+    return analyze_file(found.path, params, log_options(meta, found, LogOptions()),
+                        custom_data=None if found.kind == 'csv' else meta)
+
+
+def sequential(logs):
+    """(wall, CPU) seconds of analyze_log_file over logs in this process (a failed log: analyze's error exit)."""
     begin, cpu = time.perf_counter(), time.process_time()
     for log in logs:
         try:
-            analyze_file(log.path, params, LogOptions())
+            analyze_log_file(log)
         except (ValueError, OSError, BagFormatError):
             pass
     return time.perf_counter() - begin, time.process_time() - cpu
@@ -80,8 +91,7 @@ def main(argv=None):
     parser.add_argument('--logs-per-task', type=int, default=FleetSettings.defaults().logs_per_task)
     args = parser.parse_args(argv)
     settings = replace(FleetSettings.defaults(), logs_per_task=args.logs_per_task)
-    params = _params(str(default_params_path()))
-    warm_up(params, ('direct',))
+    warm_up(_params(str(default_params_path())), ('direct',))
     with tempfile.TemporaryDirectory() as folder:
         folder = Path(folder)
         begin = time.perf_counter()
@@ -91,7 +101,7 @@ def main(argv=None):
               f'{" ".join(f"{x:.1f}" for x in os.getloadavg())}')
         logs = discover_logs([folder / 'bags'])
         megabytes = sum(f.stat().st_size for f in (folder / 'bags').rglob('*') if f.is_file()) / 1e6
-        loop, loop_cpu = sequential(logs, params)
+        loop, loop_cpu = sequential(logs)
         print(f'sequential analyze loop, 1 process: {loop:.1f} s, {len(logs) / loop:.1f} logs/s, '
               f'{megabytes / loop:.2f} MB/s ({megabytes:.1f} MB); CPU {1e3 * loop_cpu / len(logs):.1f} ms per log')
         one = folder / 'one'
@@ -127,7 +137,7 @@ def main(argv=None):
         times = []
         for log in long_logs:
             begin = time.perf_counter()
-            analysis, _ = analyze_file(log.path, params, LogOptions())
+            analysis, _ = analyze_log_file(log)
             times.append((time.perf_counter() - begin, analysis.log.t[-1] - analysis.log.t[0]))
         print(f'{LONG_LOGS} bags of {LONG_DURATION:g} s, analyze_file in this process: '
               f'{statistics.median(d / s for s, d in times):.0f}x real time per log, median '

@@ -31,12 +31,13 @@ from slip_monitor.fleet.job import FleetJob, run_fleet
 from slip_monitor.fleet.make import make_fleet
 from slip_monitor.fleet.parts import EVENTS, LOGS, part_folder, table_path
 from slip_monitor.fleet.settings import FleetSettings
-from slip_monitor.logs.bag import write_joint_bag
+from slip_monitor.logs.bag import read_custom_data, write_joint_bag
 from slip_monitor.logs.joint_log import write_joint_log
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.log_analysis import LogOptions
-from slip_monitor.share import executable
+from slip_monitor.model import load_params
+from slip_monitor.report.log_analysis import LogOptions, analyze_file
+from slip_monitor.share import executable, share_path
 
 BIN = Path(sys.executable).parent
 # Above the made bags' 500 messages and 2001 model points (2 s at 250 Hz, 1 ms steps), below the big bag's.
@@ -83,7 +84,10 @@ def analyzed(fleet, tmp_path_factory):
         if kind in EXPECTED_ERRORS:
             continue
         out = folder / f'{k}.json'
-        assert cli_main(['analyze', path, '--json', str(out)]) == 0
+        # A made bag names its preset in its metadata, as the fleet reads it; analyze is told it.
+        preset = read_custom_data(path).get('params') if kind != 'csv' else None
+        params = ['--params', str(share_path('config', preset))] if preset else []
+        assert cli_main(['analyze', path, '--json', str(out), *params]) == 0
         documents[path] = json.loads(out.read_text())
     return documents
 
@@ -300,3 +304,15 @@ def test_bag_positions_are_read_as_written_whatever_the_layout(tmp_path, case):
     expected = np.column_stack([0.5 * k + order.index(name) for name in wanted])
     assert np.array_equal(bag.positions, expected)
     assert np.array_equal(bag.stamps_ns, (100 + k) * 1_000_000_000 + 7 * k)
+
+
+def test_a_urdf_arms_bag_is_read_by_its_models_joint_names_unless_told_others(fleet):
+    # The made Franka bag names its seven joints as the URDF does; analyze's default names (the IRB 140's
+    # six) give way to them, as in the nodes; six names given on purpose are refused, naming both counts.
+    root, kinds = fleet
+    franka = next(path for path, kind in kinds.items() if 'franka' in Path(path).name and kind in ('shake', 'hold'))
+    params = load_params(share_path('config', 'franka_hand_box.yaml'))
+    analysis, _ = analyze_file(franka, params, LogOptions())
+    assert analysis.log.q.shape[1] == 8
+    with pytest.raises(ValueError, match=r'--joint-names has 6 names .*has 7 arm joints'):
+        analyze_file(franka, params, LogOptions(joint_names=tuple(f'j{i}' for i in range(1, 7))))

@@ -39,7 +39,8 @@ def add_analysis_arguments(parser):
                         help='constant finger gap q7, replacing the log\'s (bags without a gripper joint need it)')
     parser.add_argument('--topic', default=BAG_TOPIC, help=f'bag: JointState topic (default {BAG_TOPIC})')
     parser.add_argument('--joint-names', default=','.join(BAG_JOINT_NAMES), metavar='NAMES',
-                        help='bag: comma-separated JointState names of q1..q6 (default joint_1,...,joint_6)')
+                        help='bag: comma-separated JointState names of the arm joints (default joint_1,...,joint_6, '
+                             'or a URDF arm\'s own names)')
     parser.add_argument('--gripper-joint', default=BAG_GRIPPER_JOINT,
                         help=f'bag: JointState name of the finger gap [m] (default {BAG_GRIPPER_JOINT})')
     parser.add_argument('--tolerance-pct', type=float, metavar='PCT',

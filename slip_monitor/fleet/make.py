@@ -1,13 +1,18 @@
-"""A SYNTHETIC fleet to test and benchmark on: varied JointState bags of up-down motions, and a few broken files.
+"""A SYNTHETIC fleet to test and benchmark on: varied JointState bags of several robots, and a few broken files.
 
-Every bag is a level up-down motion of slip_monitor.experiments.synthetic
-(a chirp of rising frequency, a steady oscillation, or a hold), with its
-amplitude, frequencies, sample rate, finger gap and storage (mcap, sqlite3)
-drawn from a seeded generator, stamped on one of several days, and
-labelled: SYNTHETIC in its name and its custom_data (``source``), with
-``robot``, ``cell`` and ``params`` (doc/fleet.md, "Per-log metadata"). The
-fast ones slip near their end. A few files are broken on purpose:
-truncated, emptied, corrupted, or holding no JointState topic.
+The robots are the presets': the IRB 140 with the thesis's ball (three
+cells' worth), the Franka-like arm with its box, the UR-like arm with its
+bottle. An IRB 140 bag is a level up-down motion of
+slip_monitor.experiments.synthetic (a chirp of rising frequency, a steady
+oscillation, or a hold), written for its DH table; a preset arm's (a URDF)
+is the grasp shake of slip_monitor.sim.shake from the preset's home, or a
+hold. Amplitude, frequencies, sample rate, finger gap and storage (mcap,
+sqlite3) are drawn from a seeded generator; each bag is stamped on one of
+several days and labelled: SYNTHETIC in its name and its custom_data
+(``source``), with ``robot``, ``cell`` and ``params`` (doc/fleet.md,
+"Per-log metadata"), its JointState named as the preset's model names its
+joints. The fast ones slip. A few files are broken on purpose: truncated,
+emptied, corrupted, or holding no JointState topic.
 """
 
 import math
@@ -24,17 +29,28 @@ from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.logs.bag import BAG_VERSION, STORAGES, write_joint_bag
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, BAG_TOPIC
 from slip_monitor.model import load_params
+from slip_monitor.model.robot import robot_model
 from slip_monitor.share import share_path
+from slip_monitor.sim.settings import CellSettings, home_joints
+from slip_monitor.sim.shake import Shake, grasp_shake
 from slip_monitor.units import NS_PER_S
 
-# (robot, cell, parameter file in config/) of the made fleet: one line per robot. The motions are the
-# synthetic up-down's, made with each preset's DH table.
+# (robot, cell, parameter file in config/, shake amplitude range [m] or None) of the made fleet: one line
+# per robot. None: the synthetic up-down, made with the preset's DH table; a range: the grasp shake, whose
+# amplitude is drawn from it (slip-monitor closed-loop's runs f and h: the box slides at 2.5 Hz past
+# about 16 mm, the bottle past about 30 mm).
 ROBOTS = (
-    ('irb140-1', 'cell-a', 'irb140_pg70_ball.yaml'),
-    ('irb140-2', 'cell-a', 'irb140_pg70_ball.yaml'),
-    ('irb140-3', 'cell-b', 'irb140_pg70_ball.yaml'),
+    ('irb140-1', 'cell-a', 'irb140_pg70_ball.yaml', None),
+    ('irb140-2', 'cell-a', 'irb140_pg70_ball.yaml', None),
+    ('irb140-3', 'cell-b', 'irb140_pg70_ball.yaml', None),
+    ('franka-1', 'cell-c', 'franka_hand_box.yaml', (0.004, 0.024)),
+    ('ur-1', 'cell-d', 'ur_bottle.yaml', (0.015, 0.06)),
 )
 MOTION_KINDS = ('chirp', 'steady', 'hold')
+SHAKE_KINDS = ('shake', 'hold')
+SHAKE_FREQUENCY = (1.0, 3.0)          # [Hz] of a preset arm's shake
+# Share of a shake bag's duration still at each end, and of each of its amplitude's ramps.
+SHAKE_REST, SHAKE_RAMP = 0.1, 0.25
 BROKEN_KINDS = ('truncated', 'empty', 'corrupt', 'no-jointstate')
 SAMPLE_PERIODS = (0.004, 0.01)        # [s]: EGM's 250 Hz, the IRC5 log's 100 Hz
 FINGER_GAPS = (0.04765, 0.0457)       # [m]: Table 5.1's gaps
@@ -75,8 +91,33 @@ def _motion(rng, kind, duration):
 
 
 @lru_cache(maxsize=None)
-def _robot(preset):
-    return load_params(share_path('config', preset)).robot
+def _preset(preset):
+    """(Params, arm joint names, home (n,) [rad], finger gap [m]) of a parameter file in config/.
+
+    The gap is where sim_cell_node's pads settle on a rigid object held
+    with the set force: 2 pad_compliance F inside its width.
+    """
+    path = share_path('config', preset)
+    params = load_params(path)
+    arm = robot_model(params.robot, params.gripper).joint_names[:-1]
+    gap = params.object.width_m - 2 * CellSettings.for_file(path).pad_compliance * params.gripper.grip_force.force
+    return params, arm, home_joints(path, len(arm)), gap
+
+
+def _shake(rng, kind, duration, preset, sample_period, amplitudes):
+    """(t, q (T, n + 1), Shake) of a preset arm's shake (or hold) filling duration."""
+    params, _, home, gap = _preset(preset)
+    rest, ramp = SHAKE_REST * duration, SHAKE_RAMP * duration
+    shake = Shake(frequency=float(rng.uniform(*SHAKE_FREQUENCY)),
+                  amplitude=float(rng.uniform(*amplitudes)) if kind == 'shake' else 0.0,
+                  gap=gap, ramp=ramp, hold=duration - 2 * (rest + ramp), rest=rest)
+    t, q = grasp_shake(params, home, shake, sample_period)
+    return t, q, shake
+
+
+def _kinds(robot):
+    """The motion kinds of a ROBOTS line: the up-down's for a DH arm, the shake's for a preset's URDF arm."""
+    return MOTION_KINDS if robot[3] is None else SHAKE_KINDS
 
 
 def _start_ns(index, n, days):
@@ -86,16 +127,20 @@ def _start_ns(index, n, days):
 
 
 def _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind):
-    name, cell, preset = robot
-    motion = _motion(rng, kind, duration)
-    t, q = updown_chirp(motion, _robot(preset))
+    name, cell, preset, amplitudes = robot
+    params, arm, _, _ = _preset(preset)
+    if amplitudes is None:
+        motion = _motion(rng, kind, duration)
+        t, q = updown_chirp(motion, params.robot)
+    else:
+        t, q, motion = _shake(rng, kind, duration, preset, float(rng.choice(SAMPLE_PERIODS)), amplitudes)
     stamps = _start_ns(index, n, days) + np.round(t * NS_PER_S).astype(np.int64)
     meta = {'experiment': f'fleet-{index:05d} (SYNTHETIC)',
             'source': 'SYNTHETIC: made by slip-monitor make-fleet, not a measurement',
             'robot': name, 'cell': cell, 'params': preset, 'motion': 'linear', 'motion_kind': kind,
             'settings': ', '.join(f'{key}={value:g}' for key, value in asdict(motion).items())}
-    write_joint_bag(path, stamps, list(BAG_JOINT_NAMES) + [BAG_GRIPPER_JOINT], q, topic=BAG_TOPIC, storage=storage,
-                    meta=meta)
+    names = (list(BAG_JOINT_NAMES) if amplitudes is None else list(arm)) + [BAG_GRIPPER_JOINT]
+    write_joint_bag(path, stamps, names, q, topic=BAG_TOPIC, storage=storage, meta=meta)
 
 
 def _storage_file(folder):
@@ -158,12 +203,12 @@ def make_fleet(out, n, duration=4.0, days=7, seed=0, broken=None):
             if how == 'no-jointstate':
                 _write_string_bag(path, storage)
             else:
-                _write_motion_bag(path, rng, index, n, days, duration, storage, robot, MOTION_KINDS[0])
+                _write_motion_bag(path, rng, index, n, days, duration, storage, robot, _kinds(robot)[0])
                 _break(path, how, rng)
             made.append(MadeLog(path=path, kind=how, robot=robot[0], broken=True))
             continue
-        # Robot and motion kind cycle at different paces, so every robot gets every kind.
-        kind = MOTION_KINDS[(index + index // len(ROBOTS)) % len(MOTION_KINDS)]
+        # Each robot goes through its kinds in turn, over its own bags.
+        kind = _kinds(robot)[(index // len(ROBOTS)) % len(_kinds(robot))]
         path = out / f'{index:05d}_{robot[0]}_{kind}_{storage}_SYNTHETIC'
         _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind)
         made.append(MadeLog(path=path, kind=kind, robot=robot[0], broken=False))

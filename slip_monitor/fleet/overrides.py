@@ -8,7 +8,7 @@ has them, apply to that log instead (doc/fleet.md, "Per-log metadata"):
   folder holding the log (a bag folder's parent), or a file of the
   package's ``config/`` (a preset, e.g. ``irb140_pg70_ball.yaml``);
 - ``tolerance_pct``, ``step_s``, ``mode``: as analyze's options;
-- bags only: ``topic``, ``joint_names`` (six, comma-separated),
+- bags only: ``topic``, ``joint_names`` (comma-separated, one per arm joint),
   ``gripper_joint`` and ``finger_gap_mm`` (a CSV log's finger_gap_mm line
   keeps its own meaning: the gap when there is no q7 column).
 

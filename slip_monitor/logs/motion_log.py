@@ -49,10 +49,13 @@ def read_motion_log(path, angle_unit=None, length_unit=None, topic=BAG_TOPIC, jo
 
 
 def parse_joint_names(text, key):
-    """The six comma-separated arm joint names in text: (6,) str; ValueError naming key otherwise."""
+    """The comma-separated arm joint names in text, distinct: (n,) str; ValueError naming key otherwise.
+
+    Their count is the robot model's to check (Robot.arm_joint_names).
+    """
     names = tuple(n.strip() for n in text.split(','))
-    if len(names) != len(BAG_JOINT_NAMES) or not all(names):
-        raise ValueError(f'{key}={text!r}; expected {len(BAG_JOINT_NAMES)} comma-separated names')
+    if not all(names) or len(set(names)) != len(names):
+        raise ValueError(f'{key}={text!r}; expected distinct comma-separated names, one per arm joint')
     return names
 
 

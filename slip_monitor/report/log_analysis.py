@@ -24,6 +24,7 @@ from slip_monitor.logs.motion_log import (
 )
 from slip_monitor.model import analyze
 from slip_monitor.model.probability import slip_probability
+from slip_monitor.model.robot import robot_model
 
 
 @dataclass(frozen=True)
@@ -31,8 +32,9 @@ class LogOptions:
     """How one log is read and analysed: ``slip-monitor analyze``'s options (None: the log's or the parameters').
 
     angle_unit, length_unit: units of CSV columns without a suffix; topic,
-    joint_names (6,), gripper_joint: where a bag's JointState samples are;
-    finger_gap_mm: a constant gap replacing the log's; tolerance_pct, step
+    joint_names (one per arm joint; the default, on a URDF arm whose joints
+    are named otherwise, its own), gripper_joint: where a bag's JointState
+    samples are; finger_gap_mm: a constant gap replacing the log's; tolerance_pct, step
     [s], mode, motion, motion_start [s], experiment: as :func:`analyze_log`;
     max_samples: most log samples and model grid points taken (None: no
     limit), so one enormous log cannot take a worker's memory.
@@ -95,8 +97,11 @@ def analyze_file(path, params, options=LogOptions(), observations=None, custom_d
     has read it already.
     """
     observations = observations or {}
+    # The nodes' rule: the untouched default names on a URDF arm whose joints are named otherwise are its own.
+    joint_names = robot_model(params.robot, params.gripper).arm_joint_names(options.joint_names, BAG_JOINT_NAMES,
+                                                                            '--joint-names')
     log = read_motion_log(path, angle_unit=options.angle_unit, length_unit=options.length_unit, topic=options.topic,
-                          joint_names=options.joint_names, gripper_joint=options.gripper_joint,
+                          joint_names=joint_names, gripper_joint=options.gripper_joint,
                           finger_gap_mm=options.finger_gap_mm, max_samples=options.max_samples,
                           custom_data=custom_data)
     experiment = options.experiment or log.meta.get('experiment')
