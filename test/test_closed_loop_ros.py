@@ -1,4 +1,7 @@
-"""slip-monitor closed-loop, live: the cell, the monitor and the grip controller as processes over DDS."""
+"""slip-monitor closed-loop, live: the cell, the monitor and the grip controller as processes over DDS.
+
+Its four runs take a minute and a half, so the colcon pass runs it (``install``), with the command as installed.
+"""
 
 import json
 import subprocess
@@ -13,6 +16,7 @@ from slip_monitor.share import executable
 
 @pytest.mark.ros
 @pytest.mark.system
+@pytest.mark.install
 def test_the_grip_controller_keeps_the_ball_that_the_open_loop_drops(tmp_path):
     """Runs a, b, c and d."""
     out = tmp_path / 'runs.json'

@@ -1,7 +1,8 @@
 """``slip-monitor demo`` end to end, as a first run after an install: its own monitor and replay processes over
 real DDS, the package's data from where it is installed, its summary read back.
 
-One demo run makes every check: it is the slowest way to start the model, so it runs once.
+One demo run makes every check: it is the slowest way to start the model, so it runs once, in the colcon pass
+(``install``: the package as installed, as a user's first run has it).
 """
 
 import os
@@ -21,6 +22,7 @@ def _tree(folder):
 
 
 @pytest.mark.ros
+@pytest.mark.install
 def test_the_first_demo_after_an_install_compiles_finds_its_data_and_counts_every_sample(tmp_path):
     samples = read_joint_log(UD7).t.size
     share = share_dir()
