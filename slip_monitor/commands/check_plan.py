@@ -1,11 +1,10 @@
 """``slip-monitor check-plan PLAN``: slip verdict, grip needed, uniform scaling and a slip-safe retiming of a plan."""
 
-import dataclasses
 from pathlib import Path
 
 from slip_monitor.logs.plan_file import read_plan, write_plan
 from slip_monitor.model import load_params
-from slip_monitor.model.params import default_params_path
+from slip_monitor.model.params import default_params_path, with_grip_force
 from slip_monitor.model.uncertainty import load_uncertainty
 from slip_monitor.planning.assess import assess_plan, joint_map, report_lines
 from slip_monitor.planning.check import plan_motion, probability_target
@@ -46,11 +45,10 @@ def register(subparsers):
 def with_force(params, force):
     """Params holding the set grip force [N]; ValueError unless the gripper is force-controlled."""
     grip = params.gripper.grip_force
-    if grip.source == 'polynomial':
+    if not grip.force_controlled:
         raise ValueError('--force needs gripper.grip_force.source constant or measured; this parameter file '
                          'squeezes a soft object by position (use --gap)')
-    return dataclasses.replace(params, gripper=dataclasses.replace(
-        params.gripper, grip_force=dataclasses.replace(grip, force=force)))
+    return with_grip_force(params, force=force)
 
 
 def run(args):

@@ -27,6 +27,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from slip_monitor.model.friction import GRIP_SOURCES, contact_friction, contact_friction_constants, grip_force
+from slip_monitor.model.params import with_grip_force
 from slip_monitor.model.probability import SlipProbability, quality_target
 from slip_monitor.model.vectors import compiled
 
@@ -119,7 +120,7 @@ def grip_advice(lam, params, target):
     lam = np.asarray(lam, dtype=float)
     if lam.shape != (2, 4) or not np.all(np.isfinite(lam)):
         raise ValueError(f'lam.shape={lam.shape}; expected (2, 4) finite local wrenches')
-    if params.gripper.grip_force.source != 'polynomial':
+    if params.gripper.grip_force.force_controlled:
         return force_advice(lam, params, target)
     diameter = params.object.width_m
     constants = contact_friction_constants(params)
@@ -155,12 +156,11 @@ def force_advice(lam, params, target):
 
 def _state_at(advice, lam, params):
     """The friction state (GraspResult fields) of lam (2, 4) under an advised grip, and the Params it holds for."""
-    if params.gripper.grip_force.source == 'polynomial':
+    if not params.gripper.grip_force.force_controlled:
         gap, at = advice.gap, params
     else:
         # The advised force as the set force, at a gap that squeezes.
-        grip = replace(params.gripper.grip_force, source='constant', force=advice.grip_force, max_force=0.0)
-        gap, at = 0.0, replace(params, gripper=replace(params.gripper, grip_force=grip))
+        gap, at = 0.0, with_grip_force(params, source='constant', force=advice.grip_force, max_force=0.0)
     grip, normal, tangential, torsion, f_t_max, m_n_max, quality, _, _ = contact_friction(
         np.array(lam, dtype=float).reshape(1, 2, 4), np.array([gap]), np.full(1, np.nan),
         *contact_friction_constants(at))

@@ -182,6 +182,11 @@ class GripForceParams:
         if 0.0 < self.max_force < self.force:
             raise ValueError(f'{key}.force={self.force!r}; expected force <= max_force={self.max_force:g}')
 
+    @property
+    def force_controlled(self):
+        """Whether the gripper sets its force (source constant or measured) rather than its gap (polynomial)."""
+        return self.source != 'polynomial'
+
 
 @dataclass(frozen=True)
 class GripperParams:
@@ -496,6 +501,12 @@ def _dataclass_defaults(cls):
         elif f.default is not MISSING and f.name not in _DEGREE_FIELDS.get(cls, ()):
             tree[f.name] = list(f.default) if isinstance(f.default, tuple) else f.default
     return tree
+
+
+def with_grip_force(params, **changes):
+    """Params whose gripper.grip_force has these fields changed (checked as any GripForceParams)."""
+    grip = replace(params.gripper.grip_force, **changes)
+    return replace(params, gripper=replace(params.gripper, grip_force=grip))
 
 
 def with_defaults(tree):

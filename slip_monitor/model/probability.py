@@ -64,7 +64,7 @@ class SlipProbability:
         power_law = friction.patch == 'power_law'
         # The squeeze behind a polynomial grip enters only p_ob's terms: without their covariance it is not sought.
         degree = len(params.object.force_poly)
-        polynomial = (params.gripper.grip_force.source == 'polynomial'
+        polynomial = (not params.gripper.grip_force.force_controlled
                       and bool(np.any(self._covariance[1:1 + degree])))
         # One array of scalars: each argument of a compiled call costs the live path a microsecond.
         self._scalars = np.array([friction.mu, friction.contact_radius_c if power_law else 0.0,

@@ -60,7 +60,7 @@ class GripControllerNode(Node):
             held = ObjectParams(**tree['object'])
             grip = GripForceParams(**tree['gripper']['grip_force'])
             self._settings = s = GripSettings(**raw)
-            self._force_mode = grip.source != 'polynomial'
+            self._force_mode = grip.force_controlled
             if self._force_mode:
                 self._controller = ForceGripController(s, grip.force, grip.max_force)
             else:

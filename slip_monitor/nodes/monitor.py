@@ -44,7 +44,7 @@ from slip_monitor.live.samples import GripReading, SampleReader
 from slip_monitor.model import params_from_dict, robot_model
 from slip_monitor.model.advice import grip_advice, probability_advice
 from slip_monitor.model.online import OnlineGrasp
-from slip_monitor.model.params import default_params_path, ros_parameters, with_defaults
+from slip_monitor.model.params import default_params_path, ros_parameters, with_defaults, with_grip_force
 from slip_monitor.model.probability import SlipProbability
 from slip_monitor.nodes.run import run_node
 from slip_monitor.settings import MonitorSettings, node_defaults
@@ -164,12 +164,11 @@ class SlipMonitorNode(Node):
     def _set_grip_force(self, force):
         """A new set grip force [N] (a grasp action changed it): the model's params everywhere; the refusal's reason."""
         try:
-            grip = replace(self._params.gripper.grip_force, force=force)
+            self._params = with_grip_force(self._params, force=force)
         except (ValueError, TypeError) as err:
             return str(err)
-        self._params = replace(self._params, gripper=replace(self._params.gripper, grip_force=grip))
         self._online.params = self._params
-        self.get_logger().info(f'grip force set to {grip.force:g} N')
+        self.get_logger().info(f'grip force set to {self._params.gripper.grip_force.force:g} N')
         return ''
 
     def _on_set_parameters(self, parameters):

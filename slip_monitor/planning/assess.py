@@ -45,7 +45,7 @@ def assess_plan(plan, params, settings, gap=None, target=None, scaling=True, ret
     grip = grip_needed(motion, params, target, settings.min_gap) if grip else None
     scaled = uniform_scaling(motion, params, target, joint_limits(settings)) if scaling else None
     retimed = retime_with_settings(plan, params, settings, gap, target, hold) if retime else None
-    return PlanAssessment(check, grip, scaled, retimed, gap, params.gripper.grip_force.source != 'polynomial')
+    return PlanAssessment(check, grip, scaled, retimed, gap, params.gripper.grip_force.force_controlled)
 
 
 def joint_limits(settings):

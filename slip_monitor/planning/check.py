@@ -11,7 +11,6 @@ geometry and the object's inertia change with the gap, so each trial gap
 reruns the model rather than holding the contact wrenches fixed.
 """
 
-import dataclasses
 from dataclasses import dataclass
 import math
 
@@ -19,6 +18,7 @@ import numpy as np
 
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model import analyze
+from slip_monitor.model.params import with_grip_force
 from slip_monitor.model.advice import least_force
 from slip_monitor.model.probability import SlipProbability, quality_target
 from slip_monitor.planning.plan import evaluate_plan, interpolation_name, JointMap, plan_grid, PlanError
@@ -301,7 +301,7 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     :return: :class:`GripNeeded`. A force-controlled gripper (grip source
         constant or measured) gets :func:`force_needed` instead.
     """
-    if params.gripper.grip_force.source != 'polynomial':
+    if params.gripper.grip_force.force_controlled:
         return force_needed(motion, params, target)
     min_gap = _check_min_gap(min_gap, params)
     # Every GRIP_STRIDE-th sample first: its answer bounds the full one from above. Only the samples
@@ -334,8 +334,7 @@ def force_needed(motion, params, target=0.5):
     gap = float(motion.q[0, -1])
     if math.isnan(force):
         return GripNeeded(False, gap, math.nan, float(np.max(result.quality_contacts)), reason, motion.t.size)
-    held = dataclasses.replace(params, gripper=dataclasses.replace(
-        params.gripper, grip_force=dataclasses.replace(params.gripper.grip_force, source='constant', force=force)))
+    held = with_grip_force(params, source='constant', force=force)
     worst = analyze_motion(motion, held, mode='direct').quality_contacts
     return GripNeeded(True, gap, float(force), float(np.max(worst)), reason + ' over the plan', 2 * motion.t.size)
 

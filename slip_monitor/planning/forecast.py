@@ -84,7 +84,7 @@ class PlanForecaster:
             self.check = check_motion(self.motion, params, target)
         else:
             self.motion, self.check = check.motion, check
-        self.force_controlled = params.gripper.grip_force.source != 'polynomial'
+        self.force_controlled = params.gripper.grip_force.force_controlled
         if self.force_controlled:
             # The wrenches do not depend on the set force, so one run gives every sample's least force.
             lam = analyze_motion(self.motion, params, mode='direct').lam

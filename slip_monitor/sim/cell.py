@@ -58,11 +58,6 @@ PADS = ('pad_1', 'pad_2')
 CLOSING_SIGN = (1.0, -1.0)   # pad 1 on +y of the palm (grasp) frame, pad 2 on -y
 
 
-def force_controlled(gripper):
-    """Whether the gripper sets its force (grip_force.source constant or measured) rather than its gap."""
-    return gripper.grip_force.source != 'polynomial'
-
-
 def _vector(values):
     return ' '.join(repr(float(v)) for v in values)
 
@@ -172,7 +167,7 @@ class Cell:
 
     def __init__(self, params, settings, palm_pose, gap):
         self.params, self.settings = params, settings
-        self.force_controlled = force_controlled(params.gripper)
+        self.force_controlled = params.gripper.grip_force.force_controlled
         self._force_limit = settings.gripper_force
         self._force = min(float(params.gripper.grip_force.force), settings.gripper_force)
         self.width = object_width(params.object)

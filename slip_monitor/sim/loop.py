@@ -19,7 +19,7 @@ from slip_monitor.live.samples import Sample
 from slip_monitor.model.advice import grip_advice
 from slip_monitor.model.friction import object_force
 from slip_monitor.model.online import OnlineGrasp
-from slip_monitor.sim.cell import Cell, force_controlled
+from slip_monitor.sim.cell import Cell
 from slip_monitor.sim.motion import palm_poses, simulate
 from slip_monitor.units import NS_PER_S
 
@@ -27,7 +27,7 @@ from slip_monitor.units import NS_PER_S
 def grip_controller_for(params, grip_settings):
     """The grip controller node's controller for params' gripper: ForceGripController or GripController."""
     grip = params.gripper.grip_force
-    if force_controlled(params.gripper):
+    if params.gripper.grip_force.force_controlled:
         return ForceGripController(grip_settings, grip.force, grip.max_force)
     obj = params.object
     return GripController(grip_settings, lambda gap: float(object_force(gap, obj.diameter, obj.force_poly)))
