@@ -316,3 +316,22 @@ def test_a_urdf_arms_bag_is_read_by_its_models_joint_names_unless_told_others(fl
     assert analysis.log.q.shape[1] == 8
     with pytest.raises(ValueError, match=r'--joint-names has 6 names .*has 7 arm joints'):
         analyze_file(franka, params, LogOptions(joint_names=tuple(f'j{i}' for i in range(1, 7))))
+
+
+def test_an_events_speed_and_acceleration_are_the_largest_over_its_region_ends_included(fleet, analyzed):
+    # Recomputed the plain way, a mask of the grid points start <= t <= end and the norm of every row.
+    from slip_monitor.fleet.discover import FoundLog
+    from slip_monitor.fleet.tables import event_rows
+    path = next(path for path, document in analyzed.items() if document['result']['regions'])
+    preset = read_custom_data(path).get('params') if Path(path).is_dir() else None
+    params = load_params(share_path('config', preset) if preset else default_params_path())
+    analysis, _ = analyze_file(path, params, LogOptions())
+    rows = event_rows(FoundLog(path=path, log_id='x', kind='bag'), analysis, None)
+    result = analysis.result
+    assert len(rows) == len(result.regions) > 0
+    for row, region in zip(rows, result.regions):
+        inside = (result.t >= region.start) & (result.t <= region.end)
+        assert row['max_speed_m_s'] == pytest.approx(np.max(np.linalg.norm(result.motion.nu[inside, :3], axis=1)),
+                                                     rel=1e-12)
+        assert row['max_acceleration_m_s2'] == pytest.approx(
+            np.max(np.linalg.norm(result.motion.nu_dot[inside, :3], axis=1)), rel=1e-12)
