@@ -28,10 +28,8 @@ from rosbags.typesys import Stores, get_typestore
 from slip_monitor.experiments.synthetic import UpDownMotion, updown_chirp
 from slip_monitor.logs.bag import BAG_VERSION, STORAGES, write_joint_bag
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES, BAG_TOPIC
-from slip_monitor.model import load_params
-from slip_monitor.model.robot import robot_model
 from slip_monitor.share import share_path
-from slip_monitor.sim.settings import CellSettings, home_joints
+from slip_monitor.sim.setups import load_setup
 from slip_monitor.sim.shake import Shake, grasp_shake
 from slip_monitor.units import NS_PER_S
 
@@ -91,22 +89,24 @@ def _motion(rng, kind, duration):
 
 
 @lru_cache(maxsize=None)
-def _preset(preset):
-    """(Params, arm joint names, home (n,) [rad], finger gap [m]) of a parameter file in config/.
+def _setup(preset):
+    """sim.setups' Setup of a parameter file in config/: its Params, arm joint names, home and cell settings."""
+    return load_setup(share_path('config', preset))
 
-    The gap is where sim_cell_node's pads settle on a rigid object held
-    with the set force: 2 pad_compliance F inside its width.
+
+def _held_gap(setup):
+    """Finger gap [m] where sim_cell_node's pads settle on a rigid object held with the set force F.
+
+    2 pad_compliance F inside the object's width.
     """
-    path = share_path('config', preset)
-    params = load_params(path)
-    arm = robot_model(params.robot, params.gripper).joint_names[:-1]
-    gap = params.object.width_m - 2 * CellSettings.for_file(path).pad_compliance * params.gripper.grip_force.force
-    return params, arm, home_joints(path, len(arm)), gap
+    params = setup.params
+    return params.object.width_m - 2 * setup.cell.pad_compliance * params.gripper.grip_force.force
 
 
 def _shake(rng, kind, duration, preset, sample_period, amplitudes):
     """(t, q (T, n + 1), Shake) of a preset arm's shake (or hold) filling duration."""
-    params, _, home, gap = _preset(preset)
+    setup = _setup(preset)
+    params, home, gap = setup.params, setup.home, _held_gap(setup)
     rest, ramp = SHAKE_REST * duration, SHAKE_RAMP * duration
     shake = Shake(frequency=float(rng.uniform(*SHAKE_FREQUENCY)),
                   amplitude=float(rng.uniform(*amplitudes)) if kind == 'shake' else 0.0,
@@ -128,10 +128,10 @@ def _start_ns(index, n, days):
 
 def _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind):
     name, cell, preset, amplitudes = robot
-    params, arm, _, _ = _preset(preset)
+    setup = _setup(preset)
     if amplitudes is None:
         motion = _motion(rng, kind, duration)
-        t, q = updown_chirp(motion, params.robot)
+        t, q = updown_chirp(motion, setup.params.robot)
     else:
         t, q, motion = _shake(rng, kind, duration, preset, float(rng.choice(SAMPLE_PERIODS)), amplitudes)
     stamps = _start_ns(index, n, days) + np.round(t * NS_PER_S).astype(np.int64)
@@ -139,7 +139,7 @@ def _write_motion_bag(path, rng, index, n, days, duration, storage, robot, kind)
             'source': 'SYNTHETIC: made by slip-monitor make-fleet, not a measurement',
             'robot': name, 'cell': cell, 'params': preset, 'motion': 'linear', 'motion_kind': kind,
             'settings': ', '.join(f'{key}={value:g}' for key, value in asdict(motion).items())}
-    names = (list(BAG_JOINT_NAMES) if amplitudes is None else list(arm)) + [BAG_GRIPPER_JOINT]
+    names = (list(BAG_JOINT_NAMES) if amplitudes is None else list(setup.joint_names)) + [BAG_GRIPPER_JOINT]
     write_joint_bag(path, stamps, names, q, topic=BAG_TOPIC, storage=storage, meta=meta)
 
 

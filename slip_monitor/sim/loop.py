@@ -27,7 +27,7 @@ from slip_monitor.units import NS_PER_S
 def grip_controller_for(params, grip_settings):
     """The grip controller node's controller for params' gripper: ForceGripController or GripController."""
     grip = params.gripper.grip_force
-    if params.gripper.grip_force.force_controlled:
+    if grip.force_controlled:
         return ForceGripController(grip_settings, grip.force, grip.max_force)
     obj = params.object
     return GripController(grip_settings, lambda gap: float(object_force(gap, obj.diameter, obj.force_poly)))
