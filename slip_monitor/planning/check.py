@@ -18,8 +18,8 @@ import numpy as np
 
 from slip_monitor.logs.motion_log import BAG_GRIPPER_JOINT, BAG_JOINT_NAMES
 from slip_monitor.model import analyze
-from slip_monitor.model.params import with_grip_force
 from slip_monitor.model.advice import least_force
+from slip_monitor.model.params import with_grip_force
 from slip_monitor.model.probability import SlipProbability, quality_target
 from slip_monitor.planning.plan import evaluate_plan, interpolation_name, JointMap, plan_grid, PlanError
 
@@ -320,16 +320,17 @@ def grip_needed(motion, params, target=0.5, min_gap=None, tolerance=GAP_TOLERANC
     return grip_from_gaps(motion, gaps, params, target, min_gap, evaluations)
 
 
-def force_needed(motion, params, target=0.5):
+def force_needed(motion, params, target=0.5, result=None):
     """Least constant grip force with max Q_i <= target over the whole motion, for a force-controlled gripper.
 
     The QP's wrenches (3.15) do not depend on the grip force, so one model
-    run at the motion's own gap gives them all, and the force follows by
-    bisection (advice.least_force), bounded by gripper.grip_force.max_force.
+    run at the motion's own gap gives them all (result: that run, direct
+    mode, when the caller has it), and the force follows by bisection
+    (advice.least_force), bounded by gripper.grip_force.max_force.
     :return: :class:`GripNeeded` with gap the motion's (first) gap.
     """
     target = check_target(target)
-    result = analyze_motion(motion, params, mode='direct')
+    result = analyze_motion(motion, params, mode='direct') if result is None else result
     force, reason = least_force(result.lam, params, target)
     gap = float(motion.q[0, -1])
     if math.isnan(force):

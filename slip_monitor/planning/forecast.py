@@ -70,7 +70,8 @@ class PlanForecaster:
     when the plan has none; target, min_gap: as grip_needed; horizon [s];
     gripper_speed [m/s]; tracking_tolerance [rad or m]; hold, step: as
     check_plan; check: the plan's PlanCheck at that gap and step, if already
-    made.
+    made. A force-controlled gripper's forecaster keeps the model's run over
+    the plan as ``result`` (GraspResult, direct mode; None otherwise).
     """
 
     def __init__(self, plan, params, joints, gap, target, min_gap, horizon, gripper_speed, tracking_tolerance,
@@ -85,9 +86,11 @@ class PlanForecaster:
         else:
             self.motion, self.check = check.motion, check
         self.force_controlled = params.gripper.grip_force.force_controlled
+        self.result = None
         if self.force_controlled:
             # The wrenches do not depend on the set force, so one run gives every sample's least force.
-            lam = analyze_motion(self.motion, params, mode='direct').lam
+            self.result = analyze_motion(self.motion, params, mode='direct')
+            lam = self.result.lam
             self.needed = np.array([least_force(lam[k:k + 1], params, target)[0] for k in range(len(lam))])
             self.advice_horizon = horizon
         else:

@@ -107,9 +107,9 @@ def with_forecast(checked, params, settings):
                                 settings.min_gap, settings.forecast_horizon, settings.gripper_speed,
                                 settings.tracking_tolerance, hold=checked.hold, check=checked.assessment.check)
     # The forecast bisects every sample's widest gap; the plan's grip is the narrowest of them. A force-controlled
-    # gripper's is the least force over the whole plan.
+    # gripper's is the least force over the whole plan, from the forecaster's run of the model.
     if forecaster.force_controlled:
-        grip = force_needed(forecaster.motion, params, checked.target)
+        grip = force_needed(forecaster.motion, params, checked.target, result=forecaster.result)
     else:
         grip = grip_from_gaps(forecaster.motion, forecaster.needed, params, checked.target, settings.min_gap)
     return replace(checked, assessment=replace(checked.assessment, grip=grip), forecaster=forecaster)
