@@ -4,9 +4,9 @@
 
 Makes a SYNTHETIC fleet (make-fleet: short bags of five robots, both
 storages, a few broken), then times (a) a sequential loop of analyze's
-function (report.log_analysis.analyze_file, each log with the parameter
-file and options its metadata names, as the fleet reads them) over it in
-this process, (b) the fleet
+function (report.log_analysis.analyze_file through the fleet's own
+fleet.job.analyze_found: each log with the parameter file and options its
+metadata names) over it in this process, (b) the fleet
 on 1 worker, (c) on 2 workers. Rates count the analysis phase (tasks
 submitted to the last one done, the cluster up and warmed); the whole
 run's wall time, cluster start and compaction included, is printed too.
@@ -35,15 +35,15 @@ from pathlib import Path
 import pyarrow.parquet as pq
 
 from slip_monitor.fleet.discover import discover_logs
-from slip_monitor.fleet.job import FleetJob, _params, run_fleet
-from slip_monitor.fleet.overrides import log_metadata, log_options, params_file
+from slip_monitor.fleet.job import FleetJob, _params, analyze_found, run_fleet
+from slip_monitor.fleet.overrides import log_metadata, params_file
 from slip_monitor.fleet.make import make_fleet
 from slip_monitor.fleet.parts import LOGS, table_path
 from slip_monitor.fleet.settings import FleetSettings
 from slip_monitor.logs.bag import BagFormatError
 from slip_monitor.model.analysis import warm_up
 from slip_monitor.model.params import default_params_path
-from slip_monitor.report.log_analysis import LogOptions, analyze_file
+from slip_monitor.report.log_analysis import LogOptions
 
 LONG_DURATION, LONG_LOGS = 20.0, 8
 
@@ -54,20 +54,24 @@ def cpu_seconds():
     return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
-def analyze_log_file(found):
+def fleet_job(out, settings):
+    """The FleetJob of these runs: the default parameter file and options, into out."""
+    return FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(), observations=None,
+                    settings=settings)
+
+
+def analyze_log_file(found, job):
     """analyze's function on a FoundLog with the parameter file and options its metadata names, as fleet does."""
     meta = log_metadata(found)
-    params = _params(str(params_file(meta, found, default_params_path())))
-    return analyze_file(found.path, params, log_options(meta, found, LogOptions()),
-                        custom_data=None if found.kind == 'csv' else meta)
+    return analyze_found(found, meta, params_file(meta, found, job.params), job)
 
 
-def sequential(logs):
+def sequential(logs, job):
     """(wall, CPU) seconds of analyze_log_file over logs in this process (a failed log: analyze's error exit)."""
     begin, cpu = time.perf_counter(), time.process_time()
     for log in logs:
         try:
-            analyze_log_file(log)
+            analyze_log_file(log, job)
         except (ValueError, OSError, BagFormatError):
             pass
     return time.perf_counter() - begin, time.process_time() - cpu
@@ -75,8 +79,7 @@ def sequential(logs):
 
 def fleet(root, out, workers, settings):
     """(FleetSummary, logs rows, CPU seconds of all the run's processes)."""
-    job = FleetJob(out=str(out), params=str(default_params_path()), options=LogOptions(), observations=None,
-                   settings=settings)
+    job = fleet_job(out, settings)
     cpu = cpu_seconds()
     summary = run_fleet([root], job, workers=workers, progress=False)
     cpu = cpu_seconds() - cpu
@@ -101,7 +104,7 @@ def main(argv=None):
               f'{" ".join(f"{x:.1f}" for x in os.getloadavg())}')
         logs = discover_logs([folder / 'bags'])
         megabytes = sum(f.stat().st_size for f in (folder / 'bags').rglob('*') if f.is_file()) / 1e6
-        loop, loop_cpu = sequential(logs)
+        loop, loop_cpu = sequential(logs, fleet_job(folder / 'loop', settings))
         print(f'sequential analyze loop, 1 process: {loop:.1f} s, {len(logs) / loop:.1f} logs/s, '
               f'{megabytes / loop:.2f} MB/s ({megabytes:.1f} MB); CPU {1e3 * loop_cpu / len(logs):.1f} ms per log')
         one = folder / 'one'
@@ -137,7 +140,7 @@ def main(argv=None):
         times = []
         for log in long_logs:
             begin = time.perf_counter()
-            analysis, _ = analyze_log_file(log)
+            analysis, _ = analyze_log_file(log, fleet_job(folder / 'loop', settings))
             times.append((time.perf_counter() - begin, analysis.log.t[-1] - analysis.log.t[0]))
         print(f'{LONG_LOGS} bags of {LONG_DURATION:g} s, analyze_file in this process: '
               f'{statistics.median(d / s for s, d in times):.0f}x real time per log, median '

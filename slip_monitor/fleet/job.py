@@ -64,6 +64,15 @@ def _worker_name():
     return f'{socket.gethostname()}:{os.getpid()}'
 
 
+def analyze_found(found, meta, params_path, job):
+    """``analyze``'s function on a FoundLog, with the options its metadata meta sets and the parameter file found.
+
+    Returns (LogAnalysis, Comparison or None), as report.log_analysis.analyze_file.
+    """
+    return analyze_file(found.path, _params(str(params_path)), log_options(meta, found, job.options),
+                        _observations(job.observations), custom_data=None if found.kind == 'csv' else meta)
+
+
 def analyze_one(found, job):
     """One FoundLog through ``analyze``'s function: (logs row, [events rows]); an error is a row with its text.
 
@@ -75,9 +84,7 @@ def analyze_one(found, job):
     try:
         meta = log_metadata(found)
         params_path = params_file(meta, found, job.params)
-        options = log_options(meta, found, job.options)
-        analysis, _ = analyze_file(found.path, _params(str(params_path)), options, _observations(job.observations),
-                                   custom_data=None if found.kind == 'csv' else meta)
+        analysis, _ = analyze_found(found, meta, params_path, job)
         row = log_row(found, analysis, params_path, job.settings.warn_quality, _worker_name())
         events = event_rows(found, analysis, row['start_time'])
     except Exception as err:  # any failure of one log is that log's row; the run goes on
